@@ -1,0 +1,16 @@
+# tamar::scenes — procedural estuary and the off-screen renderer (VTK on OSMesa).
+find_package(VTK 9 REQUIRED COMPONENTS
+  CommonCore CommonDataModel FiltersSources FiltersGeneral RenderingCore RenderingOpenGL2)
+find_library(OSMESA_LIBRARY NAMES OSMesa REQUIRED)
+
+# The GL shim: see gl_shim/gl_shim.cpp for why it exists and why it is SHARED.
+add_library(tamar_gl_shim SHARED gl_shim/gl_shim.cpp)
+target_link_libraries(tamar_gl_shim PRIVATE ${OSMESA_LIBRARY} ${CMAKE_DL_LIBS})
+tamar_project_options(tamar_gl_shim)
+
+tamar_add_library(NAME scenes
+  SOURCES
+    src/offscreen_context.cpp
+  PUBLIC_DEPS tamar::sim
+  PRIVATE_DEPS ${VTK_LIBRARIES} ${OSMESA_LIBRARY})
+vtk_module_autoinit(TARGETS tamar_scenes MODULES ${VTK_LIBRARIES})

@@ -1,0 +1,1 @@
+tamar_add_gtest(NAME test_estimator_messages SOURCES test_messages.cpp LIBS tamar::estimator)

@@ -1,0 +1,2 @@
+tamar_add_gtest(NAME test_tools_cli SOURCES test_cli.cpp LIBS nlohmann_json::nlohmann_json LABELS integration)
+add_dependencies(test_tools_cli tamar)
