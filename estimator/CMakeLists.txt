@@ -2,6 +2,7 @@
 tamar_add_library(NAME estimator
   SOURCES
     src/messages.cpp
+    src/camera_model.cpp
     src/version.cpp
   PUBLIC_DEPS Eigen3::Eigen opencv_core opencv_imgproc opencv_video opencv_calib3d
   PRIVATE_DEPS)
