@@ -1,13 +1,20 @@
 # tools/ — the `tamar` command line, the only place that wires every library together.
+# Everything but main.cpp is in the static library tamar_cli, so tests can link the commands.
 find_package(MPI REQUIRED COMPONENTS CXX)
 
-add_executable(tamar
-  tamar/main.cpp
+add_library(tamar_cli STATIC
   tamar/commands.cpp
-  tamar/cmd_info.cpp)
-tamar_use_offscreen_gl(tamar)
-target_link_libraries(tamar PRIVATE
+  tamar/cmd_info.cpp
+  tamar/montecarlo.cpp)
+target_include_directories(tamar_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tamar)
+target_link_libraries(tamar_cli PUBLIC
   tamar::hil tamar::scenes tamar::sim tamar::estimator
   CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json MPI::MPI_CXX)
-target_compile_definitions(tamar PRIVATE TAMAR_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+target_compile_definitions(tamar_cli PRIVATE TAMAR_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
+                                             TAMAR_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+tamar_project_options(tamar_cli)
+
+add_executable(tamar tamar/main.cpp)
+tamar_use_offscreen_gl(tamar)
+target_link_libraries(tamar PRIVATE tamar_cli)
 tamar_project_options(tamar)

@@ -1,2 +1,3 @@
 tamar_add_gtest(NAME test_tools_cli SOURCES test_cli.cpp LIBS nlohmann_json::nlohmann_json LABELS integration)
 add_dependencies(test_tools_cli tamar)
+tamar_add_gtest(NAME test_tools_montecarlo SOURCES test_montecarlo.cpp LIBS tamar_cli)

@@ -1,0 +1,94 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+
+#include "montecarlo.hpp"
+
+namespace tamar::tools {
+namespace {
+
+RunRow row(int run, const std::string& est, double final_m, double max_m) {
+  RunRow r;
+  r.run = run;
+  r.seed = runSeed(7, run);
+  r.estimator = est;
+  r.status = "ok";
+  r.metrics["truth.final_m"] = final_m;
+  r.metrics["paper.max_m"] = max_m;
+  return r;
+}
+
+TEST(MonteCarlo, SeedsDependOnIndexNotWorker) {
+  std::set<std::uint64_t> seen;
+  for (int i = 0; i < 1000; ++i) seen.insert(runSeed(42, i));
+  EXPECT_EQ(seen.size(), 1000u);
+  EXPECT_EQ(runSeed(42, 3), runSeed(42, 3));
+  EXPECT_NE(runSeed(42, 3), runSeed(43, 3));
+}
+
+TEST(MonteCarlo, EveryRunAssignedExactlyOnceForAnyRankCount) {
+  for (int size = 1; size <= 5; ++size) {
+    std::multiset<int> all;
+    for (int r = 0; r < size; ++r)
+      for (int i : runsForRank(17, r, size)) all.insert(i);
+    ASSERT_EQ(all.size(), 17u) << size;
+    for (int i = 0; i < 17; ++i) EXPECT_EQ(all.count(i), 1u) << "run " << i << " size " << size;
+  }
+  EXPECT_THROW(runsForRank(3, 2, 2), std::invalid_argument);
+}
+
+TEST(MonteCarlo, CsvIsIndependentOfRowOrder) {
+  std::vector<RunRow> a = {row(0, "paper", 1.0, 2.0), row(0, "opengv2pt", 3.0, 4.0), row(1, "paper", 0.5, 1.5),
+                           row(1, "opengv2pt", 0.25, 9.0)};
+  std::vector<RunRow> b = {a[3], a[1], a[2], a[0]};
+  EXPECT_EQ(formatRunsCsv(a), formatRunsCsv(b));
+  const auto csv = formatRunsCsv(a);
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "run,seed,estimator,status,paper.max_m,truth.final_m");
+  RunRow missing = row(2, "paper", 1.0, 1.0);
+  missing.metrics.erase("paper.max_m");
+  EXPECT_NE(formatRunsCsv({missing, a[0]}).find(",nan,"), std::string::npos);
+}
+
+TEST(MonteCarlo, SummaryStatisticsAndBestShare) {
+  std::vector<RunRow> rows = {row(0, "paper", 1.0, 2.0), row(0, "peer", 3.0, 1.0), row(1, "paper", 2.0, 2.0),
+                              row(1, "peer", 5.0, 3.0), row(2, "paper", 3.0, 2.0),
+                              row(2, "peer", std::nan(""), 0.5)};
+  const auto s = summarise(rows, {"truth.final_m", "paper.max_m"});
+  EXPECT_EQ(s["runs"].get<int>(), 3);
+  EXPECT_DOUBLE_EQ(s["estimators"]["paper"]["metrics"]["truth.final_m"]["mean"].get<double>(), 2.0);
+  EXPECT_DOUBLE_EQ(s["estimators"]["paper"]["metrics"]["truth.final_m"]["median"].get<double>(), 2.0);
+  EXPECT_NEAR(s["estimators"]["paper"]["metrics"]["truth.final_m"]["p90"].get<double>(), 2.8, 1e-12);
+  EXPECT_EQ(s["estimators"]["peer"]["metrics"]["truth.final_m"]["n"].get<int>(), 2);  // NaN skipped
+  // truth.final_m: paper wins all three (peer's NaN counts against it).
+  EXPECT_DOUBLE_EQ(s["best_share"]["truth.final_m"]["paper"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(s["best_share"]["truth.final_m"]["peer"].get<double>(), 0.0);
+  // paper.max_m: peer wins runs 0 and 2, paper run 1.
+  EXPECT_NEAR(s["best_share"]["paper.max_m"]["peer"].get<double>(), 2.0 / 3.0, 1e-12);
+}
+
+TEST(MonteCarlo, RowJsonRoundTripIsExact) {
+  RunRow r = row(4, "paper", 0.1 + 0.2, 1.0 / 3.0);
+  r.metrics["x"] = std::nan("");
+  const RunRow back = runRowFromJson(nlohmann::json::parse(toJson(r).dump()));
+  EXPECT_EQ(back.seed, r.seed);
+  EXPECT_EQ(back.metrics.at("truth.final_m"), r.metrics.at("truth.final_m"));
+  EXPECT_EQ(back.metrics.at("paper.max_m"), r.metrics.at("paper.max_m"));
+  EXPECT_TRUE(std::isnan(back.metrics.at("x")));
+}
+
+TEST(MonteCarlo, SingleProcessWorldGathersOwnRows) {
+  int argc = 1;
+  char arg0[] = "test";
+  char* argv_[] = {arg0, nullptr};
+  char** argv = argv_;
+  MpiWorld world(&argc, &argv);
+  EXPECT_EQ(world.rank(), 0);
+  EXPECT_EQ(world.size(), 1);
+  const auto got = world.gather({row(0, "paper", 1.0, 2.0), row(1, "paper", 1.5, 2.5)});
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(formatRunsCsv(got), formatRunsCsv({row(0, "paper", 1.0, 2.0), row(1, "paper", 1.5, 2.5)}));
+}
+
+}  // namespace
+}  // namespace tamar::tools

@@ -1,0 +1,190 @@
+#include "montecarlo.hpp"
+
+#include <mpi.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+namespace tamar::tools {
+
+std::uint64_t runSeed(std::uint64_t seed_base, int run_index) {
+  // SplitMix64 (Steele et al. 2014): a bijective mix; the standard way to derive
+  // independent seeds from a counter. Written out because it is four lines.
+  std::uint64_t z = seed_base + 0x9E3779B97F4A7C15ULL * (static_cast<std::uint64_t>(run_index) + 1);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+std::vector<int> runsForRank(int runs, int rank, int size) {
+  if (size <= 0 || rank < 0 || rank >= size) throw std::invalid_argument("runsForRank: rank must be in [0, size)");
+  std::vector<int> out;
+  for (int i = rank; i < runs; i += size) out.push_back(i);
+  return out;
+}
+
+namespace {
+
+std::string fmtNumber(double v) {
+  if (!std::isfinite(v)) return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+std::string csvField(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += (c == '"') ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const auto hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+}  // namespace
+
+std::string formatRunsCsv(std::vector<RunRow> rows) {
+  std::sort(rows.begin(), rows.end(), [](const RunRow& a, const RunRow& b) {
+    return a.run != b.run ? a.run < b.run : a.estimator < b.estimator;
+  });
+  std::set<std::string> names;
+  for (const auto& r : rows)
+    for (const auto& [k, v] : r.metrics) names.insert(k);
+  std::ostringstream out;
+  out << "run,seed,estimator,status";
+  for (const auto& n : names) out << "," << n;
+  out << "\n";
+  for (const auto& r : rows) {
+    out << r.run << "," << r.seed << "," << csvField(r.estimator) << "," << csvField(r.status);
+    for (const auto& n : names) {
+      const auto it = r.metrics.find(n);
+      out << "," << (it == r.metrics.end() ? std::string("nan") : fmtNumber(it->second));
+    }
+    out << "\n";
+  }
+  return out.str();
+}
+
+nlohmann::json summarise(const std::vector<RunRow>& rows, const std::vector<std::string>& ranking_metrics) {
+  nlohmann::json j = nlohmann::json::object();
+  std::map<std::string, std::map<std::string, std::vector<double>>> values;
+  std::map<std::string, int> runs_per_estimator;
+  for (const auto& r : rows) {
+    ++runs_per_estimator[r.estimator];
+    for (const auto& [k, v] : r.metrics)
+      if (std::isfinite(v)) values[r.estimator][k].push_back(v);
+  }
+  for (const auto& [est, metrics] : values) {
+    auto& e = j["estimators"][est];
+    e["runs"] = runs_per_estimator[est];
+    for (const auto& [name, v] : metrics) {
+      double sum = 0.0;
+      for (double x : v) sum += x;
+      e["metrics"][name] = {{"n", v.size()},
+                            {"mean", sum / static_cast<double>(v.size())},
+                            {"median", quantile(v, 0.5)},
+                            {"p90", quantile(v, 0.9)}};
+    }
+  }
+  // Best share: per run, the estimator with the lowest finite value of the metric wins; a run
+  // where some estimator has no finite value counts against that estimator.
+  for (const auto& metric : ranking_metrics) {
+    std::map<int, std::vector<std::pair<double, std::string>>> by_run;
+    for (const auto& r : rows) {
+      const auto it = r.metrics.find(metric);
+      const double v = (it == r.metrics.end() || !std::isfinite(it->second))
+                           ? std::numeric_limits<double>::infinity()
+                           : it->second;
+      by_run[r.run].emplace_back(v, r.estimator);
+    }
+    std::map<std::string, int> wins;
+    for (auto& [run, cands] : by_run) {
+      std::sort(cands.begin(), cands.end());
+      if (std::isfinite(cands.front().first)) ++wins[cands.front().second];
+    }
+    for (const auto& [est, n] : runs_per_estimator) {
+      j["best_share"][metric][est] =
+          by_run.empty() ? 0.0 : static_cast<double>(wins[est]) / static_cast<double>(by_run.size());
+    }
+  }
+  j["runs"] = [&] {
+    std::set<int> s;
+    for (const auto& r : rows) s.insert(r.run);
+    return s.size();
+  }();
+  return j;
+}
+
+nlohmann::json toJson(const RunRow& row) {
+  nlohmann::json m = nlohmann::json::object();
+  for (const auto& [k, v] : row.metrics) m[k] = std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+  return {{"run", row.run}, {"seed", row.seed}, {"estimator", row.estimator}, {"status", row.status}, {"metrics", m}};
+}
+
+RunRow runRowFromJson(const nlohmann::json& j) {
+  RunRow r;
+  r.run = j.at("run").get<int>();
+  r.seed = j.at("seed").get<std::uint64_t>();
+  r.estimator = j.at("estimator").get<std::string>();
+  r.status = j.at("status").get<std::string>();
+  for (const auto& [k, v] : j.at("metrics").items())
+    r.metrics[k] = v.is_null() ? std::numeric_limits<double>::quiet_NaN() : v.get<double>();
+  return r;
+}
+
+MpiWorld::MpiWorld(int* argc, char*** argv) {
+  int already = 0;
+  MPI_Initialized(&already);
+  if (!already) {
+    MPI_Init(argc, argv);
+    initialised_here_ = true;
+  }
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+  MPI_Comm_size(MPI_COMM_WORLD, &size_);
+}
+
+MpiWorld::~MpiWorld() {
+  if (initialised_here_) MPI_Finalize();
+}
+
+void MpiWorld::barrier() const { MPI_Barrier(MPI_COMM_WORLD); }
+
+std::vector<RunRow> MpiWorld::gather(const std::vector<RunRow>& mine) const {
+  // Rows travel as JSON text: exact for doubles (nlohmann prints round-trip precision).
+  nlohmann::json arr = nlohmann::json::array();
+  for (const auto& r : mine) arr.push_back(toJson(r));
+  const std::string text = arr.dump();
+  int len = static_cast<int>(text.size());
+  std::vector<int> lens(static_cast<std::size_t>(size_), 0);
+  MPI_Gather(&len, 1, MPI_INT, lens.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+  std::vector<int> displs(static_cast<std::size_t>(size_), 0);
+  int total = 0;
+  for (int i = 0; i < size_; ++i) {
+    displs[static_cast<std::size_t>(i)] = total;
+    total += lens[static_cast<std::size_t>(i)];
+  }
+  std::string all(rank_ == 0 ? static_cast<std::size_t>(total) : 0, '\0');
+  MPI_Gatherv(text.data(), len, MPI_CHAR, all.data(), lens.data(), displs.data(), MPI_CHAR, 0, MPI_COMM_WORLD);
+  std::vector<RunRow> out;
+  if (rank_ != 0) return out;
+  for (int i = 0; i < size_; ++i) {
+    const auto part = nlohmann::json::parse(all.substr(static_cast<std::size_t>(displs[static_cast<std::size_t>(i)]),
+                                                       static_cast<std::size_t>(lens[static_cast<std::size_t>(i)])));
+    for (const auto& j : part) out.push_back(runRowFromJson(j));
+  }
+  return out;
+}
+
+}  // namespace tamar::tools

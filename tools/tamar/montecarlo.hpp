@@ -1,0 +1,63 @@
+// Monte-Carlo studies: N runs, each seeded from its run index (never from the worker), shared
+// across MPI ranks (or run in one process), merged by rank 0 into runs.csv and summary.json.
+// Results do not depend on the number of ranks: the merge sorts by run index, and every run's
+// inputs depend only on (seed_base, run index).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace tamar::tools {
+
+/// One row of runs.csv: one run of one estimator.
+struct RunRow {
+  int run = 0;                        ///< run index in [0, N)
+  std::uint64_t seed = 0;             ///< the run's seed, from runSeed(seed_base, run)
+  std::string estimator;              ///< "paper", "essential5pt", "opengv2pt"
+  std::string status;                 ///< "ok" or the reason the run failed
+  std::map<std::string, double> metrics;  ///< "truth.final_m" -> value; NaN where not computed
+};
+
+/// The seed of run `run_index`: SplitMix64 of (seed_base, index), so neighbouring runs are
+/// decorrelated and the value never depends on which worker computes it.
+std::uint64_t runSeed(std::uint64_t seed_base, int run_index);
+
+/// The runs rank `rank` of `size` computes: run i goes to rank i % size.
+std::vector<int> runsForRank(int runs, int rank, int size);
+
+/// runs.csv text: header `run,seed,estimator,status,<metrics sorted by name>`; rows sorted by
+/// (run, estimator); numbers printed with %.9g; "nan" where a metric is missing.
+std::string formatRunsCsv(std::vector<RunRow> rows);
+
+/// Per estimator and metric: n, mean, median, p90 (finite values only); and for each metric in
+/// `ranking_metrics` the share of runs in which each estimator had the lowest value.
+nlohmann::json summarise(const std::vector<RunRow>& rows, const std::vector<std::string>& ranking_metrics);
+
+/// An MPI world for the lifetime of the object: rank 0 of 1 when not launched by mpirun.
+class MpiWorld {
+ public:
+  MpiWorld(int* argc, char*** argv);
+  ~MpiWorld();
+  MpiWorld(const MpiWorld&) = delete;
+  MpiWorld& operator=(const MpiWorld&) = delete;
+  int rank() const { return rank_; }
+  int size() const { return size_; }
+  /// Gathers every rank's rows on rank 0 (others get an empty vector).
+  std::vector<RunRow> gather(const std::vector<RunRow>& mine) const;
+  void barrier() const;
+
+ private:
+  int rank_ = 0;
+  int size_ = 1;
+  bool initialised_here_ = false;
+};
+
+nlohmann::json toJson(const RunRow& row);
+RunRow runRowFromJson(const nlohmann::json& j);
+
+}  // namespace tamar::tools
