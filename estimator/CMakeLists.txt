@@ -7,3 +7,4 @@ tamar_add_library(NAME estimator
   PUBLIC_DEPS Eigen3::Eigen opencv_core opencv_imgproc opencv_video opencv_calib3d
   PRIVATE_DEPS)
 target_compile_definitions(tamar_estimator PRIVATE TAMAR_VERSION="${PROJECT_VERSION}")
+add_subdirectory(peers)

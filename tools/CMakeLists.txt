@@ -5,7 +5,8 @@ find_package(MPI REQUIRED COMPONENTS CXX)
 add_library(tamar_cli STATIC
   tamar/commands.cpp
   tamar/cmd_info.cpp
-  tamar/montecarlo.cpp)
+  tamar/montecarlo.cpp
+  tamar/report.cpp)
 target_include_directories(tamar_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tamar)
 target_link_libraries(tamar_cli PUBLIC
   tamar::hil tamar::scenes tamar::sim tamar::estimator
