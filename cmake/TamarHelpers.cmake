@@ -25,10 +25,10 @@ function(tamar_add_library)
   tamar_project_options(tamar_${A_NAME})
 endfunction()
 
-# tamar_add_gtest(NAME <name> SOURCES ... LIBS ... LABELS unit|integration [TIMEOUT s])
+# tamar_add_gtest(NAME <name> SOURCES ... LIBS ... LABELS unit|integration [TIMEOUT s] [ENVIRONMENT VAR=value ...])
 # Every test executable links the test support library (data paths, numeric Jacobians).
 function(tamar_add_gtest)
-  cmake_parse_arguments(A "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(A "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS;ENVIRONMENT" ${ARGN})
   add_executable(${A_NAME} ${A_SOURCES})
   tamar_use_offscreen_gl(${A_NAME})
   target_link_libraries(${A_NAME} PRIVATE ${A_LIBS} tamar::test_support GTest::gtest GTest::gtest_main)
@@ -41,7 +41,7 @@ function(tamar_add_gtest)
   endif()
   gtest_discover_tests(${A_NAME}
     WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-    PROPERTIES LABELS "${A_LABELS}" TIMEOUT ${A_TIMEOUT}
+    PROPERTIES LABELS "${A_LABELS}" TIMEOUT ${A_TIMEOUT} ENVIRONMENT "${A_ENVIRONMENT}"
     DISCOVERY_TIMEOUT 60)
 endfunction()
 

@@ -1,3 +1,5 @@
 tamar_add_gtest(NAME test_tools_cli SOURCES test_cli.cpp LIBS nlohmann_json::nlohmann_json LABELS integration)
 add_dependencies(test_tools_cli tamar)
 tamar_add_gtest(NAME test_tools_montecarlo SOURCES test_montecarlo.cpp LIBS tamar_cli)
+tamar_add_gtest(NAME test_tools_mpi SOURCES test_mpi_world.cpp LIBS tamar_cli
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")

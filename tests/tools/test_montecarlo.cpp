@@ -77,18 +77,5 @@ TEST(MonteCarlo, RowJsonRoundTripIsExact) {
   EXPECT_TRUE(std::isnan(back.metrics.at("x")));
 }
 
-TEST(MonteCarlo, SingleProcessWorldGathersOwnRows) {
-  int argc = 1;
-  char arg0[] = "test";
-  char* argv_[] = {arg0, nullptr};
-  char** argv = argv_;
-  MpiWorld world(&argc, &argv);
-  EXPECT_EQ(world.rank(), 0);
-  EXPECT_EQ(world.size(), 1);
-  const auto got = world.gather({row(0, "paper", 1.0, 2.0), row(1, "paper", 1.5, 2.5)});
-  ASSERT_EQ(got.size(), 2u);
-  EXPECT_EQ(formatRunsCsv(got), formatRunsCsv({row(0, "paper", 1.0, 2.0), row(1, "paper", 1.5, 2.5)}));
-}
-
 }  // namespace
 }  // namespace tamar::tools
