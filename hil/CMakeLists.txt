@@ -5,5 +5,14 @@ pkg_check_modules(LIBGPS REQUIRED IMPORTED_TARGET libgps)
 tamar_add_library(NAME hil
   SOURCES
     src/capabilities.cpp
+    src/sources.cpp
+    src/serial_port.cpp
+    src/siimu02_driver.cpp
+    src/emitters.cpp
+    src/gps_sources.cpp
+    src/aravis_camera.cpp
+    src/recording.cpp
+    src/source_spec.cpp
+    src/session.cpp
   PUBLIC_DEPS tamar::estimator tamar::sim tamar::scenes
-  PRIVATE_DEPS PkgConfig::ARAVIS PkgConfig::LIBGPS)
+  PRIVATE_DEPS PkgConfig::ARAVIS PkgConfig::LIBGPS util opencv_imgcodecs nlohmann_json::nlohmann_json)

@@ -2,7 +2,7 @@ include(GoogleTest)
 
 # Test support: data paths, and (added by the modules that need them) numeric Jacobians,
 # seeded synthetic generators, fixtures.
-add_library(tamar_test_support STATIC support/src/data.cpp)
+add_library(tamar_test_support STATIC support/src/data.cpp support/src/process.cpp)
 add_library(tamar::test_support ALIAS tamar_test_support)
 target_include_directories(tamar_test_support PUBLIC support/include)
 target_link_libraries(tamar_test_support PUBLIC GTest::gtest Eigen3::Eigen)
@@ -16,3 +16,4 @@ add_subdirectory(scenes)
 add_subdirectory(hil)
 add_subdirectory(tools)
 add_subdirectory(peers)
+add_subdirectory(eval)

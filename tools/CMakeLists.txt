@@ -5,11 +5,20 @@ find_package(MPI REQUIRED COMPONENTS CXX)
 add_library(tamar_cli STATIC
   tamar/commands.cpp
   tamar/cmd_info.cpp
+  tamar/cmd_eval.cpp
   tamar/montecarlo.cpp
-  tamar/report.cpp)
+  tamar/scenario_runner.cpp
+  tamar/cmd_run.cpp
+  tamar/cmd_montecarlo.cpp
+  tamar/report.cpp
+  tamar/cmd_dump.cpp
+  tamar/cmd_emit.cpp
+  tamar/cmd_hil.cpp
+  tamar/cmd_replay.cpp
+  tamar/cmd_render.cpp)
 target_include_directories(tamar_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tamar)
 target_link_libraries(tamar_cli PUBLIC
-  tamar::hil tamar::scenes tamar::sim tamar::estimator
+  tamar::hil tamar::scenes tamar::sim tamar::estimator tamar::eval tamar::peers
   CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json MPI::MPI_CXX)
 target_compile_definitions(tamar_cli PRIVATE TAMAR_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
                                              TAMAR_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -4,5 +4,6 @@ find_package(opengv REQUIRED)
 tamar_add_library(NAME peers
   SOURCES
     src/relative_motion.cpp
+    src/peer_odometry.cpp
   PUBLIC_DEPS tamar::estimator
   PRIVATE_DEPS opengv opencv_calib3d)

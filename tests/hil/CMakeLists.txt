@@ -1,0 +1,7 @@
+tamar_add_gtest(NAME test_hil_imu SOURCES test_hil_imu.cpp LIBS tamar::hil LABELS unit TIMEOUT 60)
+tamar_add_gtest(NAME test_hil_camera SOURCES test_hil_camera.cpp LIBS tamar::hil LABELS unit TIMEOUT 60)
+tamar_add_gtest(NAME test_hil_gps SOURCES test_hil_gps.cpp LIBS tamar::hil nlohmann_json::nlohmann_json LABELS integration TIMEOUT 120)
+tamar_add_gtest(NAME test_hil_recording SOURCES test_hil_recording.cpp LIBS tamar::hil LABELS unit TIMEOUT 60)
+tamar_add_gtest(NAME test_hil_cli SOURCES test_hil_cli.cpp LIBS tamar::hil LABELS integration TIMEOUT 120)
+add_dependencies(test_hil_cli tamar)
+tamar_add_gtest(NAME test_hil_session SOURCES test_hil_session.cpp LIBS tamar::hil LABELS integration TIMEOUT 60)

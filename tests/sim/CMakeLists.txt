@@ -1,0 +1,7 @@
+tamar_add_gtest(NAME test_sim_siimu02 SOURCES test_siimu02.cpp LIBS tamar::sim)
+tamar_add_gtest(NAME test_sim_nmea SOURCES test_nmea.cpp LIBS tamar::sim nlohmann_json::nlohmann_json)
+tamar_add_gtest(NAME test_sim_waves SOURCES test_waves.cpp LIBS tamar::sim)
+tamar_add_gtest(NAME test_sim_boat SOURCES test_boat.cpp LIBS tamar::sim)
+tamar_add_gtest(NAME test_sim_imu SOURCES test_imu.cpp LIBS tamar::sim)
+tamar_add_gtest(NAME test_sim_scenario SOURCES test_scenario.cpp LIBS tamar::sim)
+tamar_add_gtest(NAME test_sim_simulator SOURCES test_simulator.cpp LIBS tamar::sim)

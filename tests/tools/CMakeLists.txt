@@ -3,3 +3,9 @@ add_dependencies(test_tools_cli tamar)
 tamar_add_gtest(NAME test_tools_montecarlo SOURCES test_montecarlo.cpp LIBS tamar_cli)
 tamar_add_gtest(NAME test_tools_mpi SOURCES test_mpi_world.cpp LIBS tamar_cli
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+tamar_add_gtest(NAME test_tools_run SOURCES test_run.cpp LIBS nlohmann_json::nlohmann_json
+  LABELS integration TIMEOUT 600)
+add_dependencies(test_tools_run tamar)
+tamar_add_gtest(NAME test_tools_montecarlo_mpi SOURCES test_montecarlo_mpi.cpp LIBS nlohmann_json::nlohmann_json
+  LABELS integration TIMEOUT 900 ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+add_dependencies(test_tools_montecarlo_mpi tamar)

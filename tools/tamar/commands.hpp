@@ -20,6 +20,14 @@ struct Command {
 };
 
 Command infoCommand();
+Command evalCommand();
+Command runCommand();
+Command monteCarloCommand();
+Command dumpCommand();
+Command emitCommand();
+Command hilCommand();
+Command replayCommand();
+Command renderCommand();
 
 /// Every subcommand, in help order.
 std::vector<Command> allCommands();

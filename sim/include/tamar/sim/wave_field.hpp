@@ -10,7 +10,9 @@
 
 namespace tamar::sim {
 
-enum class WaveSpectrum { kPiersonMoskowitz, kJonswap };
+/// kRegular: one long-crested sinusoid at the peak period travelling in `direction_deg` with the
+/// same variance (amplitude Hs / (2 sqrt 2)) — for calibration and response tests.
+enum class WaveSpectrum { kPiersonMoskowitz, kJonswap, kRegular };
 
 struct WaveOptions {
   WaveSpectrum spectrum = WaveSpectrum::kJonswap;
@@ -34,6 +36,13 @@ struct WaveComponent {
   double phase_rad;
 };
 
+/// Deep/finite-depth dispersion: the wavenumber k (rad/m) with omega^2 = g k tanh(k depth).
+double dispersionWavenumber(double omega_radps, double depth_m);
+
+/// The one-sided frequency spectrum S(omega) (m^2 s/rad) of `options` (JONSWAP or
+/// Pierson-Moskowitz shape), scaled so its integral over omega is (Hs/4)^2.
+double waveSpectralDensity(const WaveOptions& options, double omega_radps);
+
 /// Surface state at one horizontal point.
 struct WaveSample {
   double height_m;              ///< surface elevation above mean level
@@ -45,16 +54,28 @@ struct WaveSample {
 class WaveField {
  public:
   WaveField(const WaveOptions& options, std::uint64_t seed);
-  /// Surface at horizontal position (x, y) (m, world ENU) and time t (s).
+  /// The surface particle whose rest position is (x, y) (m, world ENU) at time t (s): its
+  /// elevation, the slope there, its Gerstner horizontal displacement (the particle sits at
+  /// (x, y) + displacement_m) and its velocity. This is the form a renderer displaces a grid with.
   WaveSample sample(double x_m, double y_m, double t_s) const;
-  /// Surface height only (fast path for hull sampling).
+  /// Surface height at the world point (x, y): the Gerstner displacement is inverted (fixed-point
+  /// iteration), so this is the height of the surface the renderer draws at (x, y). Used by the hull.
   double height(double x_m, double y_m, double t_s) const;
+  /// Height and particle velocity at the world point (x, y) (hull sampling: buoyancy and drag).
+  WaveSample sampleAtWorldPoint(double x_m, double y_m, double t_s) const;
+  /// Variance of the elevation, sum a_i^2 / 2 (m^2): (Hs/4)^2 by construction.
+  double heightVariance() const;
+  /// Gerstner factor actually used (the option, reduced if needed so that crests never loop).
+  double effectiveSteepness() const { return q_; }
   const std::vector<WaveComponent>& components() const { return components_; }
   const WaveOptions& options() const { return options_; }
 
  private:
+  Eigen::Vector2d displacement(double x_m, double y_m, double t_s) const;
   WaveOptions options_;
   std::vector<WaveComponent> components_;
+  std::vector<double> kx_, ky_;  // wavenumber vector of each component (rad/m)
+  double q_ = 0.0;
 };
 
 }  // namespace tamar::sim

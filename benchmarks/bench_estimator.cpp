@@ -1,0 +1,198 @@
+// Estimator latency (one core): per-frame cost at 800x600 with ~300 tracks, split into tracking,
+// solving and refinement, beside the KLT call alone on the same frames; and the translation
+// solver and MLESAC beside OpenGV's on the same correspondences. Figures are printed as counters.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <memory>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+#include <opengv/relative_pose/CentralRelativeAdapter.hpp>
+#include <opengv/relative_pose/methods.hpp>
+#include <opengv/sac/Ransac.hpp>
+#include <opengv/sac_problems/relative_pose/TranslationOnlySacProblem.hpp>
+
+#include "tamar/estimator/mlesac.hpp"
+#include "tamar/estimator/visual_odometry.hpp"
+#include "tamar/synthetic/correspondences.hpp"
+#include "tamar/synthetic/plane_sequence.hpp"
+
+namespace {
+
+using namespace tamar;
+
+const synthetic::PlaneSequence& sequence() {
+  static const synthetic::PlaneSequence seq = [] {
+    synthetic::PlaneSequenceOptions o;
+    o.duration_s = 4.0;
+    o.seed = 11;
+    return synthetic::makePlaneSequence(o);
+  }();
+  return seq;
+}
+
+double percentile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
+}
+
+// The whole façade over the sequence; GPS for the first 0.5 s, then VO only. Per-frame figures
+// are over the VO-only frames.
+void BM_VoPerFrame(benchmark::State& state) {
+  const auto& seq = sequence();
+  std::vector<double> total, track, solve, refine;
+  for (auto _ : state) {
+    VoOptions opt;
+    opt.camera = seq.camera;
+    opt.R_world_imu_initial = seq.R_world_cam.front();
+    VisualOdometry vo(opt);
+    std::size_t i_imu = 0, i_gps = 0;
+    for (const auto& frame : seq.frames) {
+      while (i_imu < seq.imu.size() && seq.imu[i_imu].t_ns <= frame.t_ns) vo.addImu(seq.imu[i_imu++]);
+      while (i_gps < seq.gps_t_ns.size() && seq.gps_t_ns[i_gps] <= frame.t_ns) {
+        GpsFix fix;
+        fix.t_ns = seq.gps_t_ns[i_gps];
+        fix.fix_valid = nsToSeconds(fix.t_ns) < 0.5;
+        fix.quality = fix.fix_valid ? GpsQuality::kGps : GpsQuality::kNoFix;
+        fix.speed_over_ground_mps = seq.gps_speed_mps[i_gps];
+        fix.course_over_ground_deg = seq.gps_course_deg[i_gps];
+        fix.hdop = 1.0;
+        fix.satellites = 9;
+        vo.addGps(fix, seq.gps_p_in_world[i_gps]);
+        ++i_gps;
+      }
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto pose = vo.addFrame(frame);
+      const auto t1 = std::chrono::steady_clock::now();
+      benchmark::DoNotOptimize(pose);
+      if (pose.status != TrackingStatus::kTracking) continue;
+      total.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+      track.push_back(vo.lastTimings().tracking_ms);
+      solve.push_back(vo.lastTimings().solving_ms);
+      refine.push_back(vo.lastTimings().refinement_ms);
+    }
+  }
+  if (total.empty()) {
+    state.SkipWithError("no tracking frames");
+    return;
+  }
+  state.counters["frame_median_ms"] = percentile(total, 0.5);
+  state.counters["frame_p99_ms"] = percentile(total, 0.99);
+  state.counters["tracking_median_ms"] = percentile(track, 0.5);
+  state.counters["solving_median_ms"] = percentile(solve, 0.5);
+  state.counters["refinement_median_ms"] = percentile(refine, 0.5);
+  state.counters["frames"] = static_cast<double>(total.size());
+}
+BENCHMARK(BM_VoPerFrame)->Unit(benchmark::kMillisecond)->Iterations(2);
+
+// KLT alone: pyramids + forward calcOpticalFlowPyrLK of 300 corners between consecutive frames.
+void BM_KltAlone(benchmark::State& state) {
+  const auto& seq = sequence();
+  std::vector<double> per;
+  for (auto _ : state) {
+    for (std::size_t f = 1; f < seq.frames.size(); ++f) {
+      std::vector<cv::Point2f> p0;
+      cv::goodFeaturesToTrack(seq.frames[f - 1].image, p0, 300, 0.01, 12.0);  // not timed below
+      const auto t0 = std::chrono::steady_clock::now();
+      std::vector<cv::Mat> a, b;
+      cv::buildOpticalFlowPyramid(seq.frames[f - 1].image, a, cv::Size(21, 21), 3);
+      cv::buildOpticalFlowPyramid(seq.frames[f].image, b, cv::Size(21, 21), 3);
+      std::vector<cv::Point2f> p1;
+      std::vector<uchar> st;
+      std::vector<float> err;
+      cv::calcOpticalFlowPyrLK(a, b, p0, p1, st, err, cv::Size(21, 21), 3);
+      const auto t1 = std::chrono::steady_clock::now();
+      benchmark::DoNotOptimize(p1.data());
+      per.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    }
+  }
+  state.counters["klt_median_ms"] = percentile(per, 0.5);
+  state.counters["klt_p99_ms"] = percentile(per, 0.99);
+}
+BENCHMARK(BM_KltAlone)->Unit(benchmark::kMillisecond)->Iterations(2);
+
+// Same correspondences for both robust estimators: 300 points 3 m - 5 km, 1 px, 20 % outliers.
+const synthetic::CorrespondenceScene& correspondences() {
+  static const synthetic::CorrespondenceScene sc = [] {
+    synthetic::CorrespondenceOptions o;
+    o.points_per_view = 300;
+    o.outlier_fraction = 0.2;
+    o.seed = 5;
+    return synthetic::makeCorrespondences(o);
+  }();
+  return sc;
+}
+
+Eigen::Matrix3d relativeRotation() {
+  const auto& sc = correspondences();
+  return sc.views[0].R_world_cam.transpose() * sc.views[1].R_world_cam;
+}
+
+void BM_OursLinearSolve(benchmark::State& state) {
+  const auto& sc = correspondences();
+  const Eigen::Matrix3d R = relativeRotation();
+  for (auto _ : state) benchmark::DoNotOptimize(solveBaselineDirection(R, sc.observations[0]));
+}
+BENCHMARK(BM_OursLinearSolve)->Unit(benchmark::kMicrosecond);
+
+void BM_OpenGvTwopt(benchmark::State& state) {
+  const auto& sc = correspondences();
+  opengv::bearingVectors_t f1, f2;
+  for (const auto& c : sc.observations[0]) {
+    f1.push_back(c.m_home.normalized());
+    f2.push_back(c.m_cur.normalized());
+  }
+  opengv::relative_pose::CentralRelativeAdapter adapter(f1, f2, relativeRotation());
+  for (auto _ : state) benchmark::DoNotOptimize(opengv::relative_pose::twopt(adapter, true, 0, 1));
+}
+BENCHMARK(BM_OpenGvTwopt)->Unit(benchmark::kMicrosecond);
+
+void BM_OursMlesac(benchmark::State& state) {
+  const auto& sc = correspondences();
+  const Eigen::Matrix3d R = relativeRotation();
+  TranslationMlesac mlesac;
+  int iters = 0;
+  for (auto _ : state) {
+    const auto res = mlesac.estimateDirection(R, sc.observations[0]);
+    iters = res.iterations;
+    benchmark::DoNotOptimize(res.b_home_unit);
+  }
+  state.counters["hypotheses"] = iters;
+}
+BENCHMARK(BM_OursMlesac)->Unit(benchmark::kMicrosecond);
+
+void BM_OpenGvRansac(benchmark::State& state) {
+  const auto& sc = correspondences();
+  opengv::bearingVectors_t f1, f2;
+  for (const auto& c : sc.observations[0]) {
+    f1.push_back(c.m_home.normalized());
+    f2.push_back(c.m_cur.normalized());
+  }
+  opengv::relative_pose::CentralRelativeAdapter adapter(f1, f2, relativeRotation());
+  using Problem = opengv::sac_problems::relative_pose::TranslationOnlySacProblem;
+  int iters = 0;
+  for (auto _ : state) {
+    opengv::sac::Ransac<Problem> ransac;
+    ransac.sac_model_ = std::make_shared<Problem>(adapter, false);
+    ransac.threshold_ = 1.0 - std::cos(std::atan(2.0 / 660.0));
+    ransac.max_iterations_ = 1000;
+    ransac.computeModel();
+    iters = ransac.iterations_;
+    benchmark::DoNotOptimize(ransac.model_coefficients_);
+  }
+  state.counters["hypotheses"] = iters;
+}
+BENCHMARK(BM_OpenGvRansac)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cv::setNumThreads(1);  // one core, as the target says
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,0 +1,93 @@
+// Rendering speed of the default estuary at 800x600 (flea3Default intrinsics and distortion),
+// the camera sailing the default route looking to port. Prints frames/s, the triangle count and
+// the time split per stage as counters. Run: build/bin/bench_render
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+
+#include "tamar/scenes/estuary.hpp"
+#include "tamar/scenes/renderer.hpp"
+
+namespace {
+
+using namespace tamar::scenes;
+
+Eigen::Isometry3d portCameraAt(const std::vector<Eigen::Vector2d>& route, double f) {
+  const std::size_t i = std::min(route.size() - 2, static_cast<std::size_t>(f * (route.size() - 1)));
+  const Eigen::Vector2d t = (route[i + 1] - route[i]).normalized();
+  Eigen::Matrix3d R;
+  R.col(2) = Eigen::Vector3d(-t.y(), t.x(), 0.0);
+  R.col(0) = Eigen::Vector3d(t.x(), t.y(), 0.0);
+  R.col(1) = R.col(2).cross(R.col(0));
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = R;
+  const double g = f * (route.size() - 1) - static_cast<double>(i);
+  const Eigen::Vector2d p = (1 - g) * route[i] + g * route[i + 1];
+  T.translation() = Eigen::Vector3d(p.x(), p.y(), 1.2);
+  return T;
+}
+
+/// A simple surface for the benchmark: a few travelling sinusoids (the real wave field, when
+/// linked, costs about the same per sample at 64 components: see the water_ms counter).
+tamar::sim::WaveSample benchSurface(double x, double y, double t) {
+  tamar::sim::WaveSample s{};
+  s.height_m = 0.0;
+  s.slope = Eigen::Vector2d::Zero();
+  s.displacement_m = Eigen::Vector2d::Zero();
+  s.velocity_mps = Eigen::Vector3d::Zero();
+  for (int k = 0; k < 64; ++k) {
+    const double dir = 0.3 + 0.05 * k, kw = 0.3 + 0.02 * k, w = std::sqrt(9.81 * kw), a = 0.1 / (1 + k);
+    const double ph = kw * (std::cos(dir) * x + std::sin(dir) * y) - w * t + k;
+    s.height_m += a * std::cos(ph);
+    s.slope += -a * kw * std::sin(ph) * Eigen::Vector2d(std::cos(dir), std::sin(dir));
+  }
+  return s;
+}
+
+void BM_RenderDefaultEstuary(benchmark::State& state) {
+  const auto route = defaultRoute();
+  SceneOptions o;
+  o.depth_mode = state.range(1) ? DepthMode::kStandard : DepthMode::kLogarithmic;
+  const Estuary e = EstuaryGenerator(o).generate(route, 1);
+  EstuaryRenderer r(e, tamar::flea3Default(), state.range(0) ? SurfaceSampler(benchSurface) : SurfaceSampler{});
+  r.render(portCameraAt(route, 0.5), 0.0);  // warm-up: shader compilation, texture upload
+  RenderTiming sum;
+  double tris = 0;
+  int n = 0;
+  for (auto _ : state) {
+    const double f = 0.1 + 0.8 * (n % 50) / 50.0;
+    const auto frame = r.render(portCameraAt(route, f), n / 15.0);
+    sum.scene_ms += frame.timing.scene_ms;
+    sum.water_ms += frame.timing.water_ms;
+    sum.draw_ms += frame.timing.draw_ms;
+    sum.readback_ms += frame.timing.readback_ms;
+    sum.post_ms += frame.timing.post_ms;
+    sum.total_ms += frame.timing.total_ms;
+    tris += static_cast<double>(frame.triangles_drawn);
+    ++n;
+  }
+  state.counters["fps"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
+  state.counters["tris_drawn"] = tris / n;
+  state.counters["tris_scene"] = static_cast<double>(r.sceneTriangles());
+  state.counters["scene_ms"] = sum.scene_ms / n;
+  state.counters["water_ms"] = sum.water_ms / n;
+  state.counters["draw_ms"] = sum.draw_ms / n;
+  state.counters["readback_ms"] = sum.readback_ms / n;
+  state.counters["post_ms"] = sum.post_ms / n;
+  state.counters["canvas_px"] = r.canvasSize().area();
+}
+// Args: (waves on, depth mode: 0 logarithmic, 1 standard OpenGL depth).
+BENCHMARK(BM_RenderDefaultEstuary)->Args({0, 0})->Args({1, 0})->Args({1, 1})->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+
+void BM_GenerateEstuary(benchmark::State& state) {
+  const auto route = defaultRoute();
+  for (auto _ : state) {
+    const Estuary e = EstuaryGenerator(SceneOptions{}).generate(route, 1);
+    benchmark::DoNotOptimize(e.meshes.size());
+  }
+}
+BENCHMARK(BM_GenerateEstuary)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

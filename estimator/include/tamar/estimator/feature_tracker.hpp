@@ -1,0 +1,90 @@
+// Feature tracking (paper section III): Shi-Tomasi corners spread over an image grid with a
+// minimum distance, pyramidal Lucas-Kanade with a forward-backward check, new features every
+// frame, each track living at most `max_track_frames` frames; the home view of a track is the
+// frame of its detection. The gyro rotation seeds KLT (cv::OPTFLOW_USE_INITIAL_FLOW): a feature at
+// infinity moves by the rotation alone, so the prediction is exact for the distant shore.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <opencv2/core/mat.hpp>
+#include <optional>
+#include <vector>
+
+#include "tamar/estimator/camera_model.hpp"
+
+namespace tamar {
+
+struct TrackerOptions {
+  int max_features = 300;        ///< tracks alive after each frame (target)
+  int max_track_frames = 5;      ///< frames a track lives, home view included (paper: 5)
+  int grid_cols = 8, grid_rows = 6;  ///< detection grid; each cell holds at most its share
+  double min_distance_px = 12.0; ///< between corners (new and old)
+  double quality_level = 0.01;   ///< Shi-Tomasi, relative to the best corner
+  int block_size = 5;
+  int klt_window_px = 21;
+  int klt_pyramid_levels = 3;
+  int klt_max_iterations = 20;
+  double klt_epsilon = 0.03;
+  double fb_max_error_px = 1.0;  ///< forward-backward check
+  double border_px = 8.0;        ///< tracks closer than this to the edge are dropped
+  bool use_gyro_prediction = true;
+  /// Detect on the half-resolution pyramid level (KLT's own level 1) and scale by 2: Shi-Tomasi
+  /// on the full 800x600 image costs several KLT calls; the track follows whatever point it
+  /// starts from, so sub-pixel corner placement is not needed.
+  bool detect_half_resolution = true;
+
+  void validate() const;  ///< throws std::invalid_argument naming the field
+};
+
+/// One live track after the current frame.
+struct Track {
+  std::uint64_t id = 0;
+  std::int64_t home_frame = 0;   ///< frame index of detection (its home view)
+  int age = 0;                   ///< frames since detection: 0 = detected in this frame
+  Eigen::Vector2d px_home = Eigen::Vector2d::Zero();
+  Eigen::Vector2d px_cur = Eigen::Vector2d::Zero();
+  Eigen::Vector3d m_home = Eigen::Vector3d::UnitZ();  ///< undistorted normalised projection
+  Eigen::Vector3d m_cur = Eigen::Vector3d::UnitZ();
+};
+
+struct TrackerStats {
+  int tracked = 0;        ///< survived KLT + forward-backward this frame
+  int lost_klt = 0;       ///< KLT status 0, out of image or masked
+  int lost_fb = 0;        ///< failed the forward-backward check
+  int retired = 0;        ///< reached max_track_frames
+  int detected = 0;       ///< new corners this frame
+};
+
+class FeatureTracker {
+ public:
+  FeatureTracker(PinholeRadtan camera, TrackerOptions options = {});
+
+  /// Tracks into `image_grey` (CV_8UC1, the camera's size). `R_cur_prev` is the gyro rotation
+  /// from the previous camera frame into this one (nullopt: no prediction). `mask` (CV_8UC1,
+  /// 0 = ignore: water, sky, own hull) restricts detection and kills tracks that enter it.
+  /// Throws std::invalid_argument on an image of the wrong type or size.
+  const std::vector<Track>& track(const cv::Mat& image_grey, const std::optional<Eigen::Matrix3d>& R_cur_prev,
+                                  const cv::Mat& mask = cv::Mat());
+
+  const std::vector<Track>& tracks() const { return tracks_; }
+  const TrackerStats& stats() const { return stats_; }
+  std::int64_t frameIndex() const { return frame_index_; }
+  const PinholeRadtan& camera() const { return camera_; }
+  void reset();
+
+ private:
+  void detect(const cv::Mat& image, const cv::Mat& mask, const std::vector<cv::Mat>& pyramid);
+
+  PinholeRadtan camera_;
+  TrackerOptions options_;
+  cv::Mat prev_image_;
+  std::vector<cv::Mat> prev_pyramid_;
+  std::vector<Track> tracks_;
+  TrackerStats stats_;
+  std::int64_t frame_index_ = -1;
+  std::uint64_t next_id_ = 1;
+};
+
+}  // namespace tamar

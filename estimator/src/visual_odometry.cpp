@@ -1,0 +1,412 @@
+#include "tamar/estimator/visual_odometry.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+#include "tamar/estimator/epipolar.hpp"
+#include "tamar/estimator/point_map.hpp"
+#include "tamar/estimator/so3.hpp"
+#include "tamar/estimator/translation_solver.hpp"
+
+namespace tamar {
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  const auto k = static_cast<std::size_t>(std::clamp(q, 0.0, 1.0) * static_cast<double>(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
+  return v[k];
+}
+}  // namespace
+
+void VoOptions::validate() const {
+  auto bad = [](const std::string& f, const std::string& why) {
+    throw std::invalid_argument("VoOptions." + f + " " + why);
+  };
+  camera.validate();
+  orientation.validate();
+  tracker.validate();
+  mlesac.validate();
+  refiner.validate();
+  if (!mask.empty() && (mask.type() != CV_8UC1 || mask.cols != camera.width_px || mask.rows != camera.height_px))
+    bad("mask", "must be CV_8UC1 of the camera's size");
+  if (R_world_imu_initial && std::abs(R_world_imu_initial->determinant() - 1.0) > 1e-6)
+    bad("R_world_imu_initial", "must be a rotation (det +1)");
+  if (std::abs(R_body_imu.determinant() - 1.0) > 1e-6) bad("R_body_imu", "must be a rotation (det +1)");
+  if (!(min_heading_speed_mps >= 0.0)) bad("min_heading_speed_mps", "must be >= 0");
+  if (!(gps_timeout_s > 0.0)) bad("gps_timeout_s", "must be > 0");
+  if (gps_smoothing_fixes < 1 || gps_smoothing_fixes > 30) bad("gps_smoothing_fixes", "must be in [1, 30]");
+  if (!(gps_smoothing_window_s >= 0.0)) bad("gps_smoothing_window_s", "must be >= 0");
+  if (!(min_parallax_deg >= 0.0)) bad("min_parallax_deg", "must be >= 0");
+  if (min_inliers < 3) bad("min_inliers", "must be >= 3");
+  if (min_tracks < 3) bad("min_tracks", "must be >= 3");
+  if (!(bearing_sigma_rad > 0.0)) bad("bearing_sigma_rad", "must be > 0");
+  if (!(motion_prior_sigma_m > 0.0)) bad("motion_prior_sigma_m", "must be > 0");
+  if (!(along_track_sigma_m > 0.0)) bad("along_track_sigma_m", "must be > 0");
+  if (refine_window < 2 || refine_window > tracker.max_track_frames) bad("refine_window", "must be in [2, tracker.max_track_frames]");
+  if (!(static_window_s > 0.0)) bad("static_window_s", "must be > 0");
+  if (!(static_gyro_std_radps > 0.0)) bad("static_gyro_std_radps", "must be > 0");
+  if (!(static_accel_std_mps2 > 0.0)) bad("static_accel_std_mps2", "must be > 0");
+  if (!(max_map_depth_m > 0.0)) bad("max_map_depth_m", "must be > 0");
+}
+
+VisualOdometry::VisualOdometry(VoOptions options)
+    : options_((options.validate(), options)),
+      integrator_(options_.orientation),
+      tracker_(options_.camera, options_.tracker),
+      mlesac_(options_.mlesac),
+      refiner_(options_.refiner) {}
+
+void VisualOdometry::addImu(const ImuSample& s) {
+  if (s.frame != ImuFrame::kImuBody)
+    throw std::invalid_argument("VisualOdometry::addImu: sample in the raw SiIMU02 frame; apply M upstream");
+  if (!s.valid()) {
+    ++stats_.invalid_imu;
+    return;
+  }
+  if (s.t_ns <= last_imu_t_) {
+    ++stats_.out_of_order;
+    return;
+  }
+  last_imu_t_ = s.t_ns;
+  if (!attitude_set_) {
+    Eigen::Matrix3d R0;
+    if (options_.R_world_imu_initial) {
+      R0 = *options_.R_world_imu_initial;
+      heading_aligned_ = true;
+    } else {
+      // Roll and pitch from gravity: the specific force of a static IMU points up (world +z).
+      const Eigen::Vector3d a = s.accel_mps2.norm() > 1.0 ? s.accel_mps2.normalized() : Eigen::Vector3d::UnitZ();
+      R0 = Eigen::Quaterniond::FromTwoVectors(a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    }
+    integrator_.setInitialOrientation(R0);
+    attitude_set_ = true;
+  }
+  integrator_.integrate(s);
+  if (options_.estimate_gyro_bias) updateBias(s);
+}
+
+void VisualOdometry::updateBias(const ImuSample& s) {
+  static_window_.push_back(s);
+  const TimeNs span = secondsToNs(options_.static_window_s);
+  while (!static_window_.empty() && static_window_.front().t_ns < s.t_ns - span) static_window_.pop_front();
+  if (static_window_.size() < 10 || s.t_ns - static_window_.front().t_ns < span * 9 / 10) return;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  double an = 0.0;
+  for (const auto& x : static_window_) {
+    mean += x.gyro_radps;
+    an += x.accel_mps2.norm();
+  }
+  const double n = static_cast<double>(static_window_.size());
+  mean /= n;
+  an /= n;
+  Eigen::Vector3d var = Eigen::Vector3d::Zero();
+  double avar = 0.0;
+  for (const auto& x : static_window_) {
+    var += (x.gyro_radps - mean).cwiseAbs2();
+    avar += (x.accel_mps2.norm() - an) * (x.accel_mps2.norm() - an);
+  }
+  const double gstd = std::sqrt(var.maxCoeff() / n), astd = std::sqrt(avar / n);
+  if (gstd < options_.static_gyro_std_radps && astd < options_.static_accel_std_mps2 &&
+      mean.norm() < 0.2 /* MEMS biases reach ~0.1 rad/s; more is a slow turn, not bias */) {
+    integrator_.setGyroBias(mean);
+    ++stats_.bias_updates;
+    static_window_.clear();  // the next estimate uses fresh samples
+  }
+}
+
+void VisualOdometry::alignHeading(const GpsFix& fix) {
+  if (heading_aligned_ || !attitude_set_ || fix.speed_over_ground_mps < options_.min_heading_speed_mps) return;
+  const auto R = integrator_.orientationAt(integrator_.lastTime());
+  if (!R) return;
+  const Eigen::Vector3d x_body = *R * options_.R_body_imu.transpose() * Eigen::Vector3d::UnitX();
+  if (std::hypot(x_body.x(), x_body.y()) < 0.3) return;  // body x near vertical: no heading
+  const double heading = std::atan2(x_body.y(), x_body.x());  // ENU, from east, counter-clockwise
+  const double wanted = (90.0 - fix.course_over_ground_deg) * kDeg;
+  integrator_.rotateWorld(Eigen::AngleAxisd(wanted - heading, Eigen::Vector3d::UnitZ()).toRotationMatrix());
+  heading_aligned_ = true;
+  views_.clear();  // orientations stored before the alignment are in the old world
+  tracker_.reset();
+  prev_R_world_cam_.reset();
+}
+
+void VisualOdometry::addGps(const GpsFix& fix, const Eigen::Vector3d& p) {
+  if (fix.t_ns < last_gps_t_) {
+    ++stats_.out_of_order;
+    return;
+  }
+  last_gps_t_ = fix.t_ns;
+  if (!fix.fix_valid || !fix.valid() || !p.allFinite()) {
+    ++stats_.gps_invalid;
+    gps_valid_ = false;  // the outage begins: VO carries on from the last fix
+    return;
+  }
+  alignHeading(fix);
+  fixes_.push_back({fix.t_ns, p, fix.speed_over_ground_mps});
+  while (fixes_.size() > static_cast<std::size_t>(options_.gps_smoothing_fixes)) fixes_.pop_front();
+  gps_valid_ = true;
+  last_sog_mps_ = fix.speed_over_ground_mps;
+  // The GPS velocity (speed and course over ground, from the receiver's Doppler) is far less
+  // noisy than differences of 1.5 m-noise positions 1 s apart: it gives the direction of travel.
+  if (fix.speed_over_ground_mps >= options_.min_heading_speed_mps) {
+    const double c = fix.course_over_ground_deg * kDeg;  // clockwise from north; ENU x east, y north
+    gps_velocity_world_ = Eigen::Vector3d(std::sin(c), std::cos(c), 0.0) * fix.speed_over_ground_mps;
+  } else {
+    gps_velocity_world_ = Eigen::Vector3d::Zero();
+  }
+}
+
+std::optional<Eigen::Vector3d> VisualOdometry::gpsPositionAt(TimeNs t) const {
+  if (!gps_valid_ || fixes_.empty()) return std::nullopt;
+  const Fix& last = fixes_.back();
+  if (std::abs(nsToSeconds(t - last.t_ns)) > options_.gps_timeout_s) return std::nullopt;
+  // Beyond the paper: the anchor is the mean of the last few fixes, each carried to time t with
+  // the GPS velocity (constant over a few seconds), which averages the white position noise.
+  const Eigen::Vector3d& v = gps_velocity_world_;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (const Fix& f : fixes_) {
+    if (nsToSeconds(last.t_ns - f.t_ns) > options_.gps_smoothing_window_s) continue;
+    sum += f.p + v * nsToSeconds(t - f.t_ns);
+    ++n;
+  }
+  return Eigen::Vector3d(sum / static_cast<double>(n));
+}
+
+PoseEstimate VisualOdometry::emit(TimeNs t, const Eigen::Matrix3d& R, const Eigen::Vector3d& p, TrackingStatus st,
+                                  const PoseQuality& q) {
+  PoseEstimate e;
+  e.t_ns = t;
+  e.T_world_cam.linear() = R;
+  e.T_world_cam.translation() = p;
+  e.status = st;
+  e.quality = q;
+  e.quality.inliers = std::min(e.quality.inliers, e.quality.tracks);
+  last_pose_ = e;
+  if (st != TrackingStatus::kInitialising) have_pose_ = true;
+  return e;
+}
+
+PoseEstimate VisualOdometry::addFrame(const CameraFrame& frame) {
+  ++stats_.frames;
+  PoseQuality q;
+  const Eigen::Matrix3d R_last = last_pose_.T_world_cam.linear();
+  const Eigen::Vector3d p_last = last_pose_.T_world_cam.translation();
+  std::string why;
+  if (!frame.valid(&why) || frame.image.cols != options_.camera.width_px || frame.image.rows != options_.camera.height_px) {
+    ++stats_.bad_frames;
+    return emit(frame.t_ns, R_last, p_last, TrackingStatus::kLost, q);
+  }
+  if (frame.t_ns <= last_frame_t_) {
+    ++stats_.out_of_order;
+    return emit(frame.t_ns, R_last, p_last, TrackingStatus::kLost, q);
+  }
+  last_frame_t_ = frame.t_ns;
+  const TimeNs t = frame.t_ns;
+  cv::Mat grey;
+  if (frame.image.channels() == 3) cv::cvtColor(frame.image, grey, cv::COLOR_BGR2GRAY);
+  else grey = frame.image;
+
+  const auto R_opt = integrator_.cameraOrientationAt(t);
+  if (!R_opt || !heading_aligned_) {
+    tracker_.reset();
+    views_.clear();
+    prev_R_world_cam_.reset();
+    return emit(t, R_opt ? *R_opt : R_last, p_last, TrackingStatus::kInitialising, q);
+  }
+  const Eigen::Matrix3d R_wc = *R_opt;
+  std::optional<Eigen::Matrix3d> R_cur_prev;
+  if (prev_R_world_cam_) R_cur_prev = R_wc.transpose() * *prev_R_world_cam_;
+  using Clock = std::chrono::steady_clock;
+  auto ms = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+  timings_ = {};
+  const auto c0 = Clock::now();
+  const auto& tracks = tracker_.track(grey, R_cur_prev, options_.mask);
+  const auto c1 = Clock::now();
+  timings_.tracking_ms = ms(c0, c1);
+  Clock::time_point c_ref0 = c1, c_ref1 = c1;
+  prev_R_world_cam_ = R_wc;
+  const std::int64_t fi = tracker_.frameIndex();
+
+  // Correspondences whose home view has a known pose.
+  std::vector<KnownView> kv;
+  for (const auto& v : views_) kv.push_back({v.R_world_cam, v.p_cam_in_world});
+  std::vector<Correspondence> corrs;
+  std::vector<double> parallax;
+  for (const auto& tr : tracks) {
+    if (tr.age < 1) continue;
+    for (std::size_t k = 0; k < views_.size(); ++k) {
+      if (views_[k].frame_index != tr.home_frame) continue;
+      corrs.push_back({tr.m_home, tr.m_cur, static_cast<int>(k)});
+      parallax.push_back(std::abs(parallaxAngle(views_[k].R_world_cam.transpose() * R_wc, corrs.back())));
+      break;
+    }
+  }
+  q.tracks = static_cast<int>(corrs.size());
+  const double p90 = percentile(parallax, 0.9);
+
+  View cur;
+  cur.frame_index = fi;
+  cur.t_ns = t;
+  cur.R_world_cam = R_wc;
+  TrackingStatus status = TrackingStatus::kTracking;
+  std::vector<char> inlier(corrs.size(), 0);
+
+  // Constant-velocity prediction; its speed is the last GPS speed over ground (the paper's scale),
+  // its direction the last direction of travel (from GPS while anchored, then from VO).
+  Eigen::Vector3d p_pred = views_.empty() ? p_last : views_.back().p_cam_in_world;
+  if (views_.size() >= 2) {
+    const View& a = views_[views_.size() - 2];
+    const View& b = views_.back();
+    const Eigen::Vector3d step = b.p_cam_in_world - a.p_cam_in_world;
+    const double expected = last_sog_mps_ * nsToSeconds(b.t_ns - a.t_ns);
+    if (b.gps_anchored) {
+      // While anchored the direction of travel is the GPS course, not the step between anchors.
+      if (gps_velocity_world_.norm() > 0.0) v_dir_world_ = gps_velocity_world_.normalized();
+    } else if (step.norm() > 0.3 * expected && step.norm() > 1e-9) {
+      v_dir_world_ = step.normalized();
+    }
+    if (v_dir_world_) p_pred += *v_dir_world_ * last_sog_mps_ * nsToSeconds(t - b.t_ns);
+  }
+  const PositionPrior prior =
+      v_dir_world_ ? PositionPrior::alongTrack(p_pred, *v_dir_world_, options_.along_track_sigma_m, options_.motion_prior_sigma_m)
+                   : PositionPrior::isotropic(p_pred, options_.motion_prior_sigma_m);
+
+  if (const auto gps_p = gpsPositionAt(t)) {
+    if (had_vo_only_frames_) {
+      ++stats_.reanchors;
+      stats_.last_reanchor_jump_m = (*gps_p - p_pred).norm();
+      had_vo_only_frames_ = false;
+    }
+    cur.p_cam_in_world = *gps_p;
+    cur.gps_anchored = true;
+    status = TrackingStatus::kGpsAnchored;
+    // Quality: how many features agree with the anchored pose (eq. 15 angle below the cut-off).
+    for (std::size_t i = 0; i < corrs.size(); ++i) {
+      const KnownView& h = kv[static_cast<std::size_t>(corrs[i].home)];
+      const Eigen::Vector3d b = h.R_world_cam.transpose() * (cur.p_cam_in_world - h.p_cam_in_world);
+      const double c = epipolarPlaneCosine(corrs[i].m_home, h.R_world_cam.transpose() * R_wc, corrs[i].m_cur, b);
+      inlier[i] = std::acos(std::clamp(c, -1.0, 1.0)) < options_.mlesac.cutoff_deg * kDeg ? 1 : 0;
+    }
+  } else if (views_.empty()) {
+    if (!have_pose_) return emit(t, R_wc, p_last, TrackingStatus::kInitialising, q);
+    cur.p_cam_in_world = p_last;  // restart from the last known position
+    status = TrackingStatus::kDegraded;
+  } else if (static_cast<int>(corrs.size()) < options_.min_tracks) {
+    cur.p_cam_in_world = views_.back().p_cam_in_world;
+    status = TrackingStatus::kLost;
+    had_vo_only_frames_ = true;
+  } else if (p90 < options_.min_parallax_deg * kDeg) {
+    // No parallax (pure rotation, or everything at infinity): no translation is invented.
+    cur.p_cam_in_world = views_.back().p_cam_in_world;
+    status = TrackingStatus::kDegraded;
+    ++stats_.degenerate_frames;
+    had_vo_only_frames_ = true;
+  } else {
+    had_vo_only_frames_ = true;
+    int homes_used = 0;
+    {
+      std::vector<char> used(views_.size(), 0);
+      for (const auto& c : corrs) used[static_cast<std::size_t>(c.home)] = 1;
+      homes_used = static_cast<int>(std::count(used.begin(), used.end(), 1));
+    }
+    MlesacResult res;
+    if (views_.size() == 1 || homes_used == 1) {
+      // First pair (homogeneous): direction by SVD + cheirality vote, length = speed * dt.
+      const int h = corrs.front().home;
+      const View& hv = views_[static_cast<std::size_t>(h)];
+      res = mlesac_.estimateDirection(hv.R_world_cam.transpose() * R_wc, corrs, options_.min_parallax_deg * kDeg);
+      const double len = last_sog_mps_ * nsToSeconds(t - hv.t_ns);
+      if (res.ok && len > 0.0) cur.p_cam_in_world = hv.p_cam_in_world + hv.R_world_cam * res.b_home_unit * len;
+      else res.ok = false;
+    } else {
+      const auto rows = buildTranslationRows(kv, R_wc, corrs, p_pred, options_.bearing_sigma_rad, options_.bearing_sigma_rad);
+      res = mlesac_.estimate(kv, R_wc, corrs, rows, prior);
+      if (res.ok) cur.p_cam_in_world = res.p_cur_in_world;
+    }
+    if (!res.ok) {
+      cur.p_cam_in_world = p_pred;
+      status = TrackingStatus::kDegraded;
+    } else {
+      inlier = res.inlier;
+      q.condition_number = res.condition_number;
+      status = res.inliers >= options_.min_inliers ? TrackingStatus::kTracking : TrackingStatus::kDegraded;
+      if (options_.refine && views_.size() >= 2) {
+        // Eq. 16 over the last `refine_window` views: older and GPS-anchored views are fixed.
+        std::vector<RefinementView> rv;
+        const std::size_t first_free = views_.size() + 1 >= static_cast<std::size_t>(options_.refine_window)
+                                           ? views_.size() + 1 - static_cast<std::size_t>(options_.refine_window) + 1
+                                           : 1;
+        for (std::size_t k = 0; k < views_.size(); ++k) {
+          RefinementView v;
+          v.R_world_cam = v.R_world_cam_prior = views_[k].R_world_cam;
+          v.p_cam_in_world = views_[k].p_cam_in_world;
+          v.fixed = k < first_free || views_[k].gps_anchored;
+          v.p_prior = views_[k].p_cam_in_world;
+          v.p_prior_sqrt_information = prior.sqrt_information;
+          rv.push_back(v);
+        }
+        RefinementView vc;
+        vc.R_world_cam = vc.R_world_cam_prior = R_wc;
+        vc.p_cam_in_world = cur.p_cam_in_world;
+        vc.p_prior = p_pred;
+        vc.p_prior_sqrt_information = prior.sqrt_information;
+        rv.push_back(vc);
+        const int cur_idx = static_cast<int>(rv.size()) - 1;
+        std::vector<RefinementObservation> obs;
+        for (std::size_t i = 0; i < corrs.size(); ++i)
+          if (inlier[i]) obs.push_back({corrs[i].home, cur_idx, corrs[i].m_home, corrs[i].m_cur});
+        for (std::size_t k = first_free; k < views_.size(); ++k) {
+          if (views_[k].gps_anchored) continue;
+          for (const auto& so : views_[k].inliers)
+            for (std::size_t j = 0; j < views_.size(); ++j)
+              if (views_[j].frame_index == so.home_frame && j != k)
+                obs.push_back({static_cast<int>(j), static_cast<int>(k), so.m_home, so.m_cur});
+        }
+        c_ref0 = Clock::now();
+        const auto rr = refiner_.refine(rv, obs);
+        c_ref1 = Clock::now();
+        if (rr.ok) {
+          for (std::size_t k = 0; k < views_.size(); ++k) {
+            if (rv[k].fixed) continue;
+            views_[k].p_cam_in_world = rv[k].p_cam_in_world;
+            views_[k].R_world_cam = rv[k].R_world_cam;
+          }
+          cur.p_cam_in_world = rv.back().p_cam_in_world;
+          cur.R_world_cam = rv.back().R_world_cam;
+        }
+      }
+    }
+  }
+
+  // Quality, stored inliers, map points.
+  std::vector<double> inlier_parallax;
+  for (std::size_t i = 0; i < corrs.size(); ++i) {
+    if (!inlier[i]) continue;
+    ++q.inliers;
+    inlier_parallax.push_back(parallax[i]);
+    const View& h = views_[static_cast<std::size_t>(corrs[i].home)];
+    cur.inliers.push_back({h.frame_index, corrs[i].m_home, corrs[i].m_cur});
+    if (options_.collect_map_points && status != TrackingStatus::kDegraded && status != TrackingStatus::kLost) {
+      const auto X = triangulateMidpoint(h.p_cam_in_world, h.R_world_cam * corrs[i].m_home, cur.p_cam_in_world,
+                                         cur.R_world_cam * corrs[i].m_cur);
+      if (X && (*X - cur.p_cam_in_world).norm() < options_.max_map_depth_m && map_points_.size() < 500000)
+        map_points_.push_back(*X);
+    }
+  }
+  q.parallax_deg = percentile(inlier_parallax, 0.5) / kDeg;
+  timings_.refinement_ms = ms(c_ref0, c_ref1);
+  timings_.solving_ms = ms(c1, Clock::now()) - timings_.refinement_ms;
+  const Eigen::Vector3d p_out = cur.p_cam_in_world;
+  const Eigen::Matrix3d R_out = cur.R_world_cam;
+  views_.push_back(std::move(cur));
+  while (static_cast<int>(views_.size()) > options_.tracker.max_track_frames) views_.pop_front();
+  return emit(t, R_out, p_out, status, q);
+}
+
+}  // namespace tamar

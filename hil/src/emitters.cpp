@@ -1,0 +1,150 @@
+#include "tamar/hil/emitters.hpp"
+
+#include <poll.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <ctime>
+#include <fstream>
+#include <random>
+#include <stdexcept>
+
+#include "tamar/hil/serial_port.hpp"
+#include "tamar/hil/sources.hpp"
+
+namespace tamar::hil {
+
+PacedWriter::~PacedWriter() {
+  stop();
+  join();
+}
+
+void PacedWriter::start(int fd, std::vector<PacedChunk> chunks, TimeNs start_ns) {
+  if (thread_.joinable()) throw std::logic_error("PacedWriter::start: already running");
+  stop_ = false;
+  finished_ = false;
+  if (start_ns == 0) start_ns = monotonicNowNs();
+  thread_ = std::thread([this, fd, chunks = std::move(chunks), start_ns]() {
+    for (const auto& c : chunks) {
+      if (stop_.load()) break;
+      const TimeNs due = start_ns + c.due_ns;
+      timespec ts{static_cast<time_t>(due / kNsPerSecond), static_cast<long>(due % kNsPerSecond)};
+      // Absolute deadlines: sleeping late once does not shift every later message.
+      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+      }
+      if (monotonicNowNs() > due + 2'000'000) ++late_;
+      std::size_t w = 0;
+      try {
+        w = writeAllWithTimeout(fd, c.bytes.data(), c.bytes.size(), 1000);
+      } catch (const std::exception&) {
+        w = 0;
+      }
+      bytes_written_ += w;
+      unwritten_ += c.bytes.size() - w;
+    }
+    finished_ = true;
+  });
+}
+
+void PacedWriter::join() {
+  if (thread_.joinable()) thread_.join();
+}
+
+void PacedWriter::stop() { stop_ = true; }
+
+void Siimu02FaultOptions::validate() const {
+  auto prob = [](double p, const char* name) {
+    if (!(p >= 0.0 && p <= 1.0)) throw std::invalid_argument(std::string("Siimu02FaultOptions.") + name + ": must be in [0, 1]");
+  };
+  prob(garbage_probability, "garbage_probability");
+  prob(corrupt_probability, "corrupt_probability");
+  prob(drop_probability, "drop_probability");
+  prob(split_probability, "split_probability");
+  if (max_garbage_bytes < 1 || max_garbage_bytes > 4096)
+    throw std::invalid_argument("Siimu02FaultOptions.max_garbage_bytes: must be in [1, 4096]");
+}
+
+std::vector<PacedChunk> siimu02Schedule(const std::vector<sim::Siimu02Message>& messages, TimeNs period_ns,
+                                        const Siimu02FaultOptions& faults, Siimu02EmitLog* log) {
+  faults.validate();
+  if (period_ns < 0) throw std::invalid_argument("siimu02Schedule: period_ns must be >= 0");
+  std::mt19937_64 rng(faults.seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<PacedChunk> out;
+  out.reserve(messages.size() + 16);
+  for (std::size_t i = 0; i < messages.size(); ++i) {
+    const TimeNs due = static_cast<TimeNs>(i) * period_ns;
+    std::vector<std::uint8_t> bytes;
+    if (u(rng) < faults.garbage_probability) {
+      const int n = 1 + static_cast<int>(rng() % static_cast<std::uint64_t>(faults.max_garbage_bytes));
+      for (int k = 0; k < n; ++k) {
+        std::uint8_t b = static_cast<std::uint8_t>(rng());
+        if (b == sim::kSiimu02Header0) b = 0x00;  // never a fake header
+        bytes.push_back(b);
+      }
+      if (log) log->garbage_bytes += static_cast<std::uint64_t>(n);
+    }
+    if (u(rng) < faults.drop_probability) {
+      if (log) ++log->dropped;
+      if (!bytes.empty()) out.push_back({due, std::move(bytes)});
+      continue;
+    }
+    auto msg = sim::encodeSiimu02(messages[i]);
+    if (u(rng) < faults.corrupt_probability) {
+      // A payload byte (4..63): never the header, so the decoder sees a candidate and rejects it.
+      const std::size_t at = 4 + static_cast<std::size_t>(rng() % 60);
+      msg[at] ^= static_cast<std::uint8_t>(1U << (rng() % 8));
+      if (log) ++log->corrupted;
+    } else if (log) {
+      log->good.push_back(messages[i]);
+    }
+    if (u(rng) < faults.split_probability) {
+      const std::size_t cut = 1 + static_cast<std::size_t>(rng() % (msg.size() - 1));
+      bytes.insert(bytes.end(), msg.begin(), msg.begin() + static_cast<std::ptrdiff_t>(cut));
+      out.push_back({due, std::move(bytes)});
+      // The rest a little later, as a UART FIFO would deliver it.
+      out.push_back({due + period_ns / 4, std::vector<std::uint8_t>(msg.begin() + static_cast<std::ptrdiff_t>(cut), msg.end())});
+      continue;
+    }
+    bytes.insert(bytes.end(), msg.begin(), msg.end());
+    out.push_back({due, std::move(bytes)});
+  }
+  return out;
+}
+
+std::vector<sim::Siimu02Message> siimu02Messages(const std::vector<ImuSample>& samples, std::uint16_t first_count) {
+  std::vector<sim::Siimu02Message> out;
+  out.reserve(samples.size());
+  std::uint16_t count = first_count;
+  for (const auto& s : samples) out.push_back(sim::fromImuSample(s, count++));
+  return out;
+}
+
+std::vector<PacedChunk> nmeaSchedule(const std::vector<GpsFix>& fixes, const sim::NmeaEncodeOptions& options) {
+  std::vector<PacedChunk> out;
+  if (fixes.empty()) return out;
+  const TimeNs t0 = fixes.front().t_ns;
+  for (const auto& f : fixes) {
+    const std::string s = sim::encodeGga(f, options) + sim::encodeRmc(f, options) + sim::encodeVtg(f, options);
+    out.push_back({f.t_ns - t0, std::vector<std::uint8_t>(s.begin(), s.end())});
+  }
+  return out;
+}
+
+std::vector<PacedChunk> nmeaLogSchedule(const std::string& path, TimeNs period_ns) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error("NMEA log '" + path + "': cannot open");
+  std::vector<PacedChunk> out;
+  std::string line;
+  TimeNs due = 0;
+  while (std::getline(f, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    line += "\r\n";
+    out.push_back({due, std::vector<std::uint8_t>(line.begin(), line.end())});
+    due += period_ns;
+  }
+  return out;
+}
+
+}  // namespace tamar::hil

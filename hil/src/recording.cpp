@@ -1,0 +1,234 @@
+#include "tamar/hil/recording.hpp"
+
+#include <cinttypes>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+#include <stdexcept>
+
+namespace tamar::hil {
+
+namespace fs = std::filesystem;
+
+namespace {
+std::ofstream openOut(const fs::path& p, std::ios::openmode mode = std::ios::out) {
+  std::ofstream f(p, mode);
+  if (!f) throw std::runtime_error("recording: cannot write '" + p.string() + "'");
+  return f;
+}
+void makeDirs(const fs::path& p) {
+  std::error_code ec;
+  fs::create_directories(p, ec);
+  if (ec) throw std::runtime_error("recording: cannot create '" + p.string() + "': " + ec.message());
+}
+std::string fmt17(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", v);  // round-trips a double exactly
+  return b;
+}
+}  // namespace
+
+RawStreamWriter::RawStreamWriter(const fs::path& data_path)
+    : data_(openOut(data_path, std::ios::binary)), index_(openOut(data_path.string() + ".idx")) {
+  index_ << "# arrival_ns offset length (host CLOCK_MONOTONIC; bytes of " << data_path.filename().string() << ")\n";
+}
+
+void RawStreamWriter::write(const std::uint8_t* data, std::size_t n, TimeNs arrival_ns) {
+  data_.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(n));
+  index_ << arrival_ns << ' ' << offset_ << ' ' << n << '\n';
+  offset_ += n;
+  ++chunks_;
+  data_.flush();
+  index_.flush();
+}
+
+Recorder::Recorder(const fs::path& dir) : dir_(dir) {
+  makeDirs(dir / "mav0/cam0/data");
+  makeDirs(dir / "mav0/imu0");
+  makeDirs(dir / "mav0/gps0");
+  makeDirs(dir / "raw");
+  imu_ = openOut(dir / "mav0/imu0/data.csv");
+  imu_ << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],"
+          "a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
+  gps_ = openOut(dir / "mav0/gps0/data.csv");
+  gps_ << "#timestamp [ns],fix_valid,quality,latitude [deg],longitude [deg],altitude [m],speed_over_ground [m s^-1],"
+          "course_over_ground [deg],hdop,satellites\n";
+  cam_ = openOut(dir / "mav0/cam0/data.csv");
+  cam_ << "#timestamp [ns],filename\n";
+}
+
+Recorder::~Recorder() {
+  try {
+    finish();
+  } catch (...) {
+  }
+}
+
+void Recorder::writeImu(const ImuSample& s) {
+  if (have_imu_ && s.sequence != last_imu_seq_ + 1) ++imu_seq_gaps_;
+  have_imu_ = true;
+  last_imu_seq_ = s.sequence;
+  imu_ << s.t_ns;
+  for (int i = 0; i < 3; ++i) imu_ << ',' << fmt17(s.gyro_radps[i]);
+  for (int i = 0; i < 3; ++i) imu_ << ',' << fmt17(s.accel_mps2[i]);
+  imu_ << '\n';
+  ++imu_rows_;
+}
+
+void Recorder::writeGps(const GpsFix& f) {
+  gps_ << f.t_ns << ',' << (f.fix_valid ? 1 : 0) << ',' << static_cast<int>(f.quality) << ',' << fmt17(f.latitude_deg)
+       << ',' << fmt17(f.longitude_deg) << ',' << fmt17(f.altitude_m) << ',' << fmt17(f.speed_over_ground_mps) << ','
+       << fmt17(f.course_over_ground_deg) << ',' << fmt17(f.hdop) << ',' << f.satellites << '\n';
+  ++gps_rows_;
+}
+
+void Recorder::writeFrame(const CameraFrame& f) {
+  if (have_frame_ && f.frame_id != last_frame_id_ + 1) ++frame_id_gaps_;
+  have_frame_ = true;
+  last_frame_id_ = f.frame_id;
+  const std::string name = std::to_string(f.t_ns) + ".png";
+  const fs::path p = dir_ / "mav0/cam0/data" / name;
+  if (!cv::imwrite(p.string(), f.image)) throw std::runtime_error("recording: cannot write '" + p.string() + "'");
+  cam_ << f.t_ns << ',' << name << '\n';
+  ++frame_rows_;
+}
+
+void Recorder::writeRawImu(const std::uint8_t* data, std::size_t n, TimeNs arrival_ns) {
+  std::lock_guard<std::mutex> lk(raw_mutex_);
+  if (!raw_imu_) raw_imu_ = std::make_unique<RawStreamWriter>(dir_ / "raw/siimu02.bin");
+  raw_imu_->write(data, n, arrival_ns);
+}
+
+void Recorder::writeRawNmea(const std::uint8_t* data, std::size_t n, TimeNs arrival_ns) {
+  std::lock_guard<std::mutex> lk(raw_mutex_);
+  if (!raw_nmea_) raw_nmea_ = std::make_unique<RawStreamWriter>(dir_ / "raw/nmea.txt");
+  raw_nmea_->write(data, n, arrival_ns);
+}
+
+void Recorder::finish(const std::vector<std::pair<std::string, SourceCounters>>& sources) {
+  imu_.flush();
+  gps_.flush();
+  cam_.flush();
+  nlohmann::json j;
+  j["format"] = "tamar-recording-1 (EuRoC layout + gps0 + raw streams, docs/hil.md)";
+  j["imu"] = {{"rows", imu_rows_}, {"sequence_gaps", imu_seq_gaps_}, {"last_sequence", last_imu_seq_}};
+  j["gps"] = {{"rows", gps_rows_}};
+  j["cam"] = {{"rows", frame_rows_}, {"frame_id_gaps", frame_id_gaps_}, {"last_frame_id", last_frame_id_}};
+  if (raw_imu_) j["raw_siimu02"] = {{"bytes", raw_imu_->bytes()}, {"reads", raw_imu_->chunks()}};
+  if (raw_nmea_) j["raw_nmea"] = {{"bytes", raw_nmea_->bytes()}, {"reads", raw_nmea_->chunks()}};
+  for (const auto& [name, c] : sources)
+    j["sources"][name] = {{"delivered", c.delivered}, {"corrupt", c.corrupt},     {"dropped", c.dropped},
+                          {"garbage_bytes", c.garbage_bytes}, {"timeouts", c.timeouts}, {"detail", c.detail}};
+  auto f = openOut(dir_ / "recording.json");
+  f << j.dump(2) << '\n';
+}
+
+// ---------------------------------------------------------------- EuRoC reader
+
+namespace {
+std::vector<std::string> splitCsv(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cur;
+  std::istringstream ss(line);
+  while (std::getline(ss, cur, ',')) {
+    while (!cur.empty() && (cur.back() == '\r' || cur.back() == ' ')) cur.pop_back();
+    out.push_back(cur);
+  }
+  return out;
+}
+
+template <class RowFn>
+void readCsv(const fs::path& p, std::size_t min_cols, RowFn fn) {
+  std::ifstream f(p);
+  if (!f) return;  // channel absent
+  std::string line;
+  int line_no = 0;
+  while (std::getline(f, line)) {
+    ++line_no;
+    if (line.empty() || line[0] == '#' || line == "\r") continue;
+    const auto cols = splitCsv(line);
+    try {
+      if (cols.size() < min_cols) throw std::invalid_argument("expected " + std::to_string(min_cols) + " columns");
+      fn(cols);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(p.string() + ":" + std::to_string(line_no) + ": " + e.what());
+    }
+  }
+}
+}  // namespace
+
+EurocLog loadEurocLog(const fs::path& dir) {
+  EurocLog log;
+  log.root = dir;
+  const fs::path mav = dir / "mav0";
+  if (!fs::is_directory(mav)) throw std::runtime_error("log '" + dir.string() + "': no mav0/ folder (EuRoC layout expected)");
+  std::uint32_t seq = 0;
+  readCsv(mav / "imu0/data.csv", 7, [&](const std::vector<std::string>& c) {
+    ImuSample s;
+    s.t_ns = std::stoll(c[0]);
+    s.gyro_radps = {std::stod(c[1]), std::stod(c[2]), std::stod(c[3])};
+    s.accel_mps2 = {std::stod(c[4]), std::stod(c[5]), std::stod(c[6])};
+    s.sequence = seq++;
+    log.imu.push_back(s);
+  });
+  readCsv(mav / "gps0/data.csv", 10, [&](const std::vector<std::string>& c) {
+    GpsFix f;
+    f.t_ns = std::stoll(c[0]);
+    f.fix_valid = std::stoi(c[1]) != 0;
+    f.quality = static_cast<GpsQuality>(std::stoi(c[2]));
+    f.latitude_deg = std::stod(c[3]);
+    f.longitude_deg = std::stod(c[4]);
+    f.altitude_m = std::stod(c[5]);
+    f.speed_over_ground_mps = std::stod(c[6]);
+    f.course_over_ground_deg = std::stod(c[7]);
+    f.hdop = std::stod(c[8]);
+    f.satellites = std::stoi(c[9]);
+    log.gps.push_back(f);
+  });
+  readCsv(mav / "cam0/data.csv", 2, [&](const std::vector<std::string>& c) {
+    log.frames.push_back({std::stoll(c[0]), mav / "cam0/data" / c[1]});
+  });
+  log.has_groundtruth = fs::exists(mav / "state_groundtruth_estimate0/data.csv");
+  return log;
+}
+
+ReadStatus LogImuSource::next(ImuSample& out, int) {
+  if (i_ >= log_->imu.size()) return ReadStatus::kEnd;
+  out = log_->imu[i_++];
+  return ReadStatus::kOk;
+}
+SourceCounters LogImuSource::counters() const {
+  SourceCounters c;
+  c.delivered = i_;
+  return c;
+}
+ReadStatus LogGpsSource::next(GpsFix& out, int) {
+  if (i_ >= log_->gps.size()) return ReadStatus::kEnd;
+  out = log_->gps[i_++];
+  return ReadStatus::kOk;
+}
+SourceCounters LogGpsSource::counters() const {
+  SourceCounters c;
+  c.delivered = i_;
+  return c;
+}
+ReadStatus LogCameraSource::next(CameraFrame& out, int) {
+  if (i_ >= log_->frames.size()) return ReadStatus::kEnd;
+  const auto& r = log_->frames[i_];
+  CameraFrame f;
+  f.t_ns = r.t_ns;
+  f.frame_id = i_;
+  f.image = cv::imread(r.png.string(), cv::IMREAD_UNCHANGED);
+  if (f.image.empty()) throw std::runtime_error("log: cannot read image '" + r.png.string() + "'");
+  ++i_;
+  out = std::move(f);
+  return ReadStatus::kOk;
+}
+SourceCounters LogCameraSource::counters() const {
+  SourceCounters c;
+  c.delivered = i_;
+  return c;
+}
+
+}  // namespace tamar::hil

@@ -1,0 +1,89 @@
+// The off-screen estuary renderer: VTK on an OSMesa context (no display, no GPU).
+//
+//   EstuaryRenderer::render(T_world_cam, t) -> {BGR image, grey, metric depth}
+//
+// The image is what the camera model PinholeRadtan sees: rendered as an undistorted pinhole view
+// on a slightly larger canvas, then warped with the model's own distortion, so that
+// PinholeRadtan::project of a scene point lands on the pixel where it is drawn. Depth is metric
+// depth along the optical axis (z in the `cam` frame), +infinity where there is only sky.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <functional>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "tamar/estimator/camera_model.hpp"
+#include "tamar/scenes/estuary.hpp"
+#include "tamar/sim/wave_field.hpp"
+
+namespace tamar::scenes {
+
+/// The water surface the renderer draws: (x_m, y_m, t_s) -> surface sample (world ENU). The
+/// renderer holds no wave model; an empty function means flat, still water.
+using SurfaceSampler = std::function<sim::WaveSample(double x_m, double y_m, double t_s)>;
+
+/// The one wave field as the renderer's surface (the boat floats on the same function).
+inline SurfaceSampler surfaceOf(const sim::WaveField& waves) {
+  return [&waves](double x, double y, double t) { return waves.sample(x, y, t); };
+}
+
+/// Where the time of one frame went (milliseconds).
+struct RenderTiming {
+  double scene_ms = 0.0;     ///< LOD, culling, camera
+  double water_ms = 0.0;     ///< sampling the wave field, shading the water mesh
+  double draw_ms = 0.0;      ///< VTK/OpenGL (llvmpipe) drawing, until finished
+  double readback_ms = 0.0;  ///< colour and depth buffers read back
+  double post_ms = 0.0;      ///< distortion warp, depth linearisation, grey
+  double total_ms = 0.0;
+};
+
+struct RenderedFrame {
+  cv::Mat bgr;      ///< CV_8UC3, camera width x height
+  cv::Mat grey;     ///< CV_8UC1
+  cv::Mat depth_m;  ///< CV_32F, z along the optical axis (m); +inf where nothing but sky
+  std::size_t triangles_drawn = 0;  ///< after level of detail and frustum culling
+  RenderTiming timing;
+};
+
+class EstuaryRenderer {
+ public:
+  /// Builds the VTK scene (textures, actors) once. `estuary` must outlive the renderer only for
+  /// the duration of this call (it is copied into GPU buffers). Throws std::runtime_error when no
+  /// off-screen context can be made, std::invalid_argument for an invalid camera.
+  EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& camera, SurfaceSampler surface = {});
+  ~EstuaryRenderer();
+  EstuaryRenderer(const EstuaryRenderer&) = delete;
+  EstuaryRenderer& operator=(const EstuaryRenderer&) = delete;
+
+  /// Renders the view of a camera at pose T_world_cam (cam = OpenCV optical frame) at time t_s.
+  RenderedFrame render(const Eigen::Isometry3d& T_world_cam, double t_s);
+
+  const PinholeRadtan& camera() const { return camera_; }
+  /// Size of the undistorted canvas actually drawn (larger than the image when distorted).
+  cv::Size canvasSize() const;
+  std::size_t sceneTriangles() const { return scene_triangles_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  PinholeRadtan camera_;
+  std::size_t scene_triangles_ = 0;
+};
+
+/// A top-down orthographic map of the scene with the route drawn, for trajectory plots.
+struct MapImage {
+  cv::Mat bgr;               ///< north up, east right
+  Eigen::AlignedBox2d extent_m;  ///< world ENU (x, y) covered: left edge x_min, top edge y_max
+  double metres_per_px = 1.0;
+};
+
+/// Renders the map of `estuary` over its route's extent plus `margin_m`, `width_px` wide.
+MapImage renderMap(const Estuary& estuary, int width_px = 1200, double margin_m = 150.0);
+
+/// Shi-Tomasi corners as the estimator detects them (cv::goodFeaturesToTrack: max 1000 corners,
+/// quality 0.01, min distance 8 px): the number found in a grey image.
+int countCorners(const cv::Mat& grey);
+
+}  // namespace tamar::scenes

@@ -1,0 +1,68 @@
+// Options of the procedural estuary and of the renderer: plain structs with in-class defaults and
+// validate(). YAML loading is a free function beside them (the scenario's `scene:` section).
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+
+#include <string>
+
+namespace tamar::scenes {
+
+/// How metric depth is stored in the depth buffer (docs/rendering.md has the measurements).
+enum class DepthMode {
+  kLogarithmic,  ///< gl_FragDepth = ln(z/near)/ln(far/near): uniform relative precision (default)
+  kStandard,     ///< OpenGL's hyperbolic depth, as VTK writes it (kept to measure against)
+};
+std::string toString(DepthMode m);
+DepthMode depthModeFromString(const std::string& s);  ///< throws std::invalid_argument
+
+/// The procedural estuary. Distances are from the route (the channel's sailing line), metres.
+/// Port is the left of the direction of travel, where the side-looking camera looks.
+struct SceneOptions {
+  // Banks: the lateral distance from the route to each waterline varies smoothly along the route
+  // between min and max (seeded). 25..150 on both sides gives channels 50-300 m wide.
+  // The paper's extremes: port 4..8 (the bank a few metres away) and port 1100..1400 (only
+  // features beyond a kilometre visible).
+  double port_bank_min_m = 25.0;
+  double port_bank_max_m = 150.0;
+  double starboard_bank_min_m = 25.0;
+  double starboard_bank_max_m = 150.0;
+  double bank_wavelength_m = 250.0;  ///< typical length of a bend of the bank
+  double route_margin_m = 900.0;     ///< the channel continues this far beyond the route's ends
+
+  // What stands on the banks.
+  double mud_flat_max_m = 20.0;        ///< widest mud flat between water and bank
+  double quay_fraction = 0.25;         ///< fraction of the bank length built up as stone quay
+  double boats_per_km = 14.0;          ///< moored boats per km of bank
+  double buildings_per_km = 18.0;      ///< buildings per km of bank (behind quays mostly)
+  double trees_per_km = 320.0;         ///< trees per km of bank on the wooded slopes
+  double reeds_fraction = 0.5;         ///< fraction of the natural bank edged with reeds
+  double hill_height_max_m = 260.0;    ///< tallest ridge
+  double hill_distance_min_m = 1000.0; ///< ridges start this far from the channel
+  double hill_distance_max_m = 5000.0; ///< and end this far (the far ring of the scene)
+
+  // Sky, light, atmosphere.
+  double sun_elevation_deg = 32.0;
+  double sun_azimuth_deg = 210.0;      ///< clockwise from north
+  double cloud_cover = 0.45;           ///< 0 clear .. 1 overcast
+  double haze_visibility_m = 9000.0;   ///< distance where haze reaches 63 %; 0 disables haze
+
+  // Renderer.
+  double detail_range_m = 700.0;       ///< LOD: trees, boats, reeds beyond this are not drawn
+  double near_clip_m = 0.5;
+  double far_clip_m = 20000.0;
+  DepthMode depth_mode = DepthMode::kLogarithmic;
+  int water_rings = 56;                ///< water mesh: rings from the camera out to far_clip
+  int water_sectors = 56;              ///< water mesh: sectors across the field of view
+  double water_wave_range_m = 600.0;   ///< the wave field is sampled up to here; flat beyond
+
+  /// Throws std::invalid_argument naming the field when a value is unusable.
+  void validate() const;
+};
+
+/// Reads a scenario's `scene:` mapping. Every key is optional (defaults above); unknown keys,
+/// wrong types and invalid values throw std::invalid_argument naming `where` (the file), the
+/// line, the key and the reason. A null node gives the defaults.
+SceneOptions loadSceneOptions(const YAML::Node& node, const std::string& where);
+
+}  // namespace tamar::scenes

@@ -1,0 +1,39 @@
+# Built-in scenario: cotehele. Every key and its default: docs/scenarios.md.
+# The origin is an approximate WGS84 position on the River Tamar near Cotehele
+# (ellipsoidal height: about 3 m above mean sea level plus the ~52 m EGM96 geoid separation);
+# the waypoints follow the river only approximately — check against a chart before relying on them.
+name: cotehele
+description: "Along Cotehele Quay and round the bend downstream, heading south then south-east (~450 m)."
+seed: 1
+duration_s: 150          # route length 450 m at 6.0 kn, plus a few seconds
+physics_step_s: 0.002
+truth_rate_hz: 100
+origin: {latitude_deg: 50.493, longitude_deg: -4.2225, height_m: 55.0}
+waves:
+  spectrum: jonswap
+  significant_height_m: 0.15   # estuary chop, sea state 1-2
+  peak_period_s: 2.5
+  direction_deg: 250.0        # towards, clockwise from north
+  spreading_exponent: 6
+  components: 48
+  depth_m: 4.0
+  steepness: 0.5
+route:
+  speed_kn: 6.0
+  lookahead_m: 12
+  waypoints_enu_m: [[0.0, 0.0], [19.9, -79.4], [59.6, -158.8], [119.1, -228.3], [198.5, -278.0], [287.9, -307.7]]
+imu:
+  rate_hz: 250
+  legacy_log: false
+gps:
+  rate_hz: 1
+  horizontal_noise_m: 1.5
+  latency_s: 0.12
+outage:
+  enabled: true
+  start_s: 8.0      # GPS is lost after 8 s and stays lost: the outage covers most of the route
+camera:
+  rate_hz: 20
+  exposure_s: 0.005
+scene: {}
+estimator: {}

@@ -1,0 +1,592 @@
+// EstuaryRenderer: ordinary VTK, drawn into an OSMesa context (offscreen_context.cpp and
+// scenes/gl_shim explain the one linking trick). docs/rendering.md describes the design and the
+// depth-precision and speed measurements.
+#include "tamar/scenes/renderer.hpp"
+
+#include <GL/osmesa.h>
+#include <vtkActor.h>
+#include <vtkCamera.h>
+#include <vtkCellArray.h>
+#include <vtkCullerCollection.h>
+#include <vtkFloatArray.h>
+#include <vtkGenericOpenGLRenderWindow.h>
+#include <vtkImageData.h>
+#include <vtkLight.h>
+#include <vtkMatrix4x4.h>
+#include <vtkNew.h>
+#include <vtkPointData.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkPolyDataMapper.h>
+#include <vtkProperty.h>
+#include <vtkRenderer.h>
+#include <vtkShaderProperty.h>
+#include <vtkSkybox.h>
+#include <vtkSmartPointer.h>
+#include <vtkTexture.h>
+#include <vtkUnsignedCharArray.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+#include "tamar/scenes/offscreen_context.hpp"
+#include "tamar/scenes/textures.hpp"
+
+namespace tamar::scenes {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+/// cv BGR image (row 0 at the top) -> VTK RGB image data (row 0 at the bottom).
+vtkSmartPointer<vtkImageData> toVtkImage(const cv::Mat& bgr) {
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  cv::flip(rgb, rgb, 0);
+  auto img = vtkSmartPointer<vtkImageData>::New();
+  img->SetDimensions(rgb.cols, rgb.rows, 1);
+  img->AllocateScalars(VTK_UNSIGNED_CHAR, 3);
+  auto* dst = static_cast<unsigned char*>(img->GetScalarPointer());
+  for (int r = 0; r < rgb.rows; ++r) std::copy_n(rgb.ptr<unsigned char>(r), rgb.cols * 3, dst + r * rgb.cols * 3);
+  return img;
+}
+
+vtkSmartPointer<vtkPolyData> toPolyData(const Mesh& m) {
+  auto pts = vtkSmartPointer<vtkPoints>::New();
+  pts->SetDataTypeToFloat();
+  pts->SetNumberOfPoints(static_cast<vtkIdType>(m.vertices_m.size()));
+  auto nrm = vtkSmartPointer<vtkFloatArray>::New();
+  nrm->SetNumberOfComponents(3);
+  nrm->SetNumberOfTuples(static_cast<vtkIdType>(m.vertices_m.size()));
+  auto tc = vtkSmartPointer<vtkFloatArray>::New();
+  tc->SetNumberOfComponents(2);
+  tc->SetNumberOfTuples(static_cast<vtkIdType>(m.vertices_m.size()));
+  for (std::size_t i = 0; i < m.vertices_m.size(); ++i) {
+    const auto id = static_cast<vtkIdType>(i);
+    pts->SetPoint(id, m.vertices_m[i].x(), m.vertices_m[i].y(), m.vertices_m[i].z());
+    const float n[3] = {m.normals[i].x(), m.normals[i].y(), m.normals[i].z()};
+    nrm->SetTypedTuple(id, n);
+    const float t[2] = {m.uv[i].x(), m.uv[i].y()};
+    tc->SetTypedTuple(id, t);
+  }
+  auto cells = vtkSmartPointer<vtkCellArray>::New();
+  for (const auto& t : m.triangles) {
+    const vtkIdType ids[3] = {t[0], t[1], t[2]};
+    cells->InsertNextCell(3, ids);
+  }
+  auto pd = vtkSmartPointer<vtkPolyData>::New();
+  pd->SetPoints(pts);
+  pd->SetPolys(cells);
+  pd->GetPointData()->SetNormals(nrm);
+  pd->GetPointData()->SetTCoords(tc);
+  return pd;
+}
+
+bool isTestMaterial(Material m) {
+  return m == Material::kTestWhite || m == Material::kTestChecker || m == Material::kTestBlack;
+}
+
+/// Fragment shader replacements shared by every scene actor.
+struct ShaderSetup {
+  DepthMode depth_mode = DepthMode::kLogarithmic;
+  double near_m = 0.5, far_m = 20000.0;
+  double haze_visibility_m = 0.0;  ///< 0: no haze
+  Eigen::Vector3d haze_rgb{0.82, 0.84, 0.86};
+
+  void apply(vtkActor* actor, bool haze) const {
+    vtkShaderProperty* sp = actor->GetShaderProperty();
+    // gl_FragCoord.w = 1 / w_clip = 1 / z_cam for a perspective projection: the metric depth of
+    // the fragment, in float precision, whatever the depth buffer does with it.
+    if (depth_mode == DepthMode::kLogarithmic) {
+      // Logarithmic depth: d = ln(z / near) / ln(far / near), uniform relative precision
+      // (2^-24 ln(far/near) ~ 6e-7 of z for 0.5 m .. 20 km).
+      char buf[256];
+      std::snprintf(buf, sizeof buf,
+                    "gl_FragDepth = clamp(log((1.0 / gl_FragCoord.w) / %.9g) / %.9g, 0.0, 0.99999994);\n", near_m,
+                    std::log(far_m / near_m));
+      sp->AddFragmentShaderReplacement("//VTK::Depth::Impl", true, buf, false);
+    }
+    if (haze && haze_visibility_m > 0.0) {
+      char buf[400];
+      std::snprintf(buf, sizeof buf,
+                    "//VTK::TCoord::Impl\n"
+                    "  gl_FragData[0].rgb = mix(vec3(%.4f, %.4f, %.4f), gl_FragData[0].rgb,"
+                    " exp(-(1.0 / gl_FragCoord.w) / %.6g));\n",
+                    haze_rgb.x(), haze_rgb.y(), haze_rgb.z(), haze_visibility_m);
+      sp->AddFragmentShaderReplacement("//VTK::TCoord::Impl", true, buf, false);
+    }
+  }
+};
+
+struct SceneActor {
+  vtkSmartPointer<vtkActor> actor;
+  Eigen::AlignedBox3f bounds;
+  std::size_t triangles = 0;
+  bool detail = false;
+};
+
+/// Builds one actor per mesh, textures shared per material.
+std::vector<SceneActor> buildActors(const Estuary& estuary, const ShaderSetup& shaders, vtkRenderer* renderer) {
+  std::vector<vtkSmartPointer<vtkTexture>> textures(kMaterialCount);
+  std::vector<SceneActor> out;
+  for (const Mesh& m : estuary.meshes) {
+    if (m.triangles.empty()) continue;
+    const int mi = static_cast<int>(m.material);
+    if (!textures[mi]) {
+      auto tex = vtkSmartPointer<vtkTexture>::New();
+      tex->SetInputData(toVtkImage(makeTexture(m.material, estuary.seed)));
+      tex->InterpolateOn();
+      tex->RepeatOn();
+      // Anisotropic filtering (VTK's default 4x) costs llvmpipe ~10x the fragment time.
+      tex->SetMaximumAnisotropicFiltering(1.0);
+      tex->MipmapOn();
+      textures[mi] = tex;
+    }
+    auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+    mapper->SetInputData(toPolyData(m));
+    mapper->ScalarVisibilityOff();
+    mapper->StaticOn();  // the geometry never changes: skip VTK's pipeline checks each frame
+    auto actor = vtkSmartPointer<vtkActor>::New();
+    actor->SetMapper(mapper);
+    actor->SetTexture(textures[mi]);
+    vtkProperty* p = actor->GetProperty();
+    p->SetColor(1.0, 1.0, 1.0);
+    if (isTestMaterial(m.material)) {
+      p->SetAmbient(1.0);
+      p->SetDiffuse(0.0);
+      p->SetSpecular(0.0);
+    } else {
+      p->SetAmbient(0.42);
+      p->SetDiffuse(0.72);
+      p->SetSpecular(m.material == Material::kStone || m.material == Material::kHull ? 0.08 : 0.0);
+      p->SetSpecularPower(20.0);
+    }
+    p->BackfaceCullingOff();
+    shaders.apply(actor, !isTestMaterial(m.material));
+    renderer->AddActor(actor);
+    out.push_back({actor, m.bounds(), m.triangles.size(), m.detail});
+  }
+  return out;
+}
+
+void configureWindow(vtkGenericOpenGLRenderWindow* window, int w, int h) {
+  window->SetSize(w, h);
+  window->SetMultiSamples(0);
+  window->SetReadyForRendering(true);
+  window->SetIsCurrent(true);
+  window->SetSupportsOpenGL(true);
+  window->SetOffScreenRendering(false);
+}
+
+}  // namespace
+
+struct EstuaryRenderer::Impl {
+  // Canvas: the undistorted pinhole view drawn by OpenGL, covering every distorted pixel.
+  int cw = 0, ch = 0;
+  double cfx = 0, cfy = 0, ccx = 0, ccy = 0;
+  bool distorted = false;
+  cv::Mat map_x, map_y;  ///< output pixel -> canvas pixel (bottom-up rows), CV_32F
+
+  std::unique_ptr<OffscreenContext> ctx;
+  vtkNew<vtkGenericOpenGLRenderWindow> window;
+  vtkNew<vtkRenderer> renderer;
+  vtkNew<vtkMatrix4x4> projection;
+  std::vector<SceneActor> actors;
+  ShaderSetup shaders;
+  SceneOptions options;
+
+  // Water.
+  SurfaceSampler surface;
+  cv::Mat sky_bgr;
+  vtkSmartPointer<vtkPolyData> water;
+  vtkSmartPointer<vtkActor> water_actor;
+  std::vector<double> ring_r;
+  int sectors = 0;
+  vtkSmartPointer<vtkSkybox> skybox;
+  std::vector<float> depth_raw;
+};
+
+EstuaryRenderer::EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& camera, SurfaceSampler surface)
+    : impl_(std::make_unique<Impl>()), camera_(camera) {
+  camera_.validate();
+  estuary.options.validate();
+  Impl& I = *impl_;
+  I.options = estuary.options;
+  I.surface = std::move(surface);
+
+  // Canvas bounds: undistort every border pixel of the output image.
+  I.distorted = camera_.k1 != 0.0 || camera_.k2 != 0.0 || camera_.p1 != 0.0 || camera_.p2 != 0.0;
+  double mx0 = 1e9, mx1 = -1e9, my0 = 1e9, my1 = -1e9;
+  auto visit = [&](double u, double v) {
+    const Eigen::Vector3d m = camera_.unproject({u, v});
+    mx0 = std::min(mx0, m.x());
+    mx1 = std::max(mx1, m.x());
+    my0 = std::min(my0, m.y());
+    my1 = std::max(my1, m.y());
+  };
+  const int W = camera_.width_px, H = camera_.height_px;
+  for (int u = 0; u < W; ++u) visit(u - 0.5, -0.5), visit(u - 0.5, H - 0.5);
+  for (int v = 0; v < H; ++v) visit(-0.5, v - 0.5), visit(W - 0.5, v - 0.5);
+  visit(W - 0.5, H - 0.5);
+  I.cfx = camera_.fx_px;
+  I.cfy = camera_.fy_px;
+  if (I.distorted) {
+    const double margin = 2.0;
+    I.ccx = margin - 0.5 - I.cfx * mx0;
+    I.ccy = margin - 0.5 - I.cfy * my0;
+    I.cw = static_cast<int>(std::ceil(I.cfx * (mx1 - mx0) + 2 * margin));
+    I.ch = static_cast<int>(std::ceil(I.cfy * (my1 - my0) + 2 * margin));
+    if (I.cw > 3 * W || I.ch > 3 * H)
+      throw std::invalid_argument("EstuaryRenderer: distortion too strong (undistorted canvas > 3x the image)");
+  } else {
+    I.ccx = camera_.cx_px;
+    I.ccy = camera_.cy_px;
+    I.cw = W;
+    I.ch = H;
+  }
+  // Warp maps: each output pixel samples the canvas where its undistorted ray lands.
+  I.map_x.create(H, W, CV_32F);
+  I.map_y.create(H, W, CV_32F);
+  for (int v = 0; v < H; ++v)
+    for (int u = 0; u < W; ++u) {
+      const Eigen::Vector3d m = I.distorted ? camera_.unproject({static_cast<double>(u), static_cast<double>(v)})
+                                            : Eigen::Vector3d((u - camera_.cx_px) / camera_.fx_px,
+                                                              (v - camera_.cy_px) / camera_.fy_px, 1.0);
+      I.map_x.at<float>(v, u) = static_cast<float>(I.cfx * m.x() + I.ccx);
+      I.map_y.at<float>(v, u) = static_cast<float>(I.ch - 1 - (I.cfy * m.y() + I.ccy));  // GL rows bottom-up
+    }
+
+  I.ctx = std::make_unique<OffscreenContext>(I.cw, I.ch);
+  configureWindow(I.window, I.cw, I.ch);
+  I.window->AddRenderer(I.renderer);
+  I.renderer->GetCullers()->RemoveAllItems();  // our own frustum + LOD culling below
+  I.renderer->AutomaticLightCreationOff();
+  I.renderer->RemoveAllLights();
+  I.renderer->SetBackground(0.8, 0.84, 0.88);
+
+  const SceneOptions& o = estuary.options;
+  I.shaders.depth_mode = o.depth_mode;
+  I.shaders.near_m = o.near_clip_m;
+  I.shaders.far_m = o.far_clip_m;
+  I.shaders.haze_visibility_m = o.haze_visibility_m;
+
+  // Sun.
+  const Eigen::Vector3d sun = sunDirection(o);
+  vtkNew<vtkLight> light;
+  light->SetLightTypeToSceneLight();
+  light->SetPositional(false);
+  light->SetPosition(sun.x() * 1e4, sun.y() * 1e4, sun.z() * 1e4);
+  light->SetFocalPoint(0, 0, 0);
+  light->SetColor(1.0, 0.97, 0.92);
+  light->SetIntensity(1.0);
+  I.renderer->AddLight(light);
+
+  // Sky: a skybox with the panorama (VTK's sphere projection, see textures.hpp).
+  I.sky_bgr = makeSkyPanorama(o, estuary.seed);
+  {
+    auto tex = vtkSmartPointer<vtkTexture>::New();
+    tex->SetInputData(toVtkImage(I.sky_bgr));
+    tex->InterpolateOn();
+    tex->RepeatOn();
+    tex->MipmapOn();
+    I.skybox = vtkSmartPointer<vtkSkybox>::New();
+    I.skybox->SetTexture(tex);
+    I.skybox->SetProjectionToSphere();
+    I.skybox->SetFloorPlane(0.0, 0.0, 1.0, 0.0);
+    I.skybox->SetFloorRight(1.0, 0.0, 0.0);
+    I.renderer->AddActor(I.skybox);
+  }
+
+  I.actors = buildActors(estuary, I.shaders, I.renderer);
+  for (const auto& a : I.actors) scene_triangles_ += a.triangles;
+
+  // Water: a polar grid around the camera, rings spaced geometrically out to the far clip.
+  I.sectors = o.water_sectors;
+  const double r0 = 0.4, r1 = 0.9 * o.far_clip_m;
+  for (int i = 0; i < o.water_rings; ++i) I.ring_r.push_back(r0 * std::pow(r1 / r0, static_cast<double>(i) / (o.water_rings - 1)));
+  {
+    const int nv = o.water_rings * (I.sectors + 1);
+    auto pts = vtkSmartPointer<vtkPoints>::New();
+    pts->SetDataTypeToFloat();
+    pts->SetNumberOfPoints(nv);
+    auto nrm = vtkSmartPointer<vtkFloatArray>::New();
+    nrm->SetNumberOfComponents(3);
+    nrm->SetNumberOfTuples(nv);
+    auto col = vtkSmartPointer<vtkUnsignedCharArray>::New();
+    col->SetNumberOfComponents(3);
+    col->SetNumberOfTuples(nv);
+    col->SetName("water_rgb");
+    auto cells = vtkSmartPointer<vtkCellArray>::New();
+    for (int i = 0; i + 1 < o.water_rings; ++i)
+      for (int j = 0; j < I.sectors; ++j) {
+        const vtkIdType a = i * (I.sectors + 1) + j, b = a + 1, c = a + (I.sectors + 1), d = c + 1;
+        const vtkIdType t0[3] = {a, b, d}, t1[3] = {a, d, c};
+        cells->InsertNextCell(3, t0);
+        cells->InsertNextCell(3, t1);
+      }
+    I.water = vtkSmartPointer<vtkPolyData>::New();
+    I.water->SetPoints(pts);
+    I.water->SetPolys(cells);
+    I.water->GetPointData()->SetNormals(nrm);
+    I.water->GetPointData()->SetScalars(col);
+    auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+    mapper->SetInputData(I.water);
+    mapper->SetColorModeToDirectScalars();
+    mapper->ScalarVisibilityOn();
+    I.water_actor = vtkSmartPointer<vtkActor>::New();
+    I.water_actor->SetMapper(mapper);
+    vtkProperty* p = I.water_actor->GetProperty();
+    // Colour = Fresnel-weighted sky reflection (per vertex, below); sun glint = specular.
+    p->SetAmbient(1.0);
+    p->SetDiffuse(0.0);
+    p->SetSpecular(1.0);
+    p->SetSpecularPower(300.0);
+    p->SetSpecularColor(1.0, 0.97, 0.9);
+    p->BackfaceCullingOff();
+    I.shaders.apply(I.water_actor, true);
+    I.renderer->AddActor(I.water_actor);
+  }
+
+  // Projection: OpenCV intrinsics of the canvas as an explicit OpenGL matrix (view coordinates:
+  // x right, y up, looking down -z; window rows bottom-up; pixel centres at integer + 0.5 in GL).
+  const double n = o.near_clip_m, f = o.far_clip_m;
+  I.projection->Zero();
+  I.projection->SetElement(0, 0, 2.0 * I.cfx / I.cw);
+  I.projection->SetElement(0, 2, 1.0 - 2.0 * (I.ccx + 0.5) / I.cw);
+  I.projection->SetElement(1, 1, 2.0 * I.cfy / I.ch);
+  I.projection->SetElement(1, 2, 2.0 * (I.ccy + 0.5) / I.ch - 1.0);
+  I.projection->SetElement(2, 2, -(f + n) / (f - n));
+  I.projection->SetElement(2, 3, -2.0 * f * n / (f - n));
+  I.projection->SetElement(3, 2, -1.0);
+  vtkCamera* cam = I.renderer->GetActiveCamera();
+  cam->SetUseExplicitProjectionTransformMatrix(true);
+  cam->SetExplicitProjectionTransformMatrix(I.projection);
+  cam->SetClippingRange(n, f);
+  I.depth_raw.resize(static_cast<std::size_t>(I.cw) * static_cast<std::size_t>(I.ch));
+}
+
+EstuaryRenderer::~EstuaryRenderer() = default;
+
+cv::Size EstuaryRenderer::canvasSize() const { return {impl_->cw, impl_->ch}; }
+
+RenderedFrame EstuaryRenderer::render(const Eigen::Isometry3d& T_world_cam, double t_s) {
+  Impl& I = *impl_;
+  const SceneOptions& o = I.options;
+  RenderedFrame out;
+  const auto t_start = Clock::now();
+  if (!T_world_cam.matrix().allFinite()) throw std::invalid_argument("EstuaryRenderer::render: pose is not finite");
+  I.ctx->makeCurrent();
+
+  // ---- camera, level of detail, frustum culling ----
+  auto t0 = Clock::now();
+  const Eigen::Matrix3d R = T_world_cam.linear();
+  const Eigen::Vector3d p = T_world_cam.translation();
+  vtkCamera* cam = I.renderer->GetActiveCamera();
+  cam->SetPosition(p.x(), p.y(), p.z());
+  const Eigen::Vector3d fp = p + R.col(2), up = -R.col(1);
+  cam->SetFocalPoint(fp.x(), fp.y(), fp.z());
+  cam->SetViewUp(up.x(), up.y(), up.z());
+  cam->SetClippingRange(o.near_clip_m, o.far_clip_m);
+  const Eigen::Isometry3d T_cam_world = T_world_cam.inverse();
+  // Frustum planes in the cam frame (canvas): a.x + b.y + c.z >= 0 inside.
+  const Eigen::Vector3d planes[5] = {{I.cfx, 0, I.ccx + 0.5},
+                                     {-I.cfx, 0, I.cw - 0.5 - I.ccx},
+                                     {0, I.cfy, I.ccy + 0.5},
+                                     {0, -I.cfy, I.ch - 0.5 - I.ccy},
+                                     {0, 0, 1}};
+  for (auto& a : I.actors) {
+    bool visible = true;
+    if (a.detail) {
+      const Eigen::Vector3f pf = p.cast<float>();
+      const float dist = (pf - pf.cwiseMax(a.bounds.min()).cwiseMin(a.bounds.max())).norm();
+      visible = dist <= o.detail_range_m;
+    }
+    if (visible) {
+      Eigen::Vector3d corners[8];
+      for (int k = 0; k < 8; ++k)
+        corners[k] = T_cam_world * a.bounds.corner(static_cast<Eigen::AlignedBox3f::CornerType>(k)).cast<double>();
+      for (const auto& pl : planes) {
+        bool all_out = true;
+        for (const auto& c : corners) all_out = all_out && pl.dot(c) < (pl.z() == 1 && pl.x() == 0 ? o.near_clip_m : 0.0);
+        if (all_out) {
+          visible = false;
+          break;
+        }
+      }
+    }
+    a.actor->SetVisibility(visible);
+    if (visible) out.triangles_drawn += a.triangles;
+  }
+  out.timing.scene_ms = msSince(t0);
+
+  // ---- water mesh from the surface function ----
+  t0 = Clock::now();
+  {
+    // Sectors span the view's azimuth (the optical axis projected on the horizontal) +- the
+    // canvas half-diagonal, plus a margin for roll.
+    const Eigen::Vector3d axis = R.col(2);
+    const double yaw = std::atan2(axis.y(), axis.x());
+    const double half = std::min(std::numbers::pi, std::atan(0.5 * std::hypot(I.cw, I.ch) / std::min(I.cfx, I.cfy)) + 0.35);
+    // Snap the grid's origin and heading so that a still camera samples the same points.
+    const double snap = 0.25, yaw_snap = 2.0 * half / I.sectors;
+    const double ox = std::round(p.x() / snap) * snap, oy = std::round(p.y() / snap) * snap;
+    const double yaw_q = std::round(yaw / yaw_snap) * yaw_snap;
+    const int rings = static_cast<int>(I.ring_r.size()), ns = I.sectors + 1;
+    auto* pts = static_cast<float*>(I.water->GetPoints()->GetData()->GetVoidPointer(0));
+    auto* nrm = static_cast<float*>(I.water->GetPointData()->GetNormals()->GetVoidPointer(0));
+    auto* col = static_cast<unsigned char*>(I.water->GetPointData()->GetScalars()->GetVoidPointer(0));
+    const Eigen::Vector3f body(0.17f, 0.21f, 0.17f);  // RGB of the turbid estuary water, seen straight down
+    cv::parallel_for_(cv::Range(0, rings), [&](const cv::Range& range) {
+      for (int i = range.start; i < range.end; ++i) {
+        const double r = I.ring_r[static_cast<std::size_t>(i)];
+        for (int j = 0; j < ns; ++j) {
+          const double th = yaw_q - half - yaw_snap + (2.0 * half + 2.0 * yaw_snap) * j / (ns - 1);
+          const double x = ox + r * std::cos(th), y = oy + r * std::sin(th);
+          double z = 0.0;
+          Eigen::Vector3d n(0, 0, 1);
+          Eigen::Vector2d disp(0, 0);
+          if (I.surface && r <= o.water_wave_range_m) {
+            const sim::WaveSample s = I.surface(x, y, t_s);
+            z = s.height_m;
+            disp = s.displacement_m;
+            n = Eigen::Vector3d(-s.slope.x(), -s.slope.y(), 1.0).normalized();
+          }
+          const Eigen::Vector3d v(x + disp.x(), y + disp.y(), z);
+          const std::size_t k = static_cast<std::size_t>(i * ns + j);
+          pts[3 * k] = static_cast<float>(v.x());
+          pts[3 * k + 1] = static_cast<float>(v.y());
+          pts[3 * k + 2] = static_cast<float>(v.z());
+          nrm[3 * k] = static_cast<float>(n.x());
+          nrm[3 * k + 1] = static_cast<float>(n.y());
+          nrm[3 * k + 2] = static_cast<float>(n.z());
+          // Sky reflection, Fresnel-weighted (Schlick, n_water = 1.33 -> F0 = 0.02).
+          const Eigen::Vector3d view = (v - p).normalized();
+          Eigen::Vector3d refl = view - 2.0 * view.dot(n) * n;
+          if (refl.z() < 0.01) refl.z() = 0.01;
+          const double cos_i = std::clamp(-view.dot(n), 0.0, 1.0);
+          const float F = static_cast<float>(0.02 + 0.98 * std::pow(1.0 - cos_i, 5.0));
+          const Eigen::Vector3f sky = sampleSky(I.sky_bgr, refl.normalized());  // BGR
+          const Eigen::Vector3f rgb = F * Eigen::Vector3f(sky.z(), sky.y(), sky.x()) * 0.9f + (1.0f - F) * body;
+          for (int c = 0; c < 3; ++c) col[3 * k + static_cast<std::size_t>(c)] = static_cast<unsigned char>(std::clamp(rgb[c] * 255.0f, 0.0f, 255.0f));
+        }
+      }
+    });
+    I.water->GetPoints()->Modified();
+    I.water->GetPointData()->GetNormals()->Modified();
+    I.water->GetPointData()->GetScalars()->Modified();
+    I.water->Modified();
+    out.triangles_drawn += static_cast<std::size_t>(2 * (rings - 1) * I.sectors);
+  }
+  out.timing.water_ms = msSince(t0);
+
+  // ---- draw ----
+  t0 = Clock::now();
+  I.window->Render();
+  glFinish();
+  out.timing.draw_ms = msSince(t0);
+
+  // ---- read back ----
+  t0 = Clock::now();
+  I.window->GetZbufferData(0, 0, I.cw - 1, I.ch - 1, I.depth_raw.data());
+  const cv::Mat rgba(I.ch, I.cw, CV_8UC4, const_cast<std::uint8_t*>(I.ctx->rgba().data()));
+  const cv::Mat zraw(I.ch, I.cw, CV_32F, I.depth_raw.data());
+  out.timing.readback_ms = msSince(t0);
+
+  // ---- distortion warp, metric depth, grey ----
+  t0 = Clock::now();
+  cv::Mat warped, zwarp;
+  cv::remap(rgba, warped, I.map_x, I.map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  cv::remap(zraw, zwarp, I.map_x, I.map_y, cv::INTER_NEAREST, cv::BORDER_REPLICATE);
+  cv::cvtColor(warped, out.bgr, cv::COLOR_RGBA2BGR);
+  cv::cvtColor(out.bgr, out.grey, cv::COLOR_BGR2GRAY);
+  const double n = o.near_clip_m, f = o.far_clip_m;
+  cv::Mat sky;
+  cv::compare(zwarp, 0.99999994, sky, cv::CMP_GE);
+  if (o.depth_mode == DepthMode::kLogarithmic) {
+    // Inverse of the shader's d = ln(z/near)/ln(far/near).
+    cv::Mat e;
+    zwarp.convertTo(e, CV_32F, std::log(f / n));
+    cv::exp(e, out.depth_m);
+    out.depth_m.convertTo(out.depth_m, CV_32F, n);
+  } else {
+    // Inverse of OpenGL's window depth d = (z_ndc + 1)/2, z_ndc = (f+n)/(f-n) - 2fn/((f-n) z):
+    // z = 2fn / (2f - 2(f-n) d).
+    cv::Mat den;
+    zwarp.convertTo(den, CV_32F, -2.0 * (f - n), 2.0 * f);
+    cv::divide(2.0 * f * n, den, out.depth_m);
+  }
+  out.depth_m.setTo(std::numeric_limits<float>::infinity(), sky);
+  out.timing.post_ms = msSince(t0);
+  out.timing.total_ms = msSince(t_start);
+  return out;
+}
+
+int countCorners(const cv::Mat& grey) {
+  std::vector<cv::Point2f> corners;
+  cv::goodFeaturesToTrack(grey, corners, 1000, 0.01, 8.0);
+  return static_cast<int>(corners.size());
+}
+
+MapImage renderMap(const Estuary& estuary, int width_px, double margin_m) {
+  if (width_px < 16 || width_px > 8192) throw std::invalid_argument("renderMap: width_px must be in 16..8192");
+  if (estuary.route_m.empty()) throw std::invalid_argument("renderMap: the estuary has no route");
+  MapImage out;
+  for (const auto& p : estuary.route_m) out.extent_m.extend(p);
+  out.extent_m.min() -= Eigen::Vector2d::Constant(margin_m);
+  out.extent_m.max() += Eigen::Vector2d::Constant(margin_m);
+  const Eigen::Vector2d size = out.extent_m.sizes();
+  out.metres_per_px = size.x() / width_px;
+  const int height_px = std::max(16, static_cast<int>(std::ceil(size.y() / out.metres_per_px)));
+  out.extent_m.max().y() = out.extent_m.min().y() + height_px * out.metres_per_px;
+
+  OffscreenContext ctx(width_px, height_px);
+  vtkNew<vtkGenericOpenGLRenderWindow> window;
+  configureWindow(window, width_px, height_px);
+  vtkNew<vtkRenderer> renderer;
+  window->AddRenderer(renderer);
+  renderer->AutomaticLightCreationOff();
+  const Eigen::Vector3d sun = sunDirection(estuary.options);
+  vtkNew<vtkLight> light;
+  light->SetLightTypeToSceneLight();
+  light->SetPositional(false);
+  light->SetPosition(sun.x() * 1e4, sun.y() * 1e4, sun.z() * 1e4);
+  light->SetFocalPoint(0, 0, 0);
+  renderer->AddLight(light);
+  renderer->SetBackground(0.17, 0.24, 0.24);  // water
+  ShaderSetup plain;
+  plain.depth_mode = DepthMode::kStandard;
+  plain.haze_visibility_m = 0.0;
+  const auto actors = buildActors(estuary, plain, renderer);
+  (void)actors;
+  const Eigen::Vector2d c = out.extent_m.center();
+  vtkCamera* cam = renderer->GetActiveCamera();
+  cam->ParallelProjectionOn();
+  cam->SetPosition(c.x(), c.y(), 3000.0);
+  cam->SetFocalPoint(c.x(), c.y(), 0.0);
+  cam->SetViewUp(0, 1, 0);
+  cam->SetParallelScale(0.5 * height_px * out.metres_per_px);
+  cam->SetClippingRange(100.0, 3500.0);
+  window->Render();
+  glFinish();
+  cv::Mat rgba(height_px, width_px, CV_8UC4, const_cast<std::uint8_t*>(ctx.rgba().data()));
+  cv::Mat flipped;
+  cv::flip(rgba, flipped, 0);
+  cv::cvtColor(flipped, out.bgr, cv::COLOR_RGBA2BGR);
+  // The route, in world -> pixel: col = (x - x_min)/mpp - 0.5, row = (y_max - y)/mpp - 0.5.
+  std::vector<cv::Point> pts;
+  for (const auto& p : estuary.route_m)
+    pts.emplace_back(static_cast<int>(std::lround((p.x() - out.extent_m.min().x()) / out.metres_per_px - 0.5)),
+                     static_cast<int>(std::lround((out.extent_m.max().y() - p.y()) / out.metres_per_px - 0.5)));
+  cv::polylines(out.bgr, pts, false, cv::Scalar(0, 210, 255), 2, cv::LINE_AA);
+  if (!pts.empty()) cv::circle(out.bgr, pts.front(), 5, cv::Scalar(0, 255, 0), cv::FILLED, cv::LINE_AA);
+  return out;
+}
+
+}  // namespace tamar::scenes

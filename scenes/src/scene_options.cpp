@@ -1,0 +1,130 @@
+#include "tamar/scenes/scene_options.hpp"
+
+#include <cmath>
+#include <functional>
+#include <map>
+#include <stdexcept>
+
+namespace tamar::scenes {
+
+std::string toString(DepthMode m) { return m == DepthMode::kLogarithmic ? "logarithmic" : "standard"; }
+
+DepthMode depthModeFromString(const std::string& s) {
+  if (s == "logarithmic") return DepthMode::kLogarithmic;
+  if (s == "standard") return DepthMode::kStandard;
+  throw std::invalid_argument("depth_mode must be 'logarithmic' or 'standard', not '" + s + "'");
+}
+
+void SceneOptions::validate() const {
+  auto bad = [](const std::string& field, const std::string& why) {
+    throw std::invalid_argument("SceneOptions." + field + ": " + why);
+  };
+  auto finite_pos = [&](double v, const char* field) {
+    if (!std::isfinite(v) || v <= 0.0) bad(field, "must be finite and > 0");
+  };
+  auto fraction = [&](double v, const char* field) {
+    if (!std::isfinite(v) || v < 0.0 || v > 1.0) bad(field, "must be in [0, 1]");
+  };
+  auto non_neg = [&](double v, const char* field) {
+    if (!std::isfinite(v) || v < 0.0) bad(field, "must be finite and >= 0");
+  };
+  if (!(port_bank_min_m >= 2.0)) bad("port_bank_min_m", "must be >= 2 (the camera needs water in front)");
+  if (!(port_bank_max_m >= port_bank_min_m)) bad("port_bank_max_m", "must be >= port_bank_min_m");
+  if (!(starboard_bank_min_m >= 2.0)) bad("starboard_bank_min_m", "must be >= 2");
+  if (!(starboard_bank_max_m >= starboard_bank_min_m))
+    bad("starboard_bank_max_m", "must be >= starboard_bank_min_m");
+  if (port_bank_max_m > 3000.0) bad("port_bank_max_m", "must be <= 3000");
+  if (starboard_bank_max_m > 3000.0) bad("starboard_bank_max_m", "must be <= 3000");
+  if (!(bank_wavelength_m >= 20.0) || !std::isfinite(bank_wavelength_m)) bad("bank_wavelength_m", "must be >= 20");
+  non_neg(route_margin_m, "route_margin_m");
+  non_neg(mud_flat_max_m, "mud_flat_max_m");
+  fraction(quay_fraction, "quay_fraction");
+  non_neg(boats_per_km, "boats_per_km");
+  non_neg(buildings_per_km, "buildings_per_km");
+  non_neg(trees_per_km, "trees_per_km");
+  if (boats_per_km > 200 || buildings_per_km > 200 || trees_per_km > 2000)
+    bad("boats_per_km/buildings_per_km/trees_per_km", "too dense (limits 200/200/2000)");
+  fraction(reeds_fraction, "reeds_fraction");
+  non_neg(hill_height_max_m, "hill_height_max_m");
+  finite_pos(hill_distance_min_m, "hill_distance_min_m");
+  if (!(hill_distance_max_m > hill_distance_min_m)) bad("hill_distance_max_m", "must be > hill_distance_min_m");
+  if (!(sun_elevation_deg > 0.0 && sun_elevation_deg <= 90.0)) bad("sun_elevation_deg", "must be in (0, 90]");
+  if (!std::isfinite(sun_azimuth_deg)) bad("sun_azimuth_deg", "must be finite");
+  fraction(cloud_cover, "cloud_cover");
+  non_neg(haze_visibility_m, "haze_visibility_m");
+  finite_pos(detail_range_m, "detail_range_m");
+  finite_pos(near_clip_m, "near_clip_m");
+  if (!(far_clip_m > near_clip_m * 10.0) || !std::isfinite(far_clip_m)) bad("far_clip_m", "must be > 10 near_clip_m");
+  if (far_clip_m < hill_distance_max_m + port_bank_max_m)
+    bad("far_clip_m", "must reach beyond the far hills (hill_distance_max_m + port_bank_max_m)");
+  if (water_rings < 4 || water_rings > 400) bad("water_rings", "must be in 4..400");
+  if (water_sectors < 4 || water_sectors > 400) bad("water_sectors", "must be in 4..400");
+  non_neg(water_wave_range_m, "water_wave_range_m");
+}
+
+SceneOptions loadSceneOptions(const YAML::Node& node, const std::string& where) {
+  SceneOptions o;
+  if (!node || node.IsNull()) return o;
+  auto at = [&](const YAML::Node& n) {
+    return where + ":" + std::to_string(n.Mark().line + 1) + ": scene: ";
+  };
+  if (!node.IsMap()) throw std::invalid_argument(at(node) + "must be a mapping of options");
+  std::map<std::string, std::function<void(const YAML::Node&)>> setters;
+  auto num = [&](const char* key, double& field) {
+    setters[key] = [&field](const YAML::Node& v) { field = v.as<double>(); };
+  };
+  auto integer = [&](const char* key, int& field) {
+    setters[key] = [&field](const YAML::Node& v) { field = v.as<int>(); };
+  };
+  num("port_bank_min_m", o.port_bank_min_m);
+  num("port_bank_max_m", o.port_bank_max_m);
+  num("starboard_bank_min_m", o.starboard_bank_min_m);
+  num("starboard_bank_max_m", o.starboard_bank_max_m);
+  num("bank_wavelength_m", o.bank_wavelength_m);
+  num("route_margin_m", o.route_margin_m);
+  num("mud_flat_max_m", o.mud_flat_max_m);
+  num("quay_fraction", o.quay_fraction);
+  num("boats_per_km", o.boats_per_km);
+  num("buildings_per_km", o.buildings_per_km);
+  num("trees_per_km", o.trees_per_km);
+  num("reeds_fraction", o.reeds_fraction);
+  num("hill_height_max_m", o.hill_height_max_m);
+  num("hill_distance_min_m", o.hill_distance_min_m);
+  num("hill_distance_max_m", o.hill_distance_max_m);
+  num("sun_elevation_deg", o.sun_elevation_deg);
+  num("sun_azimuth_deg", o.sun_azimuth_deg);
+  num("cloud_cover", o.cloud_cover);
+  num("haze_visibility_m", o.haze_visibility_m);
+  num("detail_range_m", o.detail_range_m);
+  num("near_clip_m", o.near_clip_m);
+  num("far_clip_m", o.far_clip_m);
+  num("water_wave_range_m", o.water_wave_range_m);
+  integer("water_rings", o.water_rings);
+  integer("water_sectors", o.water_sectors);
+  setters["depth_mode"] = [&o](const YAML::Node& v) { o.depth_mode = depthModeFromString(v.as<std::string>()); };
+
+  for (const auto& kv : node) {
+    const std::string key = kv.first.as<std::string>();
+    const auto it = setters.find(key);
+    if (it == setters.end()) {
+      std::string known;
+      for (const auto& s : setters) known += (known.empty() ? "" : ", ") + s.first;
+      throw std::invalid_argument(at(kv.first) + "unknown key '" + key + "' (known: " + known + ")");
+    }
+    try {
+      it->second(kv.second);
+    } catch (const YAML::Exception& e) {
+      throw std::invalid_argument(at(kv.second) + "key '" + key + "': wrong type (" + e.msg + ")");
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(at(kv.second) + "key '" + key + "': " + e.what());
+    }
+  }
+  try {
+    o.validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(at(node) + e.what());
+  }
+  return o;
+}
+
+}  // namespace tamar::scenes

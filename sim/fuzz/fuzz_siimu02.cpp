@@ -1,0 +1,37 @@
+// libFuzzer: the SiIMU02 stream decoder on arbitrary bytes. Besides "no crash, no leak, no UB"
+// it checks invariants: the result does not depend on how the bytes were split into reads, every
+// decoded message re-encodes to a valid message, and the decoder never holds a full message.
+#include <cstdint>
+#include <cstdlib>
+#include <vector>
+
+#include "tamar/sim/siimu02.hpp"
+
+using tamar::sim::Siimu02Decoder;
+using tamar::sim::Siimu02Message;
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size == 0) return 0;
+  const std::size_t chunk = 1 + data[0] % 97;  // the first byte chooses the read size
+  Siimu02Decoder whole, split;
+  std::vector<Siimu02Message> a, b;
+  whole.push(data + 1, size - 1, a);
+  for (std::size_t i = 1; i < size; i += chunk) {
+    split.push(data + i, std::min(chunk, size - i), b);
+    if (split.pendingBytes() >= tamar::sim::kSiimu02MessageBytes) std::abort();
+  }
+  if (!(a == b)) std::abort();
+  const auto& sa = whole.stats();
+  const auto& sb = split.stats();
+  if (sa.good != sb.good || sa.bad_checksum != sb.bad_checksum || sa.garbage_bytes != sb.garbage_bytes ||
+      sa.count_gaps != sb.count_gaps || sa.missing_messages != sb.missing_messages)
+    std::abort();
+  if (sa.good != a.size()) std::abort();
+  // Every byte is accounted for: in a good message, discarded as garbage, or still pending.
+  if (sa.good * tamar::sim::kSiimu02MessageBytes + sa.garbage_bytes + whole.pendingBytes() != size - 1) std::abort();
+  for (const auto& m : a) {
+    const auto bytes = tamar::sim::encodeSiimu02(m);
+    if (!tamar::sim::decodeSiimu02(bytes.data())) std::abort();
+  }
+  return 0;
+}

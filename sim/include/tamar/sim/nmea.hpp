@@ -1,0 +1,151 @@
+// NMEA 0183 for the GPS: encoders for GGA, RMC and VTG (what the simulated receiver sends), and a
+// byte-stream parser that accepts any talker ($GP, $GN, $GL, ...) and rejects malformed sentences
+// with a reason, counting them.
+//
+// Time: a GpsFix carries Tamar-clock nanoseconds; NMEA carries UTC. The encoder maps one onto the
+// other with `utc_ns_at_t0` (UTC nanoseconds since the Unix epoch at Tamar time 0). The parser
+// reports UTC nanoseconds since the Unix epoch (when RMC gives a date) and leaves the mapping onto
+// the Tamar clock to the caller (hil/ fits it against the host clock).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "tamar/estimator/messages.hpp"
+
+namespace tamar::sim {
+
+constexpr double kMetresPerSecondPerKnot = 1852.0 / 3600.0;
+
+/// 2012-06-15T10:00:00Z: the default UTC instant of Tamar time 0 in simulation.
+constexpr std::int64_t kDefaultUtcNsAtT0 = 1339754400LL * 1'000'000'000LL;
+
+struct NmeaEncodeOptions {
+  std::string talker = "GP";                    ///< two upper-case letters
+  std::int64_t utc_ns_at_t0 = kDefaultUtcNsAtT0;  ///< UTC (ns since 1970) at Tamar time 0
+  double geoid_separation_m = 0.0;              ///< GGA: ellipsoid height - MSL height (m)
+  void validate() const;                        ///< throws std::invalid_argument naming the field
+};
+
+/// XOR of the characters between '$' and '*' (exclusive).
+std::uint8_t nmeaChecksum(std::string_view body);
+
+/// Whole sentences "$..*HH\r\n". GGA reports quality 0 and empty position when !fix.fix_valid;
+/// RMC reports status V (and keeps the last position fields empty) during dropouts; VTG mode N.
+std::string encodeGga(const GpsFix& fix, const NmeaEncodeOptions& options = {});
+std::string encodeRmc(const GpsFix& fix, const NmeaEncodeOptions& options = {});
+std::string encodeVtg(const GpsFix& fix, const NmeaEncodeOptions& options = {});
+std::string encodeGga(const GpsFix& fix, std::string_view talker);
+std::string encodeRmc(const GpsFix& fix, std::string_view talker);
+std::string encodeVtg(const GpsFix& fix, std::string_view talker);
+
+/// UTC time of day and (when known) date of a sentence.
+struct NmeaUtc {
+  int hour = 0, minute = 0;
+  double second = 0.0;
+  bool has_date = false;
+  int year = 0, month = 0, day = 0;
+  /// UTC nanoseconds since 1970-01-01 (needs the date); time of day in ns otherwise.
+  std::int64_t unixNs() const;
+  std::int64_t timeOfDayNs() const;
+};
+
+struct NmeaGga {
+  NmeaUtc utc;
+  bool has_position = false;
+  double latitude_deg = 0.0, longitude_deg = 0.0;
+  int quality = 0;  ///< 0 no fix, 1 GPS, 2 DGPS, 4/5 RTK, 6 estimated, 8 simulated
+  int satellites = 0;
+  std::optional<double> hdop;
+  std::optional<double> altitude_msl_m;
+  std::optional<double> geoid_separation_m;
+};
+
+struct NmeaRmc {
+  NmeaUtc utc;  ///< with the date when the sentence has one
+  bool status_valid = false;  ///< 'A'
+  bool has_position = false;
+  double latitude_deg = 0.0, longitude_deg = 0.0;
+  std::optional<double> speed_kn;
+  std::optional<double> course_deg;
+  char mode = 0;  ///< NMEA 2.3 mode indicator (A, D, E, N, ...) or 0 when absent
+};
+
+struct NmeaVtg {
+  std::optional<double> course_true_deg;
+  std::optional<double> speed_kn;
+  std::optional<double> speed_kph;
+  char mode = 0;
+};
+
+struct NmeaGll {
+  NmeaUtc utc;
+  bool has_position = false;
+  double latitude_deg = 0.0, longitude_deg = 0.0;
+  bool status_valid = false;
+};
+
+/// One checksummed sentence. `fields[0]` is the address ("GPGGA"); `type` its last three letters.
+struct NmeaSentence {
+  std::string raw;  ///< without the line ending
+  std::string talker;
+  std::string type;
+  std::vector<std::string> fields;
+  std::optional<NmeaGga> gga;
+  std::optional<NmeaRmc> rmc;
+  std::optional<NmeaVtg> vtg;
+  std::optional<NmeaGll> gll;
+};
+
+/// A rejected line and why.
+struct NmeaError {
+  std::string line;
+  std::string reason;
+};
+
+/// Splits a byte stream into sentences (either line ending, reads split anywhere), verifies
+/// each checksum and decodes GGA, RMC, VTG and GLL; other sentences pass through with their fields.
+/// A sentence must carry its checksum: one without is rejected as malformed.
+class NmeaParser {
+ public:
+  struct Stats {
+    std::uint64_t sentences = 0;     ///< accepted (checksum good, fields well formed)
+    std::uint64_t bad_checksum = 0;  ///< '*HH' present but wrong
+    std::uint64_t malformed = 0;     ///< no checksum, bad characters, bad field syntax
+    std::uint64_t too_long = 0;      ///< more than kMaxLine characters without a line end
+    std::uint64_t garbage_bytes = 0; ///< bytes outside any '$' ... line end
+  };
+  static constexpr std::size_t kMaxLine = 120;  ///< NMEA allows 82; proprietary ones run longer
+
+  void feed(std::string_view bytes, std::vector<NmeaSentence>& out, std::vector<NmeaError>* errors = nullptr);
+  /// Treats buffered bytes as a complete line (end of a file without a final newline).
+  void finish(std::vector<NmeaSentence>& out, std::vector<NmeaError>* errors = nullptr);
+  const Stats& stats() const { return stats_; }
+
+  /// Parses one line ("$...*HH"), throwing nothing: nullopt and `why` when it is rejected.
+  static std::optional<NmeaSentence> parseLine(std::string_view line, std::string* why);
+
+ private:
+  void endLine(std::vector<NmeaSentence>& out, std::vector<NmeaError>* errors);
+  std::string line_;
+  bool in_sentence_ = false;
+  Stats stats_;
+};
+
+/// Assembles GpsFix values from parsed sentences: one fix per RMC (the epoch's last word on
+/// most receivers), taking quality, satellites, HDOP and altitude from the GGA of the same time of
+/// day when one came before it. t_ns is UTC ns since 1970 (map it onto the Tamar clock outside).
+class NmeaFixAssembler {
+ public:
+  /// Returns a fix when `sentence` completes one.
+  std::optional<GpsFix> add(const NmeaSentence& sentence);
+
+ private:
+  std::optional<NmeaGga> last_gga_;
+};
+
+}  // namespace tamar::sim

@@ -1,0 +1,277 @@
+#include "tamar/sim/boat.hpp"
+
+#include <btBulletDynamicsCommon.h>
+#include <BulletCollision/CollisionShapes/btEmptyShape.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <stdexcept>
+
+namespace tamar::sim {
+namespace {
+
+constexpr double kG = 9.80665;
+
+btVector3 toBt(const Eigen::Vector3d& v) { return btVector3(v.x(), v.y(), v.z()); }
+Eigen::Vector3d fromBt(const btVector3& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
+
+double wrapPi(double a) {
+  a = std::fmod(a + std::numbers::pi, 2.0 * std::numbers::pi);
+  if (a < 0) a += 2.0 * std::numbers::pi;
+  return a - std::numbers::pi;
+}
+
+void require(bool ok, const char* field, const char* why) {
+  if (!ok) throw std::invalid_argument(std::string(field) + ": " + why);
+}
+
+}  // namespace
+
+void BoatOptions::validate() const {
+  require(mass_kg > 1.0 && mass_kg < 10000.0, "BoatOptions.mass_kg", "must be in (1, 10000)");
+  require(hull_length_m > 0.3 && hull_length_m < 30.0, "BoatOptions.hull_length_m", "must be in (0.3, 30)");
+  require(hull_beam_m > 0.05 && hull_beam_m < 5.0, "BoatOptions.hull_beam_m", "must be in (0.05, 5)");
+  require(hull_separation_m > hull_beam_m && hull_separation_m < 20.0, "BoatOptions.hull_separation_m",
+          "must exceed hull_beam_m and be < 20");
+  require(hull_height_m > designDraftM() * 1.2 && hull_height_m < 5.0, "BoatOptions.hull_height_m",
+          "must exceed 1.2 x the design draft (mass / (density x waterplane area)) and be < 5");
+  require(std::fabs(com_height_m) < hull_height_m, "BoatOptions.com_height_m", "must be within +-hull_height_m");
+  require(roll_gyration_m > 0 && pitch_gyration_m > 0 && yaw_gyration_m > 0, "BoatOptions.*_gyration_m",
+          "must be > 0");
+  require(samples_per_hull >= 2 && samples_per_hull <= 64, "BoatOptions.samples_per_hull", "must be in [2, 64]");
+  require(water_density_kgpm3 > 900 && water_density_kgpm3 < 1100, "BoatOptions.water_density_kgpm3",
+          "must be in (900, 1100)");
+  require(surge_drag_linear_nspm >= 0 && surge_drag_quadratic_ns2pm2 >= 0 && sway_drag_linear_nspm >= 0 &&
+              sway_drag_quadratic_ns2pm2 >= 0 && heave_damping_nspm >= 0,
+          "BoatOptions.*_drag_*", "must be >= 0");
+  require(surge_drag_linear_nspm + surge_drag_quadratic_ns2pm2 > 0, "BoatOptions.surge_drag_*",
+          "at least one must be > 0");
+  require(max_thrust_n > 0 && max_thrust_n < 1e5, "BoatOptions.max_thrust_n", "must be in (0, 1e5)");
+  require(yaw_disturbance_nm >= 0 && yaw_disturbance_nm < 1e4, "BoatOptions.yaw_disturbance_nm", "must be in [0, 1e4)");
+  require(yaw_disturbance_tau_s > 0.01 && yaw_disturbance_tau_s < 1000, "BoatOptions.yaw_disturbance_tau_s",
+          "must be in (0.01, 1000)");
+}
+
+double BoatOptions::designDraftM() const {
+  return mass_kg / (water_density_kgpm3 * 2.0 * hull_length_m * hull_beam_m);
+}
+
+void RouteOptions::validate() const {
+  require(waypoints_enu_m.size() >= 2, "RouteOptions.waypoints_enu_m", "needs at least 2 waypoints");
+  for (std::size_t i = 1; i < waypoints_enu_m.size(); ++i)
+    require((waypoints_enu_m[i] - waypoints_enu_m[i - 1]).norm() > 1.0, "RouteOptions.waypoints_enu_m",
+            "consecutive waypoints must be more than 1 m apart");
+  require(speed_kn >= 0.5 && speed_kn <= 20.0, "RouteOptions.speed_kn", "must be in [0.5, 20]");
+  require(lookahead_m >= 1.0 && lookahead_m <= 200.0, "RouteOptions.lookahead_m", "must be in [1, 200]");
+  require(heading_kp >= 0 && heading_kd >= 0 && speed_kp >= 0 && speed_ki >= 0, "RouteOptions.*_k?",
+          "gains must be >= 0");
+}
+
+double RouteOptions::lengthM() const {
+  double l = 0;
+  for (std::size_t i = 1; i < waypoints_enu_m.size(); ++i) l += (waypoints_enu_m[i] - waypoints_enu_m[i - 1]).norm();
+  return l;
+}
+
+Eigen::Vector3d BoatState::specificForceAtBodyPoint(const Eigen::Vector3d& p) const {
+  const Eigen::Vector3d r = p - p_com_in_body_m;
+  const Eigen::Vector3d f_com_body = T_world_body.linear().transpose() * f_com_world_mps2;
+  return f_com_body + alpha_body_radps2.cross(r) + omega_body_radps.cross(omega_body_radps.cross(r));
+}
+
+Eigen::Vector3d BoatState::rollPitchYaw() const {
+  const Eigen::Matrix3d R = T_world_body.linear();
+  const double pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
+  const double roll = std::atan2(R(2, 1), R(2, 2));
+  const double yaw = std::atan2(R(1, 0), R(0, 0));
+  return Eigen::Vector3d(roll, pitch, yaw);
+}
+
+BoatState interpolate(const BoatState& a, const BoatState& b, TimeNs t_ns) {
+  if (t_ns <= a.t_ns || b.t_ns <= a.t_ns) return a.t_ns >= t_ns ? a : b;
+  if (t_ns >= b.t_ns) return b;
+  const double s = static_cast<double>(t_ns - a.t_ns) / static_cast<double>(b.t_ns - a.t_ns);
+  BoatState o = b;  // the forces of interval [a, b] are piecewise constant: keep b's
+  o.t_ns = t_ns;
+  const Eigen::Quaterniond qa(a.T_world_body.linear()), qb(b.T_world_body.linear());
+  o.T_world_body.linear() = qa.slerp(s, qb).toRotationMatrix();
+  o.T_world_body.translation() = (1 - s) * a.T_world_body.translation() + s * b.T_world_body.translation();
+  o.v_body_in_world_mps = (1 - s) * a.v_body_in_world_mps + s * b.v_body_in_world_mps;
+  o.omega_body_radps = (1 - s) * a.omega_body_radps + s * b.omega_body_radps;
+  return o;
+}
+
+struct Boat::Impl {
+  btDefaultCollisionConfiguration config;
+  btCollisionDispatcher dispatcher{&config};
+  btDbvtBroadphase broadphase;
+  btSequentialImpulseConstraintSolver solver;
+  btDiscreteDynamicsWorld world{&dispatcher, &broadphase, &solver, &config};
+  btEmptyShape shape;
+  std::unique_ptr<btRigidBody> body;
+  std::mt19937_64 rng;
+  std::normal_distribution<double> normal{0.0, 1.0};
+  double yaw_disturbance_nm = 0.0;
+  double speed_integral = 0.0;
+  int leg = 0;
+  TimeNs t_ns = 0;
+  TimeNs step_ns = 0;
+  ~Impl() {
+    if (body) world.removeRigidBody(body.get());
+  }
+};
+
+Boat::Boat(const BoatOptions& boat, const RouteOptions& route, const WaveField& waves, double step_s,
+           std::uint64_t seed)
+    : impl_(std::make_unique<Impl>()), boat_(boat), route_(route), waves_(waves), step_s_(step_s) {
+  boat_.validate();
+  route_.validate();
+  require(step_s >= 1e-4 && step_s <= 0.01, "physics_step_s", "must be in [0.0001, 0.01]");
+  impl_->rng.seed(seed);
+  impl_->step_ns = secondsToNs(step_s);
+  const double draft = boat_.designDraftM();
+  const double b = boat_.hull_separation_m / 2.0;
+  for (double side : {+1.0, -1.0})
+    for (int i = 0; i < boat_.samples_per_hull; ++i) {
+      const double x = boat_.hull_length_m * ((i + 0.5) / boat_.samples_per_hull - 0.5);
+      samples_.emplace_back(x, side * b, -draft);
+    }
+
+  const double m = boat_.mass_kg;
+  const btVector3 inertia(m * boat_.roll_gyration_m * boat_.roll_gyration_m,
+                          m * boat_.pitch_gyration_m * boat_.pitch_gyration_m,
+                          m * boat_.yaw_gyration_m * boat_.yaw_gyration_m);
+  btRigidBody::btRigidBodyConstructionInfo info(m, nullptr, &impl_->shape, inertia);
+  info.m_linearDamping = 0;
+  info.m_angularDamping = 0;
+  impl_->body = std::make_unique<btRigidBody>(info);
+  impl_->body->setActivationState(DISABLE_DEACTIVATION);
+  impl_->world.setGravity(btVector3(0, 0, -kG));
+  impl_->world.addRigidBody(impl_->body.get(), 0, 0);  // no collisions: forces only
+
+  // Start on the first waypoint, heading along the first leg, at the route speed, level, at design draft.
+  const Eigen::Vector2d d = route_.waypoints_enu_m[1] - route_.waypoints_enu_m[0];
+  const double yaw = std::atan2(d.y(), d.x());
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3d p_com_body(0, 0, boat_.com_height_m);
+  const Eigen::Vector3d p_body(route_.waypoints_enu_m[0].x(), route_.waypoints_enu_m[0].y(), 0.0);
+  const Eigen::Vector3d p_com = p_body + R * p_com_body;
+  const Eigen::Quaterniond q(R);
+  btTransform tr;
+  tr.setOrigin(toBt(p_com));
+  tr.setRotation(btQuaternion(q.x(), q.y(), q.z(), q.w()));
+  impl_->body->setWorldTransform(tr);
+  const double u = route_.speed_kn * 1852.0 / 3600.0;
+  impl_->body->setLinearVelocity(toBt(R * Eigen::Vector3d(u, 0, 0)));
+  impl_->body->setAngularVelocity(btVector3(0, 0, 0));
+
+  state_.t_ns = 0;
+  state_.T_world_body.linear() = R;
+  state_.T_world_body.translation() = p_body;
+  state_.v_body_in_world_mps = R * Eigen::Vector3d(u, 0, 0);
+  state_.p_com_in_body_m = p_com_body;
+  state_.f_com_world_mps2 = Eigen::Vector3d(0, 0, kG);
+}
+
+Boat::~Boat() = default;
+
+void Boat::step() {
+  btRigidBody& body = *impl_->body;
+  const btTransform& tr = body.getWorldTransform();
+  const Eigen::Vector3d p_com = fromBt(tr.getOrigin());
+  const btQuaternion bq = tr.getRotation();
+  const Eigen::Matrix3d R = Eigen::Quaterniond(bq.w(), bq.x(), bq.y(), bq.z()).toRotationMatrix();
+  const Eigen::Vector3d v_com = fromBt(body.getLinearVelocity());
+  const Eigen::Vector3d w_world = fromBt(body.getAngularVelocity());
+  const Eigen::Vector3d p_com_body(0, 0, boat_.com_height_m);
+  const double t_s = nsToSeconds(impl_->t_ns);
+  const double draft = boat_.designDraftM();
+  const double column_area = boat_.hull_length_m * boat_.hull_beam_m / boat_.samples_per_hull;
+  const double n_samples = static_cast<double>(samples_.size());
+  const Eigen::Vector3d c_lin(boat_.surge_drag_linear_nspm, boat_.sway_drag_linear_nspm, boat_.heave_damping_nspm);
+  const Eigen::Vector3d c_quad(boat_.surge_drag_quadratic_ns2pm2, boat_.sway_drag_quadratic_ns2pm2, 0.0);
+
+  Eigen::Vector3d f_total = Eigen::Vector3d::Zero();
+  body.clearForces();
+  // Hull columns: buoyancy rho g A d (vertical) and drag relative to the water particle velocity.
+  for (const Eigen::Vector3d& s : samples_) {
+    const Eigen::Vector3d r = R * (s - p_com_body);
+    const Eigen::Vector3d P = p_com + r;
+    const WaveSample w = waves_.sampleAtWorldPoint(P.x(), P.y(), t_s);
+    const double d = std::clamp(w.height_m - P.z(), 0.0, boat_.hull_height_m);
+    if (d <= 0.0) continue;
+    Eigen::Vector3d f(0, 0, boat_.water_density_kgpm3 * kG * column_area * d);
+    const Eigen::Vector3d v_rel_body = R.transpose() * (v_com + w_world.cross(r) - w.velocity_mps);
+    const double weight = d / (draft * n_samples);
+    const Eigen::Vector3d drag_body =
+        -weight * (c_lin.cwiseProduct(v_rel_body) + c_quad.cwiseProduct(v_rel_body.cwiseAbs().cwiseProduct(v_rel_body)));
+    f += R * drag_body;
+    body.applyForce(toBt(f), toBt(r));
+    f_total += f;
+  }
+
+  // Line-of-sight guidance on the active leg.
+  const auto& wp = route_.waypoints_enu_m;
+  const Eigen::Vector3d p_body = p_com - R * p_com_body;
+  const Eigen::Vector2d pos = p_body.head<2>();
+  while (impl_->leg + 2 < static_cast<int>(wp.size())) {
+    const Eigen::Vector2d a = wp[impl_->leg], b = wp[impl_->leg + 1];
+    const double along = (pos - a).dot((b - a).normalized());
+    if (along < (b - a).norm()) break;
+    ++impl_->leg;
+  }
+  const Eigen::Vector2d a = wp[impl_->leg], b = wp[impl_->leg + 1];
+  const double alpha = std::atan2(b.y() - a.y(), b.x() - a.x());
+  const double e = -(pos.x() - a.x()) * std::sin(alpha) + (pos.y() - a.y()) * std::cos(alpha);
+  const double psi_d = alpha - std::atan(e / route_.lookahead_m);
+  const double psi = std::atan2(R(1, 0), R(0, 0));
+  const double yaw_rate = (R.transpose() * w_world).z();
+  const double phi = std::exp(-step_s_ / boat_.yaw_disturbance_tau_s);
+  impl_->yaw_disturbance_nm = phi * impl_->yaw_disturbance_nm +
+                              boat_.yaw_disturbance_nm * std::sqrt(1 - phi * phi) * impl_->normal(impl_->rng);
+  const double tau = route_.heading_kp * wrapPi(psi_d - psi) - route_.heading_kd * yaw_rate;
+
+  // Speed: feed-forward drag at the set speed plus PI on the surge speed.
+  const double u_d = route_.speed_kn * 1852.0 / 3600.0;
+  const double u = (R.transpose() * v_com).x();
+  impl_->speed_integral = std::clamp(impl_->speed_integral + (u_d - u) * step_s_, -20.0, 20.0);
+  const double thrust = boat_.surge_drag_linear_nspm * u_d + boat_.surge_drag_quadratic_ns2pm2 * u_d * u_d +
+                        route_.speed_kp * (u_d - u) + route_.speed_ki * impl_->speed_integral;
+  const double half = boat_.hull_separation_m / 2.0;
+  const double t_right = std::clamp(thrust / 2 + tau / (4 * half), -0.25 * boat_.max_thrust_n, boat_.max_thrust_n);
+  const double t_left = std::clamp(thrust / 2 - tau / (4 * half), -0.25 * boat_.max_thrust_n, boat_.max_thrust_n);
+  for (const auto& [side, t] : {std::pair{-1.0, t_right}, std::pair{+1.0, t_left}}) {
+    const Eigen::Vector3d r = R * (Eigen::Vector3d(-boat_.hull_length_m / 2, side * half, 0.0) - p_com_body);
+    const Eigen::Vector3d f = R * Eigen::Vector3d(t, 0, 0);
+    body.applyForce(toBt(f), toBt(r));
+    f_total += f;
+  }
+  body.applyTorque(btVector3(0, 0, impl_->yaw_disturbance_nm));
+
+  impl_->world.stepSimulation(static_cast<btScalar>(step_s_), 0, static_cast<btScalar>(step_s_));
+  impl_->t_ns += impl_->step_ns;
+
+  // New truth.
+  const btTransform& tr2 = body.getWorldTransform();
+  const btQuaternion q2 = tr2.getRotation();
+  const Eigen::Matrix3d R2 = Eigen::Quaterniond(q2.w(), q2.x(), q2.y(), q2.z()).normalized().toRotationMatrix();
+  const Eigen::Vector3d p_com2 = fromBt(tr2.getOrigin());
+  const Eigen::Vector3d w2 = fromBt(body.getAngularVelocity());
+  const Eigen::Vector3d v2 = fromBt(body.getLinearVelocity());
+  const Eigen::Vector3d r_origin = -R2 * p_com_body;
+  state_.t_ns = impl_->t_ns;
+  state_.T_world_body.linear() = R2;
+  state_.T_world_body.translation() = p_com2 + r_origin;
+  state_.v_body_in_world_mps = v2 + w2.cross(r_origin);
+  state_.alpha_body_radps2 = R2.transpose() * (w2 - w_world) / step_s_;
+  state_.omega_body_radps = R2.transpose() * w2;
+  state_.f_com_world_mps2 = f_total / boat_.mass_kg;
+  state_.p_com_in_body_m = p_com_body;
+  state_.cross_track_m = e;
+  state_.active_leg = impl_->leg;
+  state_.thrust_n = t_left + t_right;
+}
+
+}  // namespace tamar::sim

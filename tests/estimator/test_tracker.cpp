@@ -1,0 +1,133 @@
+// Feature tracking on the renderer-free synthetic plane sequence and on real static EuRoC frames.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "tamar/estimator/epipolar.hpp"
+#include "tamar/estimator/feature_tracker.hpp"
+#include "tamar/synthetic/plane_sequence.hpp"
+#include "tamar/test/data.hpp"
+
+namespace tamar {
+namespace {
+
+synthetic::PlaneSequence shortSequence(double duration_s = 1.5) {
+  synthetic::PlaneSequenceOptions o;
+  o.duration_s = duration_s;
+  o.seed = 4;
+  return synthetic::makePlaneSequence(o);
+}
+
+TEST(Tracker, TracksAgreeWithTheTrueEpipolarGeometry) {
+  const auto seq = shortSequence();
+  FeatureTracker tracker(seq.camera);
+  std::vector<double> angles;
+  std::size_t min_tracks = 100000;
+  for (std::size_t f = 0; f < seq.frames.size(); ++f) {
+    std::optional<Eigen::Matrix3d> R_cur_prev;
+    if (f > 0) R_cur_prev = seq.R_world_cam[f].transpose() * seq.R_world_cam[f - 1];
+    const auto& tracks = tracker.track(seq.frames[f].image, R_cur_prev);
+    if (f >= 5) min_tracks = std::min(min_tracks, tracks.size());
+    for (const auto& t : tracks) {
+      ASSERT_LT(t.age, 5);  // a track lives at most 5 frames, home view included
+      ASSERT_EQ(static_cast<std::int64_t>(f) - t.home_frame, t.age);
+      if (t.age == 0) continue;
+      const auto h = static_cast<std::size_t>(t.home_frame);
+      const Eigen::Matrix3d R_hc = seq.R_world_cam[h].transpose() * seq.R_world_cam[f];
+      const Eigen::Vector3d b = seq.R_world_cam[h].transpose() * (seq.p_cam_in_world[f] - seq.p_cam_in_world[h]);
+      angles.push_back(std::acos(std::clamp(epipolarPlaneCosine(t.m_home, R_hc, t.m_cur, b), -1.0, 1.0)) * 180.0 / M_PI);
+    }
+  }
+  std::sort(angles.begin(), angles.end());
+  const double p50 = angles[angles.size() / 2], p95 = angles[angles.size() * 95 / 100];
+  std::printf("tracker: %zu track observations, epipolar misalignment median %.3f deg, p95 %.3f deg, min tracks %zu\n",
+              angles.size(), p50, p95, min_tracks);
+  EXPECT_GE(min_tracks, 250u);
+  EXPECT_LT(p50, 0.1);
+  EXPECT_LT(p95, 0.5);
+}
+
+TEST(Tracker, MaskKeepsFeaturesOffMaskedRegions) {
+  const auto seq = shortSequence(0.5);
+  cv::Mat mask(seq.camera.height_px, seq.camera.width_px, CV_8UC1, cv::Scalar(255));
+  mask.rowRange(300, 600).setTo(0);  // "water": the lower half
+  FeatureTracker tracker(seq.camera);
+  for (std::size_t f = 0; f < 8; ++f) {
+    const auto& tracks = tracker.track(seq.frames[f].image, std::nullopt, mask);
+    ASSERT_FALSE(tracks.empty());
+    for (const auto& t : tracks) EXPECT_LT(t.px_cur.y(), 300.0);
+  }
+}
+
+TEST(Tracker, FeaturesSpreadOverTheGrid) {
+  const auto seq = shortSequence(0.1);
+  FeatureTracker tracker(seq.camera);
+  const auto& tracks = tracker.track(seq.frames[0].image, std::nullopt);
+  std::vector<int> cells(48, 0);
+  for (const auto& t : tracks) ++cells[static_cast<std::size_t>(static_cast<int>(t.px_cur.y() / 100) * 8 + static_cast<int>(t.px_cur.x() / 100))];
+  const int occupied = static_cast<int>(std::count_if(cells.begin(), cells.end(), [](int c) { return c > 0; }));
+  EXPECT_GE(occupied, 44);
+  EXPECT_LE(*std::max_element(cells.begin(), cells.end()), 7);  // the per-cell cap: ceil(300 / 48)
+}
+
+TEST(Tracker, RejectsWrongImages) {
+  FeatureTracker tracker(flea3Default());
+  EXPECT_THROW(tracker.track(cv::Mat(), std::nullopt), std::invalid_argument);
+  EXPECT_THROW(tracker.track(cv::Mat(480, 752, CV_8UC1, cv::Scalar(0)), std::nullopt), std::invalid_argument);
+  EXPECT_THROW(tracker.track(cv::Mat(600, 800, CV_8UC3, cv::Scalar(0)), std::nullopt), std::invalid_argument);
+  TrackerOptions bad;
+  bad.max_track_frames = 1;
+  EXPECT_THROW(FeatureTracker(flea3Default(), bad), std::invalid_argument);
+}
+
+/// EuRoC cam0 intrinsics, copied from euroc-micro-static/mav0/cam0/sensor.yaml.
+PinholeRadtan eurocCam0() {
+  PinholeRadtan c;
+  c.width_px = 752;
+  c.height_px = 480;
+  c.fx_px = 458.654;
+  c.fy_px = 457.296;
+  c.cx_px = 367.215;
+  c.cy_px = 248.375;
+  c.k1 = -0.28340811;
+  c.k2 = 0.07395907;
+  c.p1 = 0.00019359;
+  c.p2 = 1.76187114e-05;
+  return c;
+}
+
+TEST(Tracker, RealStaticFramesShowNoFalseMotion) {
+  TAMAR_REQUIRE_DATA(dir, "euroc-micro-static/mav0/cam0");
+  std::ifstream csv(dir / "data.csv");
+  ASSERT_TRUE(csv) << dir / "data.csv";
+  std::string line;
+  std::vector<std::string> files;
+  while (std::getline(csv, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    files.push_back(line.substr(line.find(',') + 1));
+    while (!files.back().empty() && (files.back().back() == '\r' || files.back().back() == ' ')) files.back().pop_back();
+  }
+  ASSERT_GE(files.size(), 90u);
+  FeatureTracker tracker(eurocCam0());
+  std::vector<double> disp;
+  for (const auto& f : files) {
+    const cv::Mat img = cv::imread((dir / "data" / f).string(), cv::IMREAD_GRAYSCALE);
+    ASSERT_FALSE(img.empty()) << f;
+    for (const auto& t : tracker.track(img, Eigen::Matrix3d::Identity()))
+      if (t.age > 0) disp.push_back((t.px_cur - t.px_home).norm());
+  }
+  std::sort(disp.begin(), disp.end());
+  const double p50 = disp[disp.size() / 2], p95 = disp[disp.size() * 95 / 100];
+  std::printf("real static frames: %zu observations, home-to-current displacement median %.3f px, p95 %.3f px\n",
+              disp.size(), p50, p95);
+  // The vehicle drifts ~2 cm and sways slightly over 4.7 s: at most a few pixels over a track's
+  // 4-frame life (0.2 s).
+  EXPECT_GT(disp.size(), 5000u);
+  EXPECT_LT(p50, 1.0);
+  EXPECT_LT(p95, 3.0);
+}
+
+}  // namespace
+}  // namespace tamar

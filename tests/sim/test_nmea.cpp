@@ -1,0 +1,339 @@
+// NMEA: encoder sentences parse back (checksums, values, dropout status), the parser rejects
+// malformed input with a reason and counts it, and it decodes real receiver logs in agreement
+// with gpsd's own decoding of them (the .chk files: position, speed, course, time).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <sstream>
+
+#include "tamar/sim/nmea.hpp"
+#include "tamar/test/data.hpp"
+
+namespace tamar::sim {
+namespace {
+
+GpsFix sampleFix() {
+  GpsFix f;
+  f.t_ns = 1'234'560'000'000LL;  // 1234.56 s after Tamar time 0
+  f.fix_valid = true;
+  f.quality = GpsQuality::kGps;
+  f.latitude_deg = 50.4912345;
+  f.longitude_deg = -4.2298765;
+  f.altitude_m = 55.25;
+  f.speed_over_ground_mps = 3.1;
+  f.course_over_ground_deg = 347.25;
+  f.hdop = 0.9;
+  f.satellites = 9;
+  return f;
+}
+
+std::vector<NmeaSentence> parseAll(const std::string& text, NmeaParser& p, std::vector<NmeaError>* errors = nullptr) {
+  std::vector<NmeaSentence> out;
+  p.feed(text, out, errors);
+  p.finish(out, errors);
+  return out;
+}
+
+TEST(NmeaEncoder, ChecksumsMatchAKnownRealSentence) {
+  // From the bu353s4 log: "$GPGSA,A,3,17,28,06,01,30,20,26,13,,,,,1.8,1.1,1.5*33".
+  EXPECT_EQ(nmeaChecksum("GPGSA,A,3,17,28,06,01,30,20,26,13,,,,,1.8,1.1,1.5"), 0x33);
+}
+
+TEST(NmeaEncoder, SentencesParseBackWithTheirValues) {
+  const GpsFix f = sampleFix();
+  NmeaEncodeOptions o;
+  o.geoid_separation_m = 52.5;
+  const std::string text = encodeGga(f, o) + encodeRmc(f, o) + encodeVtg(f, o);
+  NmeaParser p;
+  std::vector<NmeaError> errors;
+  const auto s = parseAll(text, p, &errors);
+  ASSERT_TRUE(errors.empty()) << errors.front().reason;
+  ASSERT_EQ(s.size(), 3U);
+  ASSERT_TRUE(s[0].gga && s[1].rmc && s[2].vtg);
+  EXPECT_EQ(s[0].talker, "GP");
+  EXPECT_NEAR(s[0].gga->latitude_deg, f.latitude_deg, 1e-7);
+  EXPECT_NEAR(s[0].gga->longitude_deg, f.longitude_deg, 1e-7);
+  EXPECT_EQ(s[0].gga->quality, 1);
+  EXPECT_EQ(s[0].gga->satellites, 9);
+  EXPECT_NEAR(*s[0].gga->altitude_msl_m + *s[0].gga->geoid_separation_m, f.altitude_m, 0.01);
+  const NmeaRmc& r = *s[1].rmc;
+  EXPECT_TRUE(r.status_valid);
+  EXPECT_NEAR(r.latitude_deg, f.latitude_deg, 1e-7);
+  EXPECT_NEAR(r.longitude_deg, f.longitude_deg, 1e-7);
+  EXPECT_NEAR(*r.speed_kn * kMetresPerSecondPerKnot, f.speed_over_ground_mps, 0.003);
+  EXPECT_NEAR(*r.course_deg, f.course_over_ground_deg, 0.05 + 1e-9);
+  ASSERT_TRUE(r.utc.has_date);
+  EXPECT_EQ(r.utc.unixNs(), kDefaultUtcNsAtT0 + f.t_ns);
+  EXPECT_NEAR(*s[2].vtg->speed_kph / 3.6, f.speed_over_ground_mps, 0.003);
+  // The assembler turns GGA + RMC into a fix again.
+  NmeaFixAssembler a;
+  EXPECT_FALSE(a.add(s[0]));
+  const auto fix = a.add(s[1]);
+  ASSERT_TRUE(fix);
+  EXPECT_TRUE(fix->fix_valid);
+  EXPECT_EQ(fix->satellites, 9);
+  EXPECT_NEAR(fix->hdop, 0.9, 1e-12);
+  EXPECT_NEAR(fix->altitude_m, f.altitude_m, 0.01);
+  std::string why;
+  EXPECT_TRUE(fix->valid(&why)) << why;
+}
+
+TEST(NmeaEncoder, RandomFixesRoundTrip) {
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> lat(-89.9, 89.9), lon(-179.9, 179.9), spd(0, 20), crs(0, 359.9);
+  NmeaParser p;
+  for (int k = 0; k < 500; ++k) {
+    GpsFix f = sampleFix();
+    f.latitude_deg = lat(rng);
+    f.longitude_deg = lon(rng);
+    f.speed_over_ground_mps = spd(rng);
+    f.course_over_ground_deg = crs(rng);
+    f.t_ns = static_cast<TimeNs>(rng() % (86'400ULL * 3 * 1'000'000'000ULL));
+    const auto s = parseAll(encodeRmc(f, "GN"), p);
+    ASSERT_EQ(s.size(), 1U);
+    ASSERT_TRUE(s[0].rmc);
+    EXPECT_EQ(s[0].talker, "GN");
+    EXPECT_NEAR(s[0].rmc->latitude_deg, f.latitude_deg, 2e-7);
+    EXPECT_NEAR(s[0].rmc->longitude_deg, f.longitude_deg, 2e-7);
+    EXPECT_NEAR(*s[0].rmc->speed_kn * kMetresPerSecondPerKnot, f.speed_over_ground_mps, 0.003);
+    EXPECT_LE(std::llabs(s[0].rmc->utc.unixNs() - (kDefaultUtcNsAtT0 + f.t_ns)), 5'000'000);
+  }
+  EXPECT_EQ(p.stats().sentences, 500U);
+}
+
+TEST(NmeaEncoder, DropoutGivesStatusVAndNoPosition) {
+  GpsFix f = sampleFix();
+  f.fix_valid = false;
+  f.quality = GpsQuality::kNoFix;
+  NmeaParser p;
+  const auto s = parseAll(encodeGga(f) + encodeRmc(f) + encodeVtg(f), p);
+  ASSERT_EQ(s.size(), 3U);
+  EXPECT_EQ(s[0].gga->quality, 0);
+  EXPECT_FALSE(s[0].gga->has_position);
+  EXPECT_FALSE(s[1].rmc->status_valid);
+  EXPECT_FALSE(s[1].rmc->has_position);
+  EXPECT_EQ(s[1].rmc->mode, 'N');
+  EXPECT_NE(s[1].raw.find("RMC,"), std::string::npos);
+  EXPECT_EQ(s[1].raw.substr(17, 2), "V,");  // "$GPRMC,hhmmss.ss,V,"
+  NmeaFixAssembler a;
+  a.add(s[0]);
+  const auto fix = a.add(s[1]);
+  ASSERT_TRUE(fix);
+  EXPECT_FALSE(fix->fix_valid);
+}
+
+TEST(NmeaParser, RejectsMalformedSentencesWithAReasonAndCountsThem) {
+  const std::string good = encodeRmc(sampleFix());
+  std::string bad_sum = good;
+  bad_sum[bad_sum.size() - 3] = bad_sum[bad_sum.size() - 3] == '0' ? '1' : '0';
+  std::string bad_lat = "$GPGGA,123519,48X7.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,";
+  bad_lat = bad_lat + "*" + [&] {
+    char b[8];
+    std::snprintf(b, sizeof b, "%02X", nmeaChecksum(bad_lat.substr(1)));
+    return std::string(b);
+  }() + "\r\n";
+  const std::string no_sum = "$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,\r\n";
+  const std::string truncated = "$GPRMC,123519,A,48";  // followed directly by a new sentence
+  NmeaParser p;
+  std::vector<NmeaError> errors;
+  const auto s = parseAll(bad_sum + bad_lat + no_sum + truncated + good + "garbage\x01\x02\r\n", p, &errors);
+  ASSERT_EQ(s.size(), 1U);  // only the good one
+  ASSERT_EQ(errors.size(), 4U);
+  EXPECT_NE(errors[0].reason.find("checksum mismatch"), std::string::npos);
+  EXPECT_NE(errors[1].reason.find("latitude"), std::string::npos) << errors[1].reason;
+  EXPECT_NE(errors[2].reason.find("no '*' checksum"), std::string::npos);
+  EXPECT_NE(errors[3].reason.find("truncated"), std::string::npos);
+  EXPECT_EQ(p.stats().bad_checksum, 1U);
+  EXPECT_EQ(p.stats().malformed, 3U);
+  EXPECT_EQ(p.stats().garbage_bytes, 9U);
+}
+
+TEST(NmeaParser, RandomBytesNeverCrashAndOverlongLinesAreCut) {
+  std::mt19937_64 rng(22);
+  NmeaParser p;
+  std::vector<NmeaSentence> out;
+  std::string junk(200'000, '\0');
+  for (auto& c : junk) c = static_cast<char>(rng() % 5 == 0 ? "$*,\r\n"[rng() % 5] : static_cast<char>(rng()));
+  p.feed(junk, out);
+  std::string longline = "$GPTXT," + std::string(500, 'A');
+  p.feed(longline, out);
+  EXPECT_GE(p.stats().too_long, 1U);
+  EXPECT_GT(p.stats().garbage_bytes + p.stats().malformed + p.stats().bad_checksum, 0U);
+}
+
+// ---- real logs against gpsd ------------------------------------------------------------------
+
+std::string isoTime(const NmeaUtc& u) {
+  char buf[96];
+  const auto ms = static_cast<long long>(std::llround(u.second * 1000.0));
+  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02lld.%03lldZ", u.year, u.month, u.day, u.hour, u.minute,
+                ms / 1000, ms % 1000);
+  return buf;
+}
+
+// The state a receiver's sentences build up, updated sentence by sentence the way gpsd reports it:
+// position from the latest GGA/RMC/GLL that has one, speed/course from the latest RMC/VTG, time
+// of day from the latest timed sentence and the date from the latest RMC.
+struct RunningState {
+  bool has_pos = false;
+  double lat = 0, lon = 0;
+  std::optional<double> speed_mps, course_deg;
+  std::int64_t speed_time_of_day_ns = -1;  ///< epoch of the RMC that gave speed and course
+  NmeaUtc utc;
+  bool has_time = false;
+
+  void update(const NmeaSentence& s) {
+    auto setTime = [&](const NmeaUtc& u) {
+      utc.hour = u.hour;
+      utc.minute = u.minute;
+      utc.second = u.second;
+      has_time = true;
+    };
+    if (s.gga && s.gga->has_position && s.gga->quality > 0) {
+      has_pos = true;
+      lat = s.gga->latitude_deg;
+      lon = s.gga->longitude_deg;
+    }
+    if (s.gga && !s.gga->utc.has_date && s.fields[1].size() >= 6) setTime(s.gga->utc);
+    if (s.rmc) {
+      if (s.rmc->status_valid && s.rmc->has_position) {
+        has_pos = true;
+        lat = s.rmc->latitude_deg;
+        lon = s.rmc->longitude_deg;
+        if (s.rmc->speed_kn) speed_mps = *s.rmc->speed_kn * kMetresPerSecondPerKnot;
+        if (s.rmc->course_deg) course_deg = *s.rmc->course_deg;
+        speed_time_of_day_ns = s.rmc->utc.timeOfDayNs();
+      }
+      if (!s.fields[1].empty()) setTime(s.rmc->utc);
+      if (s.rmc->utc.has_date) {
+        utc.has_date = true;
+        utc.year = s.rmc->utc.year;
+        utc.month = s.rmc->utc.month;
+        utc.day = s.rmc->utc.day;
+      }
+    }
+    if (s.gll && s.gll->has_position && s.gll->status_valid) {
+      has_pos = true;
+      lat = s.gll->latitude_deg;
+      lon = s.gll->longitude_deg;
+      if (!s.fields[5].empty()) setTime(s.gll->utc);
+    }
+    if (s.vtg) {
+      if (s.vtg->speed_kn) speed_mps = *s.vtg->speed_kn * kMetresPerSecondPerKnot;
+      if (s.vtg->course_true_deg) course_deg = *s.vtg->course_true_deg;
+    }
+  }
+};
+
+struct LogAgreement {
+  int tpv = 0, positions = 0, speeds = 0, courses = 0, times = 0;
+  int position_mismatch = 0, speed_mismatch = 0, course_mismatch = 0, time_mismatch = 0;
+  std::string first_mismatch;
+};
+
+LogAgreement compareWithGpsd(const std::filesystem::path& chk) {
+  std::ifstream in(chk);
+  LogAgreement r;
+  NmeaParser parser;
+  RunningState st;
+  std::string line;
+  int lineno = 0;
+  auto note = [&](const std::string& what) {
+    if (r.first_mismatch.empty()) r.first_mismatch = chk.filename().string() + ":" + std::to_string(lineno) + " " + what;
+  };
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (line.empty()) continue;
+    if (line[0] == '$' || line[0] == '!') {
+      std::vector<NmeaSentence> out;
+      std::vector<NmeaError> errors;
+      parser.feed(line + "\r\n", out, &errors);
+      for (const auto& s : out) st.update(s);
+      continue;
+    }
+    if (line[0] != '{') continue;
+    const auto j = nlohmann::json::parse(line);
+    if (j.value("class", "") != "TPV") continue;
+    ++r.tpv;
+    if (j.contains("lat") && j.value("mode", 0) >= 2) {
+      ++r.positions;
+      if (!st.has_pos || std::fabs(st.lat - j["lat"].get<double>()) > 1e-8 ||
+          std::fabs(st.lon - j["lon"].get<double>()) > 1e-8) {
+        ++r.position_mismatch;
+        note("position " + std::to_string(st.lat) + "," + std::to_string(st.lon) + " vs " + line);
+      }
+    }
+    // gpsd also reports speed and track it differenced from successive positions when an epoch's
+    // sentences carry none; only those of the epoch of the RMC that carried them are the receiver's.
+    std::int64_t tpv_time_of_day_ns = -2;
+    if (j.contains("time")) {
+      const std::string t = j["time"].get<std::string>();  // YYYY-MM-DDTHH:MM:SS.sssZ
+      tpv_time_of_day_ns = (std::stoll(t.substr(11, 2)) * 3600 + std::stoll(t.substr(14, 2)) * 60) * 1'000'000'000LL +
+                           std::llround(std::stod(t.substr(17, 6)) * 1e9);
+    }
+    const bool same_epoch = std::llabs(tpv_time_of_day_ns - st.speed_time_of_day_ns) < 1'000'000;
+    if (same_epoch && j.contains("speed")) {
+      ++r.speeds;
+      if (!st.speed_mps || std::fabs(*st.speed_mps - j["speed"].get<double>()) > 6e-4) {
+        ++r.speed_mismatch;
+        note("speed " + std::to_string(st.speed_mps.value_or(-1)) + " vs " + line);
+      }
+    }
+    if (same_epoch && j.contains("track")) {
+      ++r.courses;
+      if (!st.course_deg || std::fabs(*st.course_deg - j["track"].get<double>()) > 1e-4) {
+        ++r.course_mismatch;
+        note("track " + std::to_string(st.course_deg.value_or(-1)) + " vs " + line);
+      }
+    }
+    if (j.contains("time")) {
+      ++r.times;
+      if (!st.has_time || !st.utc.has_date || isoTime(st.utc) != j["time"].get<std::string>()) {
+        ++r.time_mismatch;
+        note("time " + isoTime(st.utc) + " vs " + line);
+      }
+    }
+  }
+  return r;
+}
+
+class NmeaRealLogs : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(NmeaRealLogs, WholeLogParsesWithoutRejections) {
+  TAMAR_REQUIRE_DATA(log, std::string("nmea/") + GetParam());
+  std::ifstream in(log, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  // Comment lines (# ...) are the test-file header, not receiver output: they count as garbage.
+  NmeaParser p;
+  std::vector<NmeaError> errors;
+  const auto s = parseAll(text, p, &errors);
+  for (const auto& e : errors) ADD_FAILURE() << GetParam() << ": '" << e.line << "': " << e.reason;
+  EXPECT_GT(s.size(), 50U);
+  int rmc = 0;
+  for (const auto& x : s) rmc += x.rmc ? 1 : 0;
+  EXPECT_GT(rmc, 5);
+}
+
+TEST_P(NmeaRealLogs, AgreesWithGpsdOnPositionSpeedCourseAndTime) {
+  TAMAR_REQUIRE_DATA(chk, std::string("nmea/") + GetParam() + ".chk");
+  const LogAgreement r = compareWithGpsd(chk);
+  EXPECT_GT(r.tpv, 5);
+  EXPECT_GT(r.positions, 5);
+  EXPECT_EQ(r.position_mismatch, 0) << r.first_mismatch;
+  EXPECT_EQ(r.speed_mismatch, 0) << r.first_mismatch;
+  EXPECT_EQ(r.course_mismatch, 0) << r.first_mismatch;
+  EXPECT_EQ(r.time_mismatch, 0) << r.first_mismatch;
+  std::cout << GetParam() << ": " << r.tpv << " gpsd TPV reports; compared " << r.positions << " positions, "
+            << r.speeds << " speeds, " << r.courses << " courses, " << r.times << " times\n";
+}
+
+INSTANTIATE_TEST_SUITE_P(Receivers, NmeaRealLogs,
+                         ::testing::Values("bundg_zeus_9.log", "bu353s4.log", "haicom-305N.log", "nl2008u.log"));
+
+}  // namespace
+}  // namespace tamar::sim

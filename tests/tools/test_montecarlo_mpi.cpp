@@ -1,0 +1,45 @@
+// `mpirun -np 2 tamar montecarlo ... --runs 4` gives the same runs.csv as one process.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "tamar/test/data.hpp"
+#include "tamar/test/process.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const char* kStudy =
+    "montecarlo halton_quay --runs 4 --seed-base 11 --set duration_s=4.5 --set outage.start_s=2.5 "
+    "--vary waves.significant_height_m=0.05:0.3 --estimators paper,opengv2pt";
+
+TEST(MonteCarloStudy, TwoRanksGiveTheSameRunsCsvAsOneProcess) {
+  if (std::system("command -v mpirun >/dev/null 2>&1") != 0) GTEST_SKIP() << "mpirun not installed";
+  const auto one = fs::temp_directory_path() / ("tamar_mc1_" + std::to_string(getpid()));
+  const auto two = fs::temp_directory_path() / ("tamar_mc2_" + std::to_string(getpid()));
+  fs::remove_all(one);
+  fs::remove_all(two);
+  const auto r1 = tamar::test::runTamar(std::string(kStudy) + " --out " + one.string());
+  ASSERT_EQ(r1.exit_code, 0) << r1.output;
+  const std::string mpirun = "env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe -np 2 " +
+                             (tamar::test::binDir() / "tamar").string() + " " + kStudy + " --out " + two.string() +
+                             " 2>&1";
+  ASSERT_EQ(std::system(mpirun.c_str()), 0);
+  const auto csv1 = tamar::test::readFile((one / "runs.csv").string());
+  const auto csv2 = tamar::test::readFile((two / "runs.csv").string());
+  ASSERT_FALSE(csv1.empty());
+  EXPECT_EQ(csv1, csv2);
+  // 4 runs x 2 estimators + header.
+  EXPECT_EQ(std::count(csv1.begin(), csv1.end(), '\n'), 9);
+  const auto s = nlohmann::json::parse(tamar::test::readFile((two / "summary.json").string()));
+  EXPECT_EQ(s["ranks"].get<int>(), 2);
+  EXPECT_EQ(s["runs"].get<int>(), 4);
+  EXPECT_TRUE(s["estimators"].contains("paper"));
+  fs::remove_all(one);
+  fs::remove_all(two);
+}
+
+}  // namespace

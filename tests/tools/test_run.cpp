@@ -1,0 +1,73 @@
+// `tamar run` end to end, headless: a short scenario (a few seconds of simulated time) with all
+// three estimators; files exist, metrics are finite, and a second run is identical.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "tamar/test/process.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const char* kShort = "halton_quay --set duration_s=7 --set outage.start_s=3.5 --no-plots";
+
+fs::path tempDir(const std::string& name) {
+  const auto d = fs::temp_directory_path() / ("tamar_test_run_" + name + "_" + std::to_string(getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+TEST(ScenarioRun, ShortRunWritesFilesFiniteMetricsAndIsDeterministic) {
+  const auto a = tempDir("a"), b = tempDir("b");
+  const auto ra = tamar::test::runTamar(std::string("run ") + kShort + " --out " + a.string());
+  ASSERT_EQ(ra.exit_code, 0) << ra.output;
+  for (const char* f : {"metrics.json", "truth.tum", "gps.tum", "paper.tum", "essential5pt.tum", "opengv2pt.tum"})
+    EXPECT_TRUE(fs::exists(a / f)) << f;
+  const auto m = nlohmann::json::parse(tamar::test::readFile((a / "metrics.json").string()));
+  EXPECT_EQ(m["scenario"], "halton_quay");
+  EXPECT_GT(m["frames"].get<int>(), 100);
+  EXPECT_GT(m["distance_m"].get<double>(), 10.0);
+  EXPECT_GT(m["outage"]["distance_m"].get<double>(), 5.0);
+  EXPECT_GT(m["realtime_factor"].get<double>(), 0.0);
+  for (const char* est : {"paper", "essential5pt", "opengv2pt"}) {
+    const auto& e = m["estimators"][est];
+    ASSERT_TRUE(e.contains("truth")) << est << ": " << e.dump();
+    for (const char* k : {"max_m", "rmse_m", "final_m", "final_pct"})
+      EXPECT_TRUE(e["truth"][k].is_number() && std::isfinite(e["truth"][k].get<double>())) << est << " truth." << k;
+    ASSERT_TRUE(e.contains("paper")) << est << ": " << e.dump();
+    for (const char* k : {"max_m", "mean_m", "rmse_m"})
+      EXPECT_TRUE(e["paper"][k].is_number() && std::isfinite(e["paper"][k].get<double>())) << est << " paper." << k;
+    EXPECT_TRUE(e["timing"]["median_ms"].is_number()) << est;
+  }
+
+  const auto rb = tamar::test::runTamar(std::string("run ") + kShort + " --out " + b.string());
+  ASSERT_EQ(rb.exit_code, 0) << rb.output;
+  for (const char* f : {"truth.tum", "gps.tum", "paper.tum", "essential5pt.tum", "opengv2pt.tum"})
+    EXPECT_EQ(tamar::test::readFile((a / f).string()), tamar::test::readFile((b / f).string())) << f;
+  auto mb = nlohmann::json::parse(tamar::test::readFile((b / "metrics.json").string()));
+  for (const char* est : {"paper", "essential5pt", "opengv2pt"}) {
+    EXPECT_EQ(m["estimators"][est]["truth"], mb["estimators"][est]["truth"]) << est;
+    EXPECT_EQ(m["estimators"][est]["paper"], mb["estimators"][est]["paper"]) << est;
+  }
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+TEST(ScenarioRun, BadInputGivesClearErrors) {
+  const auto d = tempDir("bad");
+  auto r = tamar::test::runTamar("run no_such_scenario --out " + d.string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("no_such_scenario"), std::string::npos) << r.output;
+  r = tamar::test::runTamar("run halton_quay --set waves.no_such_key=1 --out " + d.string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("no_such_key"), std::string::npos) << r.output;
+  r = tamar::test::runTamar("run halton_quay --estimators paper,orbslam --out " + d.string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("orbslam"), std::string::npos) << r.output;
+  fs::remove_all(d);
+}
+
+}  // namespace

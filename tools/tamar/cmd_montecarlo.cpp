@@ -1,0 +1,249 @@
+// `tamar montecarlo SCENARIO --runs N --out DIR [--seed-base S] [--vary key=lo:hi ...]`
+// N runs seeded from the run index; under `mpirun -np K` the runs are shared across ranks and
+// rank 0 merges. runs.csv holds only what is deterministic (no wall-clock timing), so it is
+// identical for any K; timing goes to timing.csv.
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <random>
+
+#include "commands.hpp"
+#include "montecarlo.hpp"
+#include "scenario_runner.hpp"
+#include "tamar/eval/plots.hpp"
+
+namespace tamar::tools {
+namespace {
+
+struct Vary {
+  std::string key;
+  double lo, hi;
+};
+
+Vary parseVary(const std::string& s) {
+  const auto eq = s.find('=');
+  const auto colon = s.find(':', eq == std::string::npos ? 0 : eq);
+  if (eq == std::string::npos || colon == std::string::npos)
+    throw std::invalid_argument("--vary expects key=lo:hi, got '" + s + "'");
+  Vary v{s.substr(0, eq), 0, 0};
+  try {
+    v.lo = std::stod(s.substr(eq + 1, colon - eq - 1));
+    v.hi = std::stod(s.substr(colon + 1));
+  } catch (const std::exception&) {
+    throw std::invalid_argument("--vary expects numbers in key=lo:hi, got '" + s + "'");
+  }
+  if (!(v.hi >= v.lo)) throw std::invalid_argument("--vary needs hi >= lo in '" + s + "'");
+  return v;
+}
+
+const char* kDeterministicMetrics[][2] = {
+    {"truth", "max_m"},  {"truth", "rmse_m"}, {"truth", "final_m"}, {"truth", "final_pct"},
+    {"paper", "max_m"},  {"paper", "mean_m"}, {"paper", "rmse_m"},
+};
+
+}  // namespace
+
+Command monteCarloCommand() {
+  struct Args {
+    std::string scenario = "halton_quay";
+    int runs = 4;
+    std::uint64_t seed_base = 1;
+    std::filesystem::path out;
+    std::vector<std::string> sets, varies;
+    std::string estimators = "paper,essential5pt,opengv2pt";
+    bool keep_runs = false;
+  };
+  auto a = std::make_shared<Args>();
+  Command c;
+  c.add = [=](CLI::App& app) {
+    auto* sub = app.add_subcommand("montecarlo", "Monte-Carlo study: N seeded runs, shared across MPI ranks");
+    sub->add_option("scenario", a->scenario, "Built-in scenario name or YAML file")->capture_default_str();
+    sub->add_option("--runs", a->runs, "Number of runs")->check(CLI::Range(1, 100000))->capture_default_str();
+    sub->add_option("--out", a->out, "Study folder")->required();
+    sub->add_option("--seed-base", a->seed_base, "Base seed; run i uses runSeed(base, i)")->capture_default_str();
+    sub->add_option("--set", a->sets, "Override a scenario key for every run: dotted.key=value");
+    sub->add_option("--vary", a->varies, "Draw a key uniformly per run: dotted.key=lo:hi (from the run's seed)");
+    sub->add_option("--estimators", a->estimators, "Comma-separated estimators")->capture_default_str();
+    sub->add_flag("--keep-runs", a->keep_runs, "Keep each run's folder (trajectories, metrics.json)");
+    return sub;
+  };
+  c.run = [=]() {
+    std::vector<Vary> varies;
+    for (const auto& v : a->varies) varies.push_back(parseVary(v));
+    int argc = 0;
+    char** argv = nullptr;
+    MpiWorld world(&argc, &argv);
+    const auto wall0 = std::chrono::steady_clock::now();
+    std::vector<RunRow> mine;
+    std::vector<std::vector<double>> my_errors;  // paper errors of "paper", per run, flattened with run ids
+    std::vector<int> my_error_runs;
+    std::ostringstream my_timing;
+    for (int i : runsForRank(a->runs, world.rank(), world.size())) {
+      const std::uint64_t seed = runSeed(a->seed_base, i);
+      RunRequest req;
+      req.scenario = a->scenario;
+      req.overrides = a->sets;
+      std::mt19937_64 rng(seed ^ 0xA5A5A5A5A5A5A5A5ULL);
+      for (const auto& v : varies) {
+        std::uniform_real_distribution<double> u(v.lo, v.hi);
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "%.6g", u(rng));
+        req.overrides.push_back(v.key + "=" + buf);
+      }
+      req.seed = seed;
+      req.estimators.clear();
+      for (std::size_t p = 0; p != std::string::npos;) {
+        const auto q = a->estimators.find(',', p);
+        const auto item = a->estimators.substr(p, q == std::string::npos ? q : q - p);
+        if (!item.empty()) req.estimators.push_back(item);
+        p = q == std::string::npos ? q : q + 1;
+      }
+      char dir[32];
+      std::snprintf(dir, sizeof dir, "run_%05d", i);
+      if (a->keep_runs) req.out_dir = a->out / "runs" / dir;
+      req.plots = false;
+      const auto t0 = std::chrono::steady_clock::now();
+      RunOutcome outcome;
+      std::string failure;
+      try {
+        outcome = runScenario(req);
+      } catch (const std::exception& e) {
+        failure = e.what();
+        spdlog::error("run {} (seed {}) failed: {}", i, seed, failure);
+      }
+      const double run_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      my_timing << i << "," << world.rank() << "," << run_wall;
+      for (const auto& est : req.estimators) {
+        RunRow row;
+        row.run = i;
+        row.seed = seed;
+        row.estimator = est;
+        row.status = failure.empty() ? "ok" : "failed: " + failure;
+        if (failure.empty()) {
+          const auto& e = outcome.metrics["estimators"][est];
+          row.status = e.value("status", "ok");
+          for (const auto& km : kDeterministicMetrics) {
+            const auto& v = e.contains(km[0]) ? e[km[0]] : nlohmann::json();
+            row.metrics[std::string(km[0]) + "." + km[1]] =
+                v.contains(km[1]) && v[km[1]].is_number() ? v[km[1]].get<double>() : std::nan("");
+          }
+          my_timing << "," << est << "=" << e["timing"]["median_ms"].dump();
+        }
+        mine.push_back(row);
+      }
+      my_timing << "\n";
+      if (failure.empty()) {
+        for (const auto& [est, errs] : outcome.paper_errors_m) {
+          // Errors of every estimator, tagged by a row in the distribution CSV.
+          RunRow er;
+          er.run = i;
+          er.seed = seed;
+          er.estimator = "__errors__" + est;
+          er.status = "ok";
+          for (std::size_t k = 0; k < errs.size(); ++k) er.metrics["e" + std::to_string(100000 + k)] = errs[k];
+          mine.push_back(er);
+        }
+      }
+      spdlog::info("rank {}: run {} done in {:.1f} s", world.rank(), i, run_wall);
+    }
+    // Timing travels as one status text per rank (it is not part of runs.csv).
+    RunRow timing_row;
+    timing_row.run = -1 - world.rank();
+    timing_row.estimator = "__timing__";
+    timing_row.status = my_timing.str();
+    mine.push_back(timing_row);
+
+    auto all = world.gather(mine);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    if (world.rank() != 0) return 0;
+
+    std::filesystem::create_directories(a->out);
+    std::vector<RunRow> rows;
+    std::map<std::string, std::vector<std::vector<double>>> errors;
+    std::string timing = "run,rank,wall_s,median_ms_per_estimator\n";
+    double run_wall_sum = 0.0;
+    for (auto& r : all) {
+      if (r.estimator == "__timing__") {
+        timing += r.status;
+        std::istringstream in(r.status);
+        std::string line;
+        while (std::getline(in, line)) {
+          const auto c1 = line.find(','), c2 = line.find(',', c1 + 1);
+          const auto c3 = line.find(',', c2 + 1);
+          run_wall_sum += std::stod(line.substr(c2 + 1, c3 == std::string::npos ? c3 : c3 - c2 - 1));
+        }
+      } else if (r.estimator.rfind("__errors__", 0) == 0) {
+        std::vector<double> e;
+        for (const auto& [k, v] : r.metrics) e.push_back(v);
+        errors[r.estimator.substr(10)].push_back(e);
+      } else {
+        rows.push_back(r);
+      }
+    }
+    {
+      std::ofstream f(a->out / "runs.csv");
+      f << formatRunsCsv(rows);
+    }
+    {
+      std::ofstream f(a->out / "timing.csv");
+      f << timing;
+    }
+    auto summary = summarise(rows, {"truth.final_m", "truth.rmse_m", "paper.max_m"});
+    summary["scenario"] = a->scenario;
+    summary["seed_base"] = a->seed_base;
+    summary["ranks"] = world.size();
+    summary["wall_s"] = wall;
+    summary["run_wall_sum_s"] = run_wall_sum;
+    summary["parallel_efficiency"] = run_wall_sum / (wall * world.size());
+    {
+      std::ofstream f(a->out / "summary.json");
+      f << summary.dump(2) << "\n";
+    }
+    // Plots: the paper's Fig. 11 analogue (error distribution over all runs) per estimator, and
+    // the estimators side by side.
+    const auto cap = eval::probePlotting();
+    if (cap.available) {
+      try {
+        for (const auto& [est, errs] : errors) {
+          const auto csv = a->out / ("errors_" + est + ".csv");
+          eval::writeErrorDistributionCsv(errs, csv);
+          eval::plotErrorDistribution(csv, a->out / ("error_distribution_" + est + ".png"),
+                                      a->scenario + ": paper-metric error over " + std::to_string(errs.size()) +
+                                          " runs (" + est + ")");
+        }
+        const auto csv = a->out / "comparison.csv";
+        {
+          std::ofstream f(csv);
+          f << "estimator,run,value\n";
+          for (const auto& r : rows)
+            if (const auto it = r.metrics.find("truth.final_m"); it != r.metrics.end() && std::isfinite(it->second))
+              f << r.estimator << "," << r.run << "," << it->second << "\n";
+        }
+        eval::plotEstimatorComparison(csv, a->out / "comparison_final_error.png",
+                                      a->scenario + ": final error after the outage", "final error (m)");
+      } catch (const std::exception& e) {
+        spdlog::warn("Monte-Carlo plots failed: {}", e.what());
+      }
+    } else {
+      spdlog::warn("plots skipped: {}", cap.detail);
+    }
+    std::printf("%d runs on %d rank(s): wall %.1f s, sum of run times %.1f s, parallel efficiency %.0f %%\n",
+                a->runs, world.size(), wall, run_wall_sum, 100.0 * run_wall_sum / (wall * world.size()));
+    for (const auto& [est, e] : summary["estimators"].items()) {
+      const auto& mm = e["metrics"];
+      auto med = [&](const char* k) {
+        return mm.contains(k) ? mm[k]["median"].get<double>() : std::nan("");
+      };
+      std::printf("  %-13s median truth.final_m %.2f  truth.final_pct %.2f  paper.max_m %.2f  best(final) %.0f %%\n",
+                  est.c_str(), med("truth.final_m"), med("truth.final_pct"), med("paper.max_m"),
+                  100.0 * summary["best_share"]["truth.final_m"].value(est, 0.0));
+    }
+    std::printf("wrote %s\n", (a->out / "runs.csv").string().c_str());
+    return 0;
+  };
+  return c;
+}
+
+}  // namespace tamar::tools

@@ -1,0 +1,149 @@
+// `tamar render [SCENARIO] [--time T | --frame N] [--seed S] --out DIR [--map]`
+// Renders one camera frame of a scenario's estuary: image.png, depth.tiff (32-bit float metres,
+// +inf for sky), stats.json; with --map also the top-down map (map.png, map.json).
+// The camera pose comes from the route's kinematics (no physics): the body at arc length
+// speed * t along the route, heading along it, level, on the wave surface at that point; then
+// the scenario's camera mounting T_body_cam.
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "commands.hpp"
+#include "scenario_runner.hpp"
+#include "tamar/scenes/estuary.hpp"
+#include "tamar/scenes/renderer.hpp"
+#include "tamar/scenes/scene_options.hpp"
+#include "tamar/sim/scenario.hpp"
+#include "tamar/sim/wave_field.hpp"
+
+namespace tamar::tools {
+namespace {
+
+struct RenderRequest {
+  std::string scenario = sim::kDefaultScenario;
+  double time_s = std::numeric_limits<double>::quiet_NaN();
+  std::int64_t frame = -1;
+  std::int64_t seed = -1;  ///< -1: the scenario's seed
+  std::string out_dir;
+  bool map = false;
+};
+
+/// Body pose at time t along the route (kinematic): position at arc length speed * t, heading
+/// along the segment, z on the wave surface.
+Eigen::Isometry3d routePose(const std::vector<Eigen::Vector2d>& route, double speed_mps, double t_s,
+                            const sim::WaveField& waves) {
+  double s = std::max(0.0, speed_mps * t_s);
+  for (std::size_t i = 0; i + 1 < route.size(); ++i) {
+    const Eigen::Vector2d d = route[i + 1] - route[i];
+    const double len = d.norm();
+    if (s <= len || i + 2 == route.size()) {
+      const double f = len > 0 ? std::min(s / len, 1.0) : 0.0;
+      const Eigen::Vector2d p = route[i] + f * d;
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.linear() = Eigen::AngleAxisd(std::atan2(d.y(), d.x()), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      T.translation() = Eigen::Vector3d(p.x(), p.y(), waves.height(p.x(), p.y(), t_s));
+      return T;
+    }
+    s -= len;
+  }
+  throw std::invalid_argument("render: the route has no segments");
+}
+
+void writeJson(const std::filesystem::path& p, const nlohmann::json& j) {
+  std::ofstream f(p);
+  if (!f) throw std::runtime_error("render: cannot write " + p.string());
+  f << j.dump(2) << "\n";
+  if (!f) throw std::runtime_error("render: write failed: " + p.string());
+}
+
+int runRender(const RenderRequest& req) {
+  if (req.out_dir.empty()) throw std::invalid_argument("render: --out DIR is required");
+  const sim::Scenario scenario = sim::loadScenario(resolveScenario(req.scenario));
+  const std::uint64_t seed = req.seed >= 0 ? static_cast<std::uint64_t>(req.seed) : scenario.seed;
+  double t_s = 0.0;
+  if (req.frame >= 0) t_s = static_cast<double>(req.frame) / scenario.camera.timing.rate_hz;
+  else if (std::isfinite(req.time_s)) t_s = req.time_s;
+  if (t_s < 0.0) throw std::invalid_argument("render: --time must be >= 0");
+
+  const scenes::SceneOptions options = scenes::loadSceneOptions(scenario.scene, scenario.source);
+  const scenes::Estuary estuary =
+      scenes::EstuaryGenerator(options).generate(scenario.route.waypoints_enu_m, seed);
+  const sim::WaveField waves(scenario.waves, seed);
+  const PinholeRadtan& cam = scenario.camera.intrinsics;
+  scenes::EstuaryRenderer renderer(estuary, cam, scenes::surfaceOf(waves));
+  const double speed_mps = scenario.route.speed_kn * 1852.0 / 3600.0;
+  const Eigen::Isometry3d T_world_cam =
+      routePose(scenario.route.waypoints_enu_m, speed_mps, t_s, waves) * scenario.camera.T_body_cam();
+  const scenes::RenderedFrame f = renderer.render(T_world_cam, t_s);
+
+  const std::filesystem::path dir(req.out_dir);
+  std::filesystem::create_directories(dir);
+  if (!cv::imwrite((dir / "image.png").string(), f.bgr)) throw std::runtime_error("render: cannot write image.png");
+  if (!cv::imwrite((dir / "depth.tiff").string(), f.depth_m)) throw std::runtime_error("render: cannot write depth.tiff");
+  double mn = 0, mx = 0;
+  const cv::Mat finite = f.depth_m < std::numeric_limits<float>::infinity();
+  const int n_finite = cv::countNonZero(finite);
+  if (n_finite > 0) cv::minMaxLoc(f.depth_m, &mn, &mx, nullptr, nullptr, finite);
+  nlohmann::json stats;
+  stats["scenario"] = scenario.name;
+  stats["seed"] = seed;
+  stats["time_s"] = t_s;
+  stats["min_depth_m"] = n_finite > 0 ? nlohmann::json(mn) : nlohmann::json(nullptr);
+  stats["max_depth_m"] = n_finite > 0 ? nlohmann::json(mx) : nlohmann::json(nullptr);
+  stats["sky_fraction"] = 1.0 - static_cast<double>(n_finite) / f.depth_m.total();
+  stats["corners"] = scenes::countCorners(f.grey);
+  stats["corner_detector"] = {{"method", "cv::goodFeaturesToTrack"}, {"max_corners", 1000}, {"quality", 0.01},
+                              {"min_distance_px", 8}};
+  stats["render_ms"] = f.timing.total_ms;  // includes the first frame's shader compilation
+  stats["timing_ms"] = {{"scene", f.timing.scene_ms}, {"water", f.timing.water_ms}, {"draw", f.timing.draw_ms},
+                        {"readback", f.timing.readback_ms}, {"post", f.timing.post_ms}};
+  stats["triangles_drawn"] = f.triangles_drawn;
+  stats["triangles_scene"] = renderer.sceneTriangles();
+  const Eigen::Quaterniond q(T_world_cam.linear());
+  stats["T_world_cam"] = {{"p_m", {T_world_cam.translation().x(), T_world_cam.translation().y(), T_world_cam.translation().z()}},
+                          {"q_xyzw", {q.x(), q.y(), q.z(), q.w()}}};
+  stats["depth_tiff"] = "z along the optical axis, metres, float32; +inf where only sky";
+  writeJson(dir / "stats.json", stats);
+  if (req.map) {
+    const scenes::MapImage m = scenes::renderMap(estuary);
+    if (!cv::imwrite((dir / "map.png").string(), m.bgr)) throw std::runtime_error("render: cannot write map.png");
+    writeJson(dir / "map.json", {{"x_min_m", m.extent_m.min().x()}, {"x_max_m", m.extent_m.max().x()},
+                                 {"y_min_m", m.extent_m.min().y()}, {"y_max_m", m.extent_m.max().y()},
+                                 {"metres_per_px", m.metres_per_px}, {"width_px", m.bgr.cols},
+                                 {"height_px", m.bgr.rows}, {"frame", "world ENU; north up, east right"}});
+  }
+  std::printf("rendered %s t=%.3f s seed %llu: %d corners, depth %.2f..%.1f m, %.1f ms -> %s\n", scenario.name.c_str(),
+              t_s, static_cast<unsigned long long>(seed), stats["corners"].get<int>(), mn, mx, f.timing.total_ms,
+              dir.string().c_str());
+  return 0;
+}
+
+}  // namespace
+
+Command renderCommand() {
+  auto req = std::make_shared<RenderRequest>();
+  Command c;
+  c.add = [req](CLI::App& app) {
+    auto* sub = app.add_subcommand("render", "Render one camera frame of a scenario (image, depth, stats)");
+    sub->add_option("scenario", req->scenario, "Scenario file or built-in name")->capture_default_str();
+    auto* t = sub->add_option("--time", req->time_s, "Time into the scenario (s)");
+    auto* n = sub->add_option("--frame", req->frame, "Camera frame number (time = N / camera rate)")
+                  ->check(CLI::NonNegativeNumber);
+    t->excludes(n);
+    n->excludes(t);
+    sub->add_option("--seed", req->seed, "Seed of the estuary and waves (default: the scenario's)")
+        ->check(CLI::NonNegativeNumber);
+    sub->add_option("--out", req->out_dir, "Output folder")->required();
+    sub->add_flag("--map", req->map, "Also write the top-down map (map.png, map.json)");
+    return sub;
+  };
+  c.run = [req]() { return runRender(*req); };
+  return c;
+}
+
+}  // namespace tamar::tools
