@@ -11,6 +11,7 @@ tamar_add_library(NAME estimator
     src/mlesac.cpp
     src/window_refiner.cpp
     src/feature_tracker.cpp
+    src/water_mask.cpp
     src/point_map.cpp
     src/visual_odometry.cpp
   PUBLIC_DEPS Eigen3::Eigen opencv_core opencv_imgproc opencv_video opencv_calib3d

@@ -1,5 +1,9 @@
 #include "tamar/estimator/visual_odometry.hpp"
 
+#include <opencv2/core.hpp>
+
+#include "tamar/estimator/water_mask.hpp"
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
@@ -40,6 +44,7 @@ void VoOptions::validate() const {
   if (std::abs(R_body_imu.determinant() - 1.0) > 1e-6) bad("R_body_imu", "must be a rotation (det +1)");
   if (!(min_heading_speed_mps >= 0.0)) bad("min_heading_speed_mps", "must be >= 0");
   if (!(gps_timeout_s > 0.0)) bad("gps_timeout_s", "must be > 0");
+  if (!(water_mask_below_horizon_deg <= 45.0)) bad("water_mask_below_horizon_deg", "must be <= 45 (<= 0: off)");
   if (gps_smoothing_fixes < 1 || gps_smoothing_fixes > 30) bad("gps_smoothing_fixes", "must be in [1, 30]");
   if (!(gps_smoothing_window_s >= 0.0)) bad("gps_smoothing_window_s", "must be >= 0");
   if (!(min_parallax_deg >= 0.0)) bad("min_parallax_deg", "must be >= 0");
@@ -226,7 +231,17 @@ PoseEstimate VisualOdometry::addFrame(const CameraFrame& frame) {
   auto ms = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
   timings_ = {};
   const auto c0 = Clock::now();
-  const auto& tracks = tracker_.track(grey, R_cur_prev, options_.mask);
+  cv::Mat mask = options_.mask;
+  if (options_.water_mask_below_horizon_deg > 0.0) {
+    // Beyond the paper: keep features off the water (its texture moves with the waves).
+    const cv::Mat water = belowHorizonMask(options_.camera, R_wc, options_.water_mask_below_horizon_deg);
+    if (mask.empty()) {
+      mask = water;
+    } else {
+      cv::bitwise_and(mask, water, mask);
+    }
+  }
+  const auto& tracks = tracker_.track(grey, R_cur_prev, mask);
   const auto c1 = Clock::now();
   timings_.tracking_ms = ms(c0, c1);
   Clock::time_point c_ref0 = c1, c_ref1 = c1;
@@ -265,11 +280,22 @@ PoseEstimate VisualOdometry::addFrame(const CameraFrame& frame) {
     const View& b = views_.back();
     const Eigen::Vector3d step = b.p_cam_in_world - a.p_cam_in_world;
     const double expected = last_sog_mps_ * nsToSeconds(b.t_ns - a.t_ns);
-    if (b.gps_anchored) {
-      // While anchored the direction of travel is the GPS course, not the step between anchors.
-      if (gps_velocity_world_.norm() > 0.0) v_dir_world_ = gps_velocity_world_.normalized();
-    } else if (step.norm() > 0.3 * expected && step.norm() > 1e-9) {
-      v_dir_world_ = step.normalized();
+    (void)step;
+    (void)expected;
+    // Beyond the paper: the direction of travel. While anchored it is the GPS course (not the
+    // step between anchors); after the GPS is lost it turns with the boat's heading from the gyro
+    // (the change in yaw of the optical axis since the last anchored view), keeping the crab
+    // angle the GPS showed. Steps of the VO itself are not fed back: one bad frame would
+    // otherwise turn the prior and every later frame with it.
+    if (b.gps_anchored && gps_velocity_world_.norm() > 0.0) {
+      v_dir_anchor_ = gps_velocity_world_.normalized();
+      R_world_cam_at_anchor_ = R_wc;
+    }
+    if (v_dir_anchor_) {
+      // The yaw (about world z) of the camera's rotation since the anchor: the heading change.
+      const Eigen::Matrix3d R_delta = R_wc * R_world_cam_at_anchor_.transpose();
+      const double dyaw = std::atan2(R_delta(1, 0), R_delta(0, 0));
+      v_dir_world_ = Eigen::AngleAxisd(dyaw, Eigen::Vector3d::UnitZ()) * *v_dir_anchor_;
     }
     if (v_dir_world_) p_pred += *v_dir_world_ * last_sog_mps_ * nsToSeconds(t - b.t_ns);
   }

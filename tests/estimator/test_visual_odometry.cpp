@@ -25,6 +25,8 @@ struct VoRun {
 VoRun runSequence(const synthetic::PlaneSequence& seq, double gps_off_s, double gps_back_s, VoOptions opt = {}) {
   opt.camera = seq.camera;
   opt.R_world_imu_initial = seq.R_world_cam.front();  // R_cam_imu = I in the generator
+  // The synthetic planes stand below the horizon as well: no water to mask here.
+  opt.water_mask_below_horizon_deg = 0.0;
   VisualOdometry vo(opt);
   VoRun run;
   std::size_t i_imu = 0, i_gps = 0;

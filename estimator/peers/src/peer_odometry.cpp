@@ -1,5 +1,7 @@
 #include "tamar/peers/peer_odometry.hpp"
 
+#include "tamar/estimator/water_mask.hpp"
+
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -100,7 +102,11 @@ PoseEstimate PeerOdometry::addFrame(const CameraFrame& frame) {
   const auto R_wc_gyro = heading_aligned_ ? integrator_.cameraOrientationAt(frame.t_ns) : std::nullopt;
   std::optional<Eigen::Matrix3d> R_cur_prev;
   if (R_wc_gyro && prev_R_world_cam_gyro_) R_cur_prev = R_wc_gyro->transpose() * *prev_R_world_cam_gyro_;
-  const auto& tracks = tracker_.track(grey, R_cur_prev);
+  // The same water mask as ours (VoOptions::water_mask_below_horizon_deg): same tracks, fair.
+  cv::Mat mask;
+  if (R_wc_gyro && options_.water_mask_below_horizon_deg > 0.0)
+    mask = belowHorizonMask(options_.camera, *R_wc_gyro, options_.water_mask_below_horizon_deg);
+  const auto& tracks = tracker_.track(grey, R_cur_prev, mask);
 
   std::vector<Eigen::Vector3d> m_prev, m_cur;
   std::unordered_map<std::uint64_t, Eigen::Vector3d> now_m;

@@ -37,6 +37,9 @@ struct VoOptions {
   MlesacOptions mlesac;
   RefinerOptions refiner;
   cv::Mat mask;                     ///< optional CV_8UC1 (0 = water/sky/hull), camera size
+  /// Beyond the paper: rays more than this far below the horizon (from the gyro attitude) are
+  /// water and are masked every frame; <= 0 turns it off.
+  double water_mask_below_horizon_deg = 1.5;
 
   /// Attitude of the IMU in world at the first sample. Unset: roll and pitch from gravity (the
   /// first accelerometer sample) and yaw from the GPS course over ground at the first moving fix,
@@ -155,6 +158,8 @@ class VisualOdometry : public Odometry {
   std::optional<Eigen::Matrix3d> prev_R_world_cam_;  ///< of the last tracked frame
   std::optional<Eigen::Vector3d> v_dir_world_;       ///< unit direction of travel (GPS, then VO)
   Eigen::Vector3d gps_velocity_world_ = Eigen::Vector3d::Zero();  ///< from the last fix's SOG and COG (m/s)
+  std::optional<Eigen::Vector3d> v_dir_anchor_;  ///< GPS course at the last anchored view
+  Eigen::Matrix3d R_world_cam_at_anchor_ = Eigen::Matrix3d::Identity();  ///< attitude then
   std::vector<Eigen::Vector3d> map_points_;
   VoStats stats_;
   VoTimings timings_;

@@ -33,6 +33,7 @@ struct PeerOptions {
   Eigen::Matrix3d R_body_imu = Eigen::Matrix3d::Identity();
   double min_heading_speed_mps = 0.5;  ///< slower fixes do not give a course
   double gps_timeout_s = 1.5;          ///< a valid fix older than this no longer anchors
+  double water_mask_below_horizon_deg = 1.5;  ///< as VoOptions: the same tracks as ours
   void validate() const;               ///< throws std::invalid_argument naming the field
 };
 
