@@ -26,6 +26,11 @@ TEST(ScenarioRun, ShortRunWritesFilesFiniteMetricsAndIsDeterministic) {
   ASSERT_EQ(ra.exit_code, 0) << ra.output;
   for (const char* f : {"metrics.json", "truth.tum", "gps.tum", "paper.tum", "essential5pt.tum", "opengv2pt.tum"})
     EXPECT_TRUE(fs::exists(a / f)) << f;
+  // The sensor log, EuRoC layout with the gps0 extension, and the raw streams.
+  for (const char* f : {"log/mav0/imu0/data.csv", "log/mav0/gps0/data.csv", "log/raw/siimu02.bin", "log/raw/nmea.txt",
+                        "log/recording.json"})
+    EXPECT_TRUE(fs::exists(a / f)) << f;
+  EXPECT_GT(fs::file_size(a / "log/raw/siimu02.bin"), 68u * 250u * 6u);  // 250 Hz, 68-byte messages, 7 s
   const auto m = nlohmann::json::parse(tamar::test::readFile((a / "metrics.json").string()));
   EXPECT_EQ(m["scenario"], "halton_quay");
   EXPECT_GT(m["frames"].get<int>(), 100);
@@ -45,7 +50,8 @@ TEST(ScenarioRun, ShortRunWritesFilesFiniteMetricsAndIsDeterministic) {
 
   const auto rb = tamar::test::runTamar(std::string("run ") + kShort + " --out " + b.string());
   ASSERT_EQ(rb.exit_code, 0) << rb.output;
-  for (const char* f : {"truth.tum", "gps.tum", "paper.tum", "essential5pt.tum", "opengv2pt.tum"})
+  for (const char* f : {"truth.tum", "gps.tum", "paper.tum", "essential5pt.tum", "opengv2pt.tum",
+                        "log/mav0/imu0/data.csv", "log/mav0/gps0/data.csv", "log/raw/siimu02.bin"})
     EXPECT_EQ(tamar::test::readFile((a / f).string()), tamar::test::readFile((b / f).string())) << f;
   auto mb = nlohmann::json::parse(tamar::test::readFile((b / "metrics.json").string()));
   for (const char* est : {"paper", "essential5pt", "opengv2pt"}) {

@@ -15,6 +15,7 @@
 #include "report.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
 #include "tamar/eval/io.hpp"
+#include "tamar/hil/recording.hpp"
 #include "tamar/eval/metrics.hpp"
 #include "tamar/eval/paper_metric.hpp"
 #include "tamar/eval/plots.hpp"
@@ -24,6 +25,7 @@
 #include "tamar/scenes/renderer.hpp"
 #include "tamar/scenes/scene_options.hpp"
 #include "tamar/sim/scenario.hpp"
+#include "tamar/sim/siimu02.hpp"
 #include "tamar/sim/simulator.hpp"
 
 namespace tamar::tools {
@@ -127,6 +129,12 @@ RunOutcome runScenario(const RunRequest& req) {
     runs.push_back(std::move(r));
   }
 
+  // The sensor log in EuRoC layout (imu0, gps0 extension, cam0 with --frames) plus the raw
+  // SiIMU02 bytes and NMEA text, exactly as the HIL bench records them: it replays with
+  // `tamar replay DIR/log`.
+  std::unique_ptr<hil::Recorder> recorder;
+  if (!req.out_dir.empty()) recorder = std::make_unique<hil::Recorder>(req.out_dir / "log");
+
   eval::Trajectory truth, gps;
   truth.source = "truth";
   gps.source = "gps";
@@ -140,6 +148,11 @@ RunOutcome runScenario(const RunRequest& req) {
     std::visit(Overloaded{
                    [&](const sim::ImuEvent& e) {
                      for (auto& r : runs) r.odometry->addImu(e.sample);
+                     if (recorder) {
+                       recorder->writeImu(e.sample);
+                       const auto bytes = sim::encodeSiimu02(e.raw);
+                       recorder->writeRawImu(bytes.data(), bytes.size(), e.sample.t_ns);
+                     }
                    },
                    [&](const sim::GpsEvent& e) {
                      eval::StampedPose p;
@@ -147,6 +160,11 @@ RunOutcome runScenario(const RunRequest& req) {
                      p.p_body_in_world_m = e.measurement.p_measured_in_world_m;
                      gps.poses.push_back(p);
                      for (auto& r : runs) r.odometry->addGps(e.measurement.fix, e.measurement.p_measured_in_world_m);
+                     if (recorder) {
+                       recorder->writeGps(e.measurement.fix);
+                       recorder->writeRawNmea(reinterpret_cast<const std::uint8_t*>(e.nmea.data()), e.nmea.size(),
+                                              e.t_arrival_ns);
+                     }
                    },
                    [&](const sim::CameraEvent& e) {
                      const scenes::RenderedFrame img = renderer.render(e.T_world_cam, nsToSeconds(e.t_ns));
@@ -157,6 +175,7 @@ RunOutcome runScenario(const RunRequest& req) {
                      frame.exposure_s = e.exposure_s;
                      frame.image = img.grey;
                      truth.poses.push_back(toStamped(e.t_ns, e.T_world_cam));
+                     if (recorder && req.log_frames) recorder->writeFrame(frame);
                      for (auto& r : runs) {
                        const auto t0 = std::chrono::steady_clock::now();
                        const PoseEstimate pose = r.odometry->addFrame(frame);
@@ -180,6 +199,7 @@ RunOutcome runScenario(const RunRequest& req) {
                *ev);
   }
   if (req.progress) std::fprintf(stderr, "\n");
+  if (recorder) recorder->finish();
   if (frames < 2) throw std::runtime_error("scenario produced fewer than 2 camera frames");
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
 
