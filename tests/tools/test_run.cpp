@@ -70,6 +70,9 @@ TEST(ScenarioRun, BadInputGivesClearErrors) {
   r = tamar::test::runTamar("run halton_quay --set waves.no_such_key=1 --out " + d.string());
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("no_such_key"), std::string::npos) << r.output;
+  r = tamar::test::runTamar("run halton_quay --set estimator.min_inliers=5 --out " + d.string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("estimator"), std::string::npos) << r.output;
   r = tamar::test::runTamar("run halton_quay --estimators paper,orbslam --out " + d.string());
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("orbslam"), std::string::npos) << r.output;

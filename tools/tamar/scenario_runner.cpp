@@ -115,6 +115,12 @@ RunOutcome runScenario(const RunRequest& req) {
   const auto scenario_path = resolveScenario(req.scenario);
   const sim::Scenario scenario = sim::loadScenario(scenario_path, overrides);
 
+  // The estimator options are not read from scenario files yet: refuse keys rather than ignore them.
+  if (scenario.estimator && scenario.estimator.IsMap() && scenario.estimator.size() > 0)
+    throw std::invalid_argument(scenario.source + ": key 'estimator': estimator options in scenario files are not "
+                                "supported yet (leave it empty: estimator: {})");
+  if (scenario.estimator && !scenario.estimator.IsNull() && !scenario.estimator.IsMap())
+    throw std::invalid_argument(scenario.source + ": key 'estimator': must be a map");
   const scenes::SceneOptions scene_options = scenes::loadSceneOptions(scenario.scene, scenario.source + ": scene");
   const scenes::Estuary estuary =
       scenes::EstuaryGenerator(scene_options).generate(scenario.route.waypoints_enu_m, scenario.seed);
