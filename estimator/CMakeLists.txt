@@ -12,6 +12,7 @@ tamar_add_library(NAME estimator
     src/window_refiner.cpp
     src/feature_tracker.cpp
     src/water_mask.cpp
+    src/gps_anchor.cpp
     src/point_map.cpp
     src/visual_odometry.cpp
   PUBLIC_DEPS Eigen3::Eigen opencv_core opencv_imgproc opencv_video opencv_calib3d

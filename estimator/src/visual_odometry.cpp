@@ -2,6 +2,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "tamar/estimator/gps_anchor.hpp"
 #include "tamar/estimator/water_mask.hpp"
 
 #include <Eigen/Dense>
@@ -152,35 +153,16 @@ void VisualOdometry::addGps(const GpsFix& fix, const Eigen::Vector3d& p) {
     return;
   }
   alignHeading(fix);
-  fixes_.push_back({fix.t_ns, p, fix.speed_over_ground_mps});
+  fixes_.push_back({fix.t_ns, p});
   while (fixes_.size() > static_cast<std::size_t>(options_.gps_smoothing_fixes)) fixes_.pop_front();
   gps_valid_ = true;
   last_sog_mps_ = fix.speed_over_ground_mps;
-  // The GPS velocity (speed and course over ground, from the receiver's Doppler) is far less
-  // noisy than differences of 1.5 m-noise positions 1 s apart: it gives the direction of travel.
-  if (fix.speed_over_ground_mps >= options_.min_heading_speed_mps) {
-    const double c = fix.course_over_ground_deg * kDeg;  // clockwise from north; ENU x east, y north
-    gps_velocity_world_ = Eigen::Vector3d(std::sin(c), std::cos(c), 0.0) * fix.speed_over_ground_mps;
-  } else {
-    gps_velocity_world_ = Eigen::Vector3d::Zero();
-  }
+  gps_velocity_world_ = gpsVelocityWorld(fix, options_.min_heading_speed_mps);
 }
 
 std::optional<Eigen::Vector3d> VisualOdometry::gpsPositionAt(TimeNs t) const {
-  if (!gps_valid_ || fixes_.empty()) return std::nullopt;
-  const Fix& last = fixes_.back();
-  if (std::abs(nsToSeconds(t - last.t_ns)) > options_.gps_timeout_s) return std::nullopt;
-  // Beyond the paper: the anchor is the mean of the last few fixes, each carried to time t with
-  // the GPS velocity (constant over a few seconds), which averages the white position noise.
-  const Eigen::Vector3d& v = gps_velocity_world_;
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  int n = 0;
-  for (const Fix& f : fixes_) {
-    if (nsToSeconds(last.t_ns - f.t_ns) > options_.gps_smoothing_window_s) continue;
-    sum += f.p + v * nsToSeconds(t - f.t_ns);
-    ++n;
-  }
-  return Eigen::Vector3d(sum / static_cast<double>(n));
+  if (!gps_valid_) return std::nullopt;
+  return gpsAnchorPosition(fixes_, gps_velocity_world_, t, options_.gps_timeout_s, options_.gps_smoothing_window_s);
 }
 
 PoseEstimate VisualOdometry::emit(TimeNs t, const Eigen::Matrix3d& R, const Eigen::Vector3d& p, TrackingStatus st,
@@ -273,19 +255,14 @@ PoseEstimate VisualOdometry::addFrame(const CameraFrame& frame) {
   std::vector<char> inlier(corrs.size(), 0);
 
   // Constant-velocity prediction; its speed is the last GPS speed over ground (the paper's scale),
-  // its direction the last direction of travel (from GPS while anchored, then from VO).
+  // its direction the GPS course, turned by the gyro heading once the GPS is lost.
   Eigen::Vector3d p_pred = views_.empty() ? p_last : views_.back().p_cam_in_world;
   if (views_.size() >= 2) {
-    const View& a = views_[views_.size() - 2];
     const View& b = views_.back();
-    const Eigen::Vector3d step = b.p_cam_in_world - a.p_cam_in_world;
-    const double expected = last_sog_mps_ * nsToSeconds(b.t_ns - a.t_ns);
-    (void)step;
-    (void)expected;
     // Beyond the paper: the direction of travel. While anchored it is the GPS course (not the
     // step between anchors); after the GPS is lost it turns with the boat's heading from the gyro
-    // (the change in yaw of the optical axis since the last anchored view), keeping the crab
-    // angle the GPS showed. Steps of the VO itself are not fed back: one bad frame would
+    // (the yaw of the camera's rotation since the last anchored view), keeping the crab angle
+    // the GPS showed. Steps of the VO itself are not fed back: one bad frame would
     // otherwise turn the prior and every later frame with it.
     if (b.gps_anchored && gps_velocity_world_.norm() > 0.0) {
       v_dir_anchor_ = gps_velocity_world_.normalized();

@@ -52,10 +52,7 @@ void PeerOdometry::addGps(const GpsFix& fix, const Eigen::Vector3d& p) {
   fixes_.push_back({fix.t_ns, p});
   while (fixes_.size() > 4) fixes_.pop_front();
   last_sog_mps_ = fix.speed_over_ground_mps;
-  const double c = fix.course_over_ground_deg * kDeg;  // clockwise from north; ENU x east, y north
-  gps_velocity_world_.setZero();
-  if (fix.speed_over_ground_mps >= options_.min_heading_speed_mps)
-    gps_velocity_world_ = Eigen::Vector3d(std::sin(c), std::cos(c), 0.0) * fix.speed_over_ground_mps;
+  gps_velocity_world_ = gpsVelocityWorld(fix, options_.min_heading_speed_mps);
   if (!heading_aligned_ && attitude_set_ && !integrator_.empty() &&
       fix.speed_over_ground_mps >= options_.min_heading_speed_mps) {
     // Yaw from the course over ground, the body x axis along the course.
@@ -71,19 +68,9 @@ void PeerOdometry::addGps(const GpsFix& fix, const Eigen::Vector3d& p) {
 }
 
 std::optional<Eigen::Vector3d> PeerOdometry::gpsPositionAt(TimeNs t) const {
-  // The same anchor as ours (VisualOdometry): the mean of the last fixes (within 4.5 s), each
-  // carried to t with the GPS velocity from speed and course over ground.
-  if (!gps_valid_ || fixes_.empty()) return std::nullopt;
-  const Fix& last = fixes_.back();
-  if (nsToSeconds(t - last.t_ns) > options_.gps_timeout_s) return std::nullopt;
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  int n = 0;
-  for (const Fix& f : fixes_) {
-    if (nsToSeconds(last.t_ns - f.t_ns) > 4.5) continue;
-    sum += f.p + gps_velocity_world_ * nsToSeconds(t - f.t_ns);
-    ++n;
-  }
-  return Eigen::Vector3d(sum / static_cast<double>(n));
+  // The same anchor as ours (VisualOdometry's defaults: the last 4 fixes within 4.5 s).
+  if (!gps_valid_) return std::nullopt;
+  return gpsAnchorPosition(fixes_, gps_velocity_world_, t, options_.gps_timeout_s, 4.5);
 }
 
 PoseEstimate PeerOdometry::addFrame(const CameraFrame& frame) {

@@ -23,6 +23,7 @@
 
 #include "tamar/estimator/camera_model.hpp"
 #include "tamar/estimator/feature_tracker.hpp"
+#include "tamar/estimator/gps_anchor.hpp"
 #include "tamar/estimator/mlesac.hpp"
 #include "tamar/estimator/odometry.hpp"
 #include "tamar/estimator/orientation_integrator.hpp"
@@ -124,11 +125,6 @@ class VisualOdometry : public Odometry {
     Eigen::Vector3d p_cam_in_world = Eigen::Vector3d::Zero();
     bool gps_anchored = false;
   };
-  struct Fix {
-    TimeNs t_ns;
-    Eigen::Vector3d p;
-    double sog_mps;
-  };
 
   void updateBias(const ImuSample& s);
   void alignHeading(const GpsFix& fix);
@@ -145,7 +141,7 @@ class VisualOdometry : public Odometry {
   bool attitude_set_ = false;
   bool heading_aligned_ = false;
   std::deque<ImuSample> static_window_;
-  std::deque<Fix> fixes_;          ///< last two valid fixes
+  std::deque<AnchorFix> fixes_;    ///< the last gps_smoothing_fixes valid fixes
   bool gps_valid_ = false;
   double last_sog_mps_ = 0.0;
   bool had_vo_only_frames_ = false;

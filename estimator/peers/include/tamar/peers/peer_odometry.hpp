@@ -16,6 +16,7 @@
 
 #include "tamar/estimator/camera_model.hpp"
 #include "tamar/estimator/feature_tracker.hpp"
+#include "tamar/estimator/gps_anchor.hpp"
 #include "tamar/estimator/odometry.hpp"
 #include "tamar/estimator/orientation_integrator.hpp"
 #include "tamar/peers/relative_motion.hpp"
@@ -49,10 +50,6 @@ class PeerOdometry : public Odometry {
   std::size_t failedSolves() const { return failed_solves_; }
 
  private:
-  struct Fix {
-    TimeNs t_ns;
-    Eigen::Vector3d p;
-  };
   std::optional<Eigen::Vector3d> gpsPositionAt(TimeNs t) const;
 
   PeerMethod method_;
@@ -61,7 +58,7 @@ class PeerOdometry : public Odometry {
   FeatureTracker tracker_;
   bool attitude_set_ = false;
   bool heading_aligned_ = false;
-  std::deque<Fix> fixes_;
+  std::deque<AnchorFix> fixes_;
   bool gps_valid_ = false;
   double last_sog_mps_ = 0.0;
   std::unordered_map<std::uint64_t, Eigen::Vector3d> prev_m_;  ///< track id -> m in the previous frame
