@@ -22,6 +22,13 @@ option(TAMAR_EIGEN_NAN_INIT "Initialise Eigen matrices with NaN (debug aid)" OFF
 option(TAMAR_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 
 # Never -march=native or AVX: Debian's OpenGV is baseline x86-64 and mixed Eigen alignment crashes.
+# ccache, when present, makes rebuilds and parallel work trees cheap (CCACHE_BASEDIR shares hits).
+find_program(TAMAR_CCACHE ccache)
+if(TAMAR_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_C_COMPILER_LAUNCHER ${TAMAR_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${TAMAR_CCACHE})
+endif()
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
 include(TamarHelpers)
 
