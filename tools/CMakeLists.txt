@@ -12,6 +12,7 @@ add_library(tamar_cli STATIC
   tamar/cmd_run.cpp
   tamar/cmd_montecarlo.cpp
   tamar/report.cpp
+  tamar/report_figures.cpp
   tamar/cmd_dump.cpp
   tamar/cmd_emit.cpp
   tamar/cmd_hil.cpp

@@ -91,11 +91,20 @@ void writeTbs(std::ostream& f, const Eigen::Isometry3d& T) {
 }
 }  // namespace
 
+namespace {
+void matrixRows(std::ostream& f, const Eigen::Matrix4d& T, const char* indent) {
+  for (int r = 0; r < 4; ++r) {
+    f << indent << "- [";
+    for (int c = 0; c < 4; ++c) f << fmt17(T(r, c)) << (c == 3 ? "]\n" : ", ");
+  }
+}
+}  // namespace
+
 void Recorder::writeCalibration(const PinholeRadtan& camera, double camera_rate_hz, const Eigen::Isometry3d& T_body_cam,
-                                const Eigen::Isometry3d& T_body_imu) {
+                                const Eigen::Isometry3d& T_body_imu, const ImuNoiseModel& imu) {
   {
     auto f = openOut(dir_ / "mav0/cam0/sensor.yaml");
-    f << "%YAML:1.0\n# Written by tamar hil: the calibration the live estimator used (body = boat body, FLU).\n"
+    f << "%YAML:1.0\n# Written by tamar: the calibration the estimator used (body = boat body, FLU).\n"
          "sensor_type: camera\ncomment: camera (T_BS = T_body_cam)\n\n";
     writeTbs(f, T_body_cam);
     f << "\nrate_hz: " << fmt17(camera_rate_hz) << "\nresolution: [" << camera.width_px << ", " << camera.height_px
@@ -104,20 +113,75 @@ void Recorder::writeCalibration(const PinholeRadtan& camera, double camera_rate_
       << "distortion_model: radial-tangential\ndistortion_coefficients: [" << fmt17(camera.k1) << ", "
       << fmt17(camera.k2) << ", " << fmt17(camera.p1) << ", " << fmt17(camera.p2) << "]\n";
   }
-  auto f = openOut(dir_ / "mav0/imu0/sensor.yaml");
-  f << "%YAML:1.0\n# Written by tamar hil.\nsensor_type: imu\ncomment: IMU (T_BS = T_body_imu, after the axis map M)\n\n";
-  writeTbs(f, T_body_imu);
-  f << "rate_hz: 250\n";
+  {
+    auto f = openOut(dir_ / "mav0/imu0/sensor.yaml");
+    f << "%YAML:1.0\n# Written by tamar.\nsensor_type: imu\ncomment: IMU (T_BS = T_body_imu, after the axis map M)\n\n";
+    writeTbs(f, T_body_imu);
+    f << "rate_hz: " << fmt17(imu.rate_hz) << "\n\n# inertial sensor noise model parameters (static)\n"
+      << "gyroscope_noise_density: " << fmt17(imu.gyroscope_noise_density) << "     # [ rad / s / sqrt(Hz) ]\n"
+      << "gyroscope_random_walk: " << fmt17(imu.gyroscope_random_walk) << "       # [ rad / s^2 / sqrt(Hz) ]\n"
+      << "accelerometer_noise_density: " << fmt17(imu.accelerometer_noise_density) << "  # [ m / s^2 / sqrt(Hz) ]\n"
+      << "accelerometer_random_walk: " << fmt17(imu.accelerometer_random_walk) << "    # [ m / s^3 / sqrt(Hz) ]\n";
+  }
+  // Kalibr: the camera-IMU chain (T_cam_imu maps IMU coordinates into the camera's) and the IMU.
+  makeDirs(dir_ / "kalibr");
+  {
+    auto f = openOut(dir_ / "kalibr/camchain-imucam.yaml");
+    const Eigen::Matrix4d T_cam_imu = (T_body_cam.inverse() * T_body_imu).matrix();
+    f << "# Written by tamar (Kalibr's camchain-imucam format).\ncam0:\n  T_cam_imu:\n";
+    matrixRows(f, T_cam_imu, "  ");
+    f << "  cam_overlaps: []\n  camera_model: pinhole\n  distortion_coeffs: [" << fmt17(camera.k1) << ", "
+      << fmt17(camera.k2) << ", " << fmt17(camera.p1) << ", " << fmt17(camera.p2)
+      << "]\n  distortion_model: radtan\n  intrinsics: [" << fmt17(camera.fx_px) << ", " << fmt17(camera.fy_px)
+      << ", " << fmt17(camera.cx_px) << ", " << fmt17(camera.cy_px) << "]\n  resolution: [" << camera.width_px << ", "
+      << camera.height_px << "]\n  rostopic: /cam0/image_raw\n  timeshift_cam_imu: 0.0\n";
+  }
+  auto f = openOut(dir_ / "kalibr/imu.yaml");
+  f << "# Written by tamar (Kalibr's imu format).\nimu0:\n  T_i_b:\n";
+  matrixRows(f, Eigen::Matrix4d::Identity(), "  ");
+  f << "  accelerometer_noise_density: " << fmt17(imu.accelerometer_noise_density)
+    << "\n  accelerometer_random_walk: " << fmt17(imu.accelerometer_random_walk)
+    << "\n  gyroscope_noise_density: " << fmt17(imu.gyroscope_noise_density)
+    << "\n  gyroscope_random_walk: " << fmt17(imu.gyroscope_random_walk)
+    << "\n  model: calibrated\n  rostopic: /imu0\n  time_offset: 0.0\n  update_rate: " << fmt17(imu.rate_hz) << "\n";
 }
 
 void Recorder::copyCalibration(const fs::path& euroc_dir) {
-  for (const char* s : {"cam0", "imu0"}) {
-    const fs::path from = euroc_dir / "mav0" / s / "sensor.yaml";
+  for (const char* s : {"mav0/cam0/sensor.yaml", "mav0/imu0/sensor.yaml", "kalibr/camchain-imucam.yaml", "kalibr/imu.yaml"}) {
+    const fs::path from = euroc_dir / s;
     if (!fs::exists(from)) continue;
+    makeDirs((dir_ / s).parent_path());
     std::error_code ec;
-    fs::copy_file(from, dir_ / "mav0" / s / "sensor.yaml", fs::copy_options::overwrite_existing, ec);
+    fs::copy_file(from, dir_ / s, fs::copy_options::overwrite_existing, ec);
     if (ec) throw std::runtime_error("recording: cannot copy '" + from.string() + "': " + ec.message());
   }
+}
+
+void Recorder::writeEstimatorOptions(const std::string& yaml_text) {
+  makeDirs(dir_ / "tamar");
+  auto f = openOut(dir_ / "tamar/estimator.yaml");
+  f << "# The estimators' tuning this log was estimated with (a scenario's estimator: section).\n" << yaml_text << '\n';
+}
+
+void Recorder::writeGroundTruth(const GroundTruthRow& g) {
+  if (!truth_.is_open()) {
+    makeDirs(dir_ / "mav0/state_groundtruth_estimate0");
+    truth_ = openOut(dir_ / "mav0/state_groundtruth_estimate0/data.csv");
+    truth_ << "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z [], "
+              "v_RS_R_x [m s^-1], v_RS_R_y [m s^-1], v_RS_R_z [m s^-1], b_w_RS_S_x [rad s^-1], b_w_RS_S_y [rad s^-1], "
+              "b_w_RS_S_z [rad s^-1], b_a_RS_S_x [m s^-2], b_a_RS_S_y [m s^-2], b_a_RS_S_z [m s^-2]\n";
+    auto y = openOut(dir_ / "mav0/state_groundtruth_estimate0/sensor.yaml");
+    y << "%YAML:1.0\n# Written by tamar: the simulator's truth of the IMU (S) in the world ENU frame (R).\n"
+         "sensor_type: visual-inertial\ncomment: simulated ground truth\n\n";
+    writeTbs(y, Eigen::Isometry3d::Identity());
+  }
+  const Eigen::Quaterniond q = g.q_world_imu.normalized();
+  truth_ << g.t_ns;
+  for (int i = 0; i < 3; ++i) truth_ << ',' << fmt17(g.p_imu_in_world_m[i]);
+  truth_ << ',' << fmt17(q.w()) << ',' << fmt17(q.x()) << ',' << fmt17(q.y()) << ',' << fmt17(q.z());
+  for (const Eigen::Vector3d* v : {&g.v_imu_in_world_mps, &g.gyro_bias_radps, &g.accel_bias_mps2})
+    for (int i = 0; i < 3; ++i) truth_ << ',' << fmt17((*v)[i]);
+  truth_ << '\n';
 }
 
 void Recorder::writeImu(const ImuSample& s, TimeNs arrival_ns) {
@@ -167,6 +231,7 @@ void Recorder::writeRawNmea(const std::uint8_t* data, std::size_t n, TimeNs arri
 void Recorder::finish(const std::vector<std::pair<std::string, SourceCounters>>& sources) {
   finished_ = true;
   imu_.flush();
+  if (truth_.is_open()) truth_.flush();
   gps_.flush();
   cam_.flush();
   arrival_.flush();
@@ -255,6 +320,16 @@ EurocLog loadEurocLog(const fs::path& dir) {
     log.frames.push_back({std::stoll(c[0]), mav / "cam0/data" / c[1]});
   });
   log.has_groundtruth = fs::exists(mav / "state_groundtruth_estimate0/data.csv");
+  readCsv(mav / "state_groundtruth_estimate0/data.csv", 17, [&](const std::vector<std::string>& c) {
+    GroundTruthRow g;
+    g.t_ns = std::stoll(c[0]);
+    g.p_imu_in_world_m = {std::stod(c[1]), std::stod(c[2]), std::stod(c[3])};
+    g.q_world_imu = Eigen::Quaterniond(std::stod(c[4]), std::stod(c[5]), std::stod(c[6]), std::stod(c[7]));
+    g.v_imu_in_world_mps = {std::stod(c[8]), std::stod(c[9]), std::stod(c[10])};
+    g.gyro_bias_radps = {std::stod(c[11]), std::stod(c[12]), std::stod(c[13])};
+    g.accel_bias_mps2 = {std::stod(c[14]), std::stod(c[15]), std::stod(c[16])};
+    log.groundtruth.push_back(g);
+  });
   readCsv(dir / "arrival.csv", 2, [&](const std::vector<std::string>& c) {
     ArrivalRow r;
     if (c[0] == "imu") r.stream = StreamKind::kImu;

@@ -12,6 +12,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <yaml-cpp/yaml.h>
 
 #include "commands.hpp"
 #include "scenario_setup.hpp"
@@ -75,10 +76,11 @@ int runHil(const HilArgs& a) {
     const sim::Scenario sc = loadScenarioFor(calib.substr(4), a.overrides, seedOf(a));
     cal = calibrationFor(sc);
     vo_options = cal->paper;
-    rec.writeCalibration(cal->camera, cal->camera_rate_hz, cal->T_body_cam, cal->T_body_imu);
+    rec.writeCalibration(cal->camera, cal->camera_rate_hz, cal->T_body_cam, cal->T_body_imu, cal->imu_noise);
     std::vector<std::string> all = a.overrides;
     all.push_back("seed=" + std::to_string(sc.seed));
     rec.setCalibrationSource(calib, all);
+    rec.writeEstimatorOptions(YAML::Dump(sc.estimator));
   } else if (!calib.empty()) {
     vo_options = voOptionsForLog(calib);
     rec.copyCalibration(calib);

@@ -13,6 +13,7 @@
 
 #include "commands.hpp"
 #include "montecarlo.hpp"
+#include "report.hpp"
 #include "scenario_runner.hpp"
 #include "tamar/eval/plots.hpp"
 
@@ -42,8 +43,41 @@ Vary parseVary(const std::string& s) {
 
 const char* kDeterministicMetrics[][2] = {
     {"truth", "max_m"},  {"truth", "rmse_m"}, {"truth", "final_m"}, {"truth", "final_pct"},
-    {"paper", "max_m"},  {"paper", "mean_m"}, {"paper", "rmse_m"},
+    {"paper_metric", "max_m"},  {"paper_metric", "mean_m"}, {"paper_metric", "rmse_m"},
+    {"paper_metric", "affine_scale"},
 };
+
+/// The study's figures and report.html (plot failures are named in the report, never fatal).
+void writeStudyPage(const std::filesystem::path& out, const nlohmann::json& summary, const std::vector<RunRow>& rows,
+                    const std::vector<Vary>& varies, bool keep_runs, const std::string& scenario) {
+  StudyReport report;
+  report.summary = summary;
+  report.runs_kept = keep_runs;
+  for (const auto& r : rows) report.rows.push_back(toJson(r));
+  for (const auto& v : varies) report.vary_keys.push_back(v.key);
+  std::vector<std::string> names;
+  for (const auto& [est, e] : summary["estimators"].items()) names.push_back(est);
+  names = orderedEstimators(names);
+  const auto cap = eval::probePlotting();
+  if (!cap.available) {
+    report.plots_note = "plots skipped: " + cap.detail;
+  } else {
+    try {
+      const std::vector<std::string> metrics = {"truth.final_m", "truth.final_pct", "truth.rmse_m", "paper_metric.max_m",
+                                                "paper_metric.affine_scale"};
+      for (const auto& png : eval::plotStudy(out / "runs.csv", out, names, metrics, report.vary_keys, "truth.final_m",
+                                             kBaselineEstimator))
+        report.figures.push_back({png.stem().string() + " (" + scenario + ")", png.filename().string()});
+    } catch (const std::exception& e) {
+      spdlog::warn("study plots failed: {}", e.what());
+      report.plots_note = std::string("study plots failed: ") + e.what();
+    }
+    for (const auto& n : names)
+      if (std::filesystem::exists(out / ("error_distribution_" + n + ".png")))
+        report.figures.push_back({"paper-metric error samples of every run: " + n, "error_distribution_" + n + ".png"});
+  }
+  writeStudyReport(out, report);
+}
 
 }  // namespace
 
@@ -173,7 +207,7 @@ Command monteCarloCommand() {
       std::ofstream f(a->out / "timing.csv");
       f << timing.str();
     }
-    auto summary = summarise(rows, {"truth.final_m", "truth.rmse_m", "paper.max_m"});
+    auto summary = summarise(rows, {"truth.final_m", "truth.rmse_m", "paper_metric.max_m"});
     summary["scenario"] = a->scenario;
     summary["seed_base"] = a->seed_base;
     summary["ranks"] = world.size();
@@ -199,34 +233,25 @@ Command monteCarloCommand() {
                                       a->scenario + ": paper-metric error over " + std::to_string(errs.size()) +
                                           " runs (" + est + ")");
         }
-        const auto csv = a->out / "comparison.csv";
-        {
-          std::ofstream f(csv);
-          f << "estimator,run,value\n";
-          for (const auto& r : rows)
-            if (const auto it = r.metrics.find("truth.final_m"); it != r.metrics.end() && std::isfinite(it->second))
-              f << r.estimator << "," << r.run << "," << it->second << "\n";
-        }
-        eval::plotEstimatorComparison(csv, a->out / "comparison_final_error.png",
-                                      a->scenario + ": final error after the outage", "final error (m)");
       } catch (const std::exception& e) {
         spdlog::warn("Monte-Carlo plots failed: {}", e.what());
       }
     } else {
       spdlog::warn("plots skipped: {}", cap.detail);
     }
+    writeStudyPage(a->out, summary, rows, varies, a->keep_runs, a->scenario);
     std::printf("%d runs on %d rank(s): wall %.1f s, sum of run times %.1f s, load balance %.0f %%\n",
                 a->runs, world.size(), wall, run_wall_sum, 100.0 * run_wall_sum / (wall * world.size()));
-    for (const auto& [est, e] : summary["estimators"].items()) {
-      const auto& mm = e["metrics"];
-      auto med = [&](const char* k) {
-        return mm.contains(k) ? mm[k]["median"].get<double>() : std::nan("");
-      };
-      std::printf("  %-13s median truth.final_m %.2f  truth.final_pct %.2f  paper.max_m %.2f  best(final) %.0f %%\n",
-                  est.c_str(), med("truth.final_m"), med("truth.final_pct"), med("paper.max_m"),
+    std::printf("  %-14s %22s %21s %27s %22s\n", "estimator", "median final error [m]", "median final [% dist]",
+                "median paper_metric.max [m]", "best final error [%]");
+    for (const auto& est : orderedEstimators(summary["estimators"])) {
+      const auto& mm = summary["estimators"][est]["metrics"];
+      auto med = [&](const char* k) { return mm.contains(k) ? formatNumber(mm[k]["median"]) : std::string("-"); };
+      std::printf("  %-14s %22s %21s %27s %22.0f\n", est.c_str(), med("truth.final_m").c_str(),
+                  med("truth.final_pct").c_str(), med("paper_metric.max_m").c_str(),
                   100.0 * summary["best_share"]["truth.final_m"].value(est, 0.0));
     }
-    std::printf("wrote %s\n", (a->out / "runs.csv").string().c_str());
+    std::printf("wrote %s and %s\n", (a->out / "runs.csv").string().c_str(), (a->out / "report.html").string().c_str());
     return 0;
   };
   return c;

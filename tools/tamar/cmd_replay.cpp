@@ -1,4 +1,4 @@
-// `tamar replay DIR [--out DIR]`: runs the estimator on a recorded log (ours or a EuRoC folder),
+// `tamar replay DIR [--calib DIR|sim:SCENARIO] [--estimator NAME] [--out DIR]`: runs the estimator on a recorded log (ours or a EuRoC folder),
 // deterministically, and reports against GPS where the log has it. A live recording replays in
 // the order its estimator got the messages (arrival.csv), with its calibration and world origin
 // (recording.json), so it gives the live result again; other logs are merged by timestamp.
@@ -13,6 +13,8 @@
 #include <string>
 
 #include "commands.hpp"
+#include "estimator_config.hpp"
+#include "scenario_runner.hpp"
 #include "scenario_setup.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
 #include "tamar/hil/recording.hpp"
@@ -45,42 +47,72 @@ std::vector<double> eurocYamlList(const fs::path& yaml, const std::string& key) 
   return out;
 }
 
-/// The estimator's options for a EuRoC folder: cam0 intrinsics, distortion and R_cam_imu from
-/// the T_BS of cam0 and imu0 (body = imu in EuRoC). Missing files keep the defaults.
-VoOptions voOptionsForLog(const fs::path& dir) {
-  VoOptions o;
-  const fs::path cam = dir / "mav0/cam0/sensor.yaml";
-  const auto res = eurocYamlList(cam, "resolution");
-  const auto k = eurocYamlList(cam, "intrinsics");
-  const auto d = eurocYamlList(cam, "distortion_coefficients");
-  const auto t_bs = eurocYamlList(cam, "  data");
-  if (res.size() == 2 && k.size() == 4) {
-    o.camera.width_px = static_cast<int>(res[0]);
-    o.camera.height_px = static_cast<int>(res[1]);
-    o.camera.fx_px = k[0];
-    o.camera.fy_px = k[1];
-    o.camera.cx_px = k[2];
-    o.camera.cy_px = k[3];
-    if (d.size() >= 4) {
-      o.camera.k1 = d[0];
-      o.camera.k2 = d[1];
-      o.camera.p1 = d[2];
-      o.camera.p2 = d[3];
-    }
-  }
-  const auto imu_bs = eurocYamlList(dir / "mav0/imu0/sensor.yaml", "  data");
-  Eigen::Matrix3d R_body_cam = Eigen::Matrix3d::Identity(), R_body_imu = Eigen::Matrix3d::Identity();
-  if (t_bs.size() == 16)
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) R_body_cam(r, c) = t_bs[static_cast<std::size_t>(4 * r + c)];
-  if (imu_bs.size() == 16)
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) R_body_imu(r, c) = imu_bs[static_cast<std::size_t>(4 * r + c)];
-  // docs/conventions.md: R_cam_imu = R_body_cam^T R_body_imu.
-  o.orientation.R_cam_imu = R_body_cam.transpose() * R_body_imu;
-  o.R_body_imu = R_body_imu;  // EuRoC: body = imu (identity, the default)
-  return o;
+namespace {
+
+/// `key`'s list in `yaml`, of exactly `n` numbers; throws naming the file and key otherwise.
+std::vector<double> requiredList(const fs::path& yaml, const std::string& key, std::size_t n) {
+  if (!fs::exists(yaml))
+    throw std::invalid_argument("calibration: " + yaml.string() +
+                                " not found: this log has no calibration (give --calib with a EuRoC folder "
+                                "holding mav0/cam0/sensor.yaml and mav0/imu0/sensor.yaml, or sim:SCENARIO)");
+  auto v = eurocYamlList(yaml, key);
+  if (v.size() != n)
+    throw std::invalid_argument("calibration: " + yaml.string() + ": key '" + key + "' needs " + std::to_string(n) +
+                                " numbers, found " + std::to_string(v.size()));
+  return v;
 }
+
+Eigen::Isometry3d tbs(const fs::path& yaml) {
+  const auto d = requiredList(yaml, "  data", 16);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) T.matrix()(r, c) = d[static_cast<std::size_t>(4 * r + c)];
+  return T;
+}
+
+}  // namespace
+
+DatasetCalibration readDatasetCalibration(const fs::path& dir) {
+  const fs::path cam = dir / "mav0/cam0/sensor.yaml";
+  const auto res = requiredList(cam, "resolution", 2);
+  const auto k = requiredList(cam, "intrinsics", 4);
+  const auto d = requiredList(cam, "distortion_coefficients", 4);
+  DatasetCalibration c;
+  c.camera.width_px = static_cast<int>(res[0]);
+  c.camera.height_px = static_cast<int>(res[1]);
+  c.camera.fx_px = k[0];
+  c.camera.fy_px = k[1];
+  c.camera.cx_px = k[2];
+  c.camera.cy_px = k[3];
+  c.camera.k1 = d[0];
+  c.camera.k2 = d[1];
+  c.camera.p1 = d[2];
+  c.camera.p2 = d[3];
+  c.T_body_cam = tbs(cam);
+  c.T_body_imu = tbs(dir / "mav0/imu0/sensor.yaml");  // EuRoC: body = imu (identity)
+  return c;
+}
+
+EstimatorConfig estimatorConfigForDataset(const fs::path& calib_dir, const fs::path& tuning_dir) {
+  const DatasetCalibration cal = readDatasetCalibration(calib_dir);
+  EstimatorConfig base;
+  const fs::path tuning = tuning_dir / "tamar/estimator.yaml";
+  if (fs::exists(tuning)) {
+    YAML::Node node;
+    try {
+      node = YAML::LoadFile(tuning.string());
+    } catch (const YAML::Exception& e) {
+      throw std::invalid_argument(tuning.string() + ": " + e.what());
+    }
+    base = loadEstimatorConfig(node, tuning.string());
+  } else {
+    std::fprintf(stderr, "replay: %s absent: the estimators' default tuning (docs/estimator.md)\n", tuning.c_str());
+  }
+  // docs/conventions.md: R_cam_imu = R_body_cam^T R_body_imu.
+  return withCalibration(base, cal.camera, cal.T_body_cam, cal.T_body_imu);
+}
+
+VoOptions voOptionsForLog(const fs::path& dir) { return estimatorConfigForDataset(dir, dir).paper; }
 
 nlohmann::json sessionSummary(const hil::SessionResult& r) {
   nlohmann::json j;
@@ -124,8 +156,27 @@ nlohmann::json sessionSummary(const hil::SessionResult& r) {
 namespace {
 
 struct ReplayArgs {
-  std::string dir, out, calib, order = "auto";
+  std::string dir, out, calib, order = "auto", estimator = "paper";
 };
+
+/// The estimators' options for a replay: rebuilt from the scenario for `sim:`, else read from a
+/// dataset (calibration from its sensor.yaml, tuning from the log's tamar/estimator.yaml).
+EstimatorConfig replayConfig(const ReplayArgs& a, const hil::EurocLog& log, const std::string& calib,
+                             hil::SessionOptions& so) {
+  if (calib.rfind("sim:", 0) == 0) {
+    // The recording's overrides (and seed) belong to its own calibration source only.
+    const auto overrides = calib == log.calibration_source ? log.calibration_overrides : std::vector<std::string>{};
+    const sim::Scenario sc = loadScenarioFor(calib.substr(4), overrides, std::nullopt);
+    const auto cal = calibrationFor(sc);
+    so.origin = cal.origin;
+    return withCalibration(loadEstimatorConfig(sc.estimator, sc.source), cal.camera, cal.T_body_cam, cal.T_body_imu);
+  }
+  if (calib.empty())
+    throw std::invalid_argument("tamar replay: " + a.dir +
+                                " has no calibration (no mav0/cam0/sensor.yaml, no recorded source): give --calib "
+                                "DIR (a EuRoC folder) or --calib sim:SCENARIO; defaults are never assumed");
+  return estimatorConfigForDataset(calib, a.dir);
+}
 
 int runReplay(const ReplayArgs& a) {
   auto log = std::make_shared<const hil::EurocLog>(hil::loadEurocLog(a.dir));
@@ -134,31 +185,24 @@ int runReplay(const ReplayArgs& a) {
   hil::LogCameraSource cam(log);
   hil::LogImuSource imu(log);
   hil::LogGpsSource gps(log);
-  // The live run's calibration: rebuilt from its scenario when it came from one, else the yaml.
-  const std::string calib = !a.calib.empty() ? a.calib : log->calibration_source;
-  VoOptions vo_options;
+  // The calibration: --calib, else what the recording says, else the log's own sensor.yaml.
+  std::string calib = !a.calib.empty() ? a.calib : log->calibration_source;
+  if (calib.empty() && fs::exists(fs::path(a.dir) / "mav0/cam0/sensor.yaml")) calib = a.dir;
   hil::SessionOptions so;
-  if (calib.rfind("sim:", 0) == 0) {
-    // The recording's overrides (and seed) belong to its own calibration source only.
-    const auto overrides = calib == log->calibration_source ? log->calibration_overrides : std::vector<std::string>{};
-    const auto cal = calibrationFor(loadScenarioFor(calib.substr(4), overrides, std::nullopt));
-    vo_options = cal.paper;
-    so.origin = cal.origin;
-  } else {
-    vo_options = voOptionsForLog(calib.empty() ? a.dir : calib);
-  }
+  const EstimatorConfig config = replayConfig(a, *log, calib, so);
   if (log->world_origin) so.origin = log->world_origin;
   if (a.order != "auto" && a.order != "arrival" && a.order != "timestamp")
     throw std::invalid_argument("tamar replay: --order must be auto, arrival or timestamp");
   if (a.order == "arrival" && log->arrival.empty())
     throw std::invalid_argument("tamar replay: --order arrival: " + a.dir + " has no arrival.csv");
   if (a.order != "timestamp") so.replay_order = log->arrival;
-  VisualOdometry vo(vo_options);
+  const auto odometry = makeEstimator(a.estimator, config);
   const auto r = hil::runReplay(log->frames.empty() ? nullptr : &cam, log->imu.empty() ? nullptr : &imu,
-                                log->gps.empty() ? nullptr : &gps, vo, nullptr, so);
+                                log->gps.empty() ? nullptr : &gps, *odometry, nullptr, so);
   for (const auto& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   auto j = sessionSummary(r);
   j["log"] = a.dir;
+  j["estimator"] = a.estimator;
   j["order"] = so.replay_order.empty() ? "timestamp" : "arrival";
   j["replayed_in_recorded_order"] = r.replayed_in_recorded_order;
   if (!calib.empty()) j["calibration"] = calib;
@@ -180,7 +224,10 @@ Command replayCommand() {
     auto* sub = app.add_subcommand("replay", "Run the estimator on a recorded log (ours or a EuRoC folder)");
     sub->add_option("dir", a->dir, "Log folder (holding mav0/)")->required()->check(CLI::ExistingDirectory);
     sub->add_option("--out", a->out, "Write trajectory.tum and metrics.json here");
-    sub->add_option("--calib", a->calib, "sim:SCENARIO or a EuRoC folder (default: what the recording says, else DIR)");
+    sub->add_option("--calib", a->calib,
+                    "sim:SCENARIO or a EuRoC folder (default: what the recording says, else DIR's own sensor.yaml)");
+    sub->add_option("--estimator", a->estimator, "Which estimator to run (as tamar run --estimators)")
+        ->capture_default_str();
     sub->add_option("--order", a->order, "auto (arrival.csv when present), arrival, or timestamp")->capture_default_str();
     return sub;
   };

@@ -1,18 +1,28 @@
-// `tamar run [SCENARIO] --out DIR [--seed N] [--estimators LIST] [--set key=value ...]`
+// `tamar run [SCENARIO] [--out DIR] [--seed N] [--estimators LIST] [--set key=value ...]`
 #include <cmath>
 #include <cstdio>
 
 #include "commands.hpp"
+#include "report.hpp"
 #include "scenario_runner.hpp"
 
 namespace tamar::tools {
 namespace {
 
-std::string fmt(const nlohmann::json& j, const char* key1, const char* key2) {
-  if (!j.contains(key1) || !j[key1].contains(key2) || !j[key1][key2].is_number()) return "   -   ";
-  char b[32];
-  std::snprintf(b, sizeof b, "%7.2f", j[key1][key2].get<double>());
-  return b;
+std::string cell(const nlohmann::json& j, int width, const char* fmt = "%.2f") {
+  std::string v = formatNumber(j, fmt);
+  if (static_cast<int>(v.size()) < width) v.insert(0, static_cast<std::size_t>(width) - v.size(), ' ');
+  return v;
+}
+
+double statusShare(const nlohmann::json& e, const char* status) {
+  double total = 0, n = 0;
+  for (const auto& [k, v] : jsonAt(e, {"statuses"}).items()) {
+    if (!v.is_number()) continue;
+    total += v.get<double>();
+    if (k == status) n += v.get<double>();
+  }
+  return total > 0 ? 100.0 * n / total : 0.0;
 }
 
 }  // namespace
@@ -22,14 +32,28 @@ void printRunSummary(const nlohmann::json& m) {
               m["scenario"].get<std::string>().c_str(), m["seed"].dump().c_str(), m["frames"].dump().c_str(),
               m["distance_m"].get<double>(), m["outage"]["distance_m"].get<double>(), m["wall_s"].get<double>(),
               m["realtime_factor"].get<double>());
-  std::printf("%-13s %9s %9s %9s %9s %9s %9s  %s\n", "estimator", "truth.max", "truth.fin", "fin.%dist", "paper.max",
-              "paper.mean", "ms/frame", "status");
-  for (const auto& [name, e] : m["estimators"].items()) {
-    std::printf("%-13s %9s %9s %9s %9s %9s %9s  %s\n", name.c_str(), fmt(e, "truth", "max_m").c_str(),
-                fmt(e, "truth", "final_m").c_str(), fmt(e, "truth", "final_pct").c_str(),
-                fmt(e, "paper", "max_m").c_str(), fmt(e, "paper", "mean_m").c_str(),
-                fmt(e, "timing", "median_ms").c_str(), e["status"].get<std::string>().c_str());
+  std::printf("against truth during the outage, unaligned; paper_metric = the paper's affine-aligned metric "
+              "(floor %s m: truth vs GPS)\n",
+              formatNumber(jsonAt(m, {"paper_floor", "max_m"})).c_str());
+  std::printf("%-14s %-9s %15s %14s %13s %20s %12s %13s %12s\n", "estimator", "health", "final error [m]",
+              "final [% dist]", "RMSE [m]", "paper_metric.max [m]", "affine scale", "degr+lost [%]", "ms/frame");
+  for (const auto& name : orderedEstimators(m["estimators"])) {
+    const auto& e = m["estimators"][name];
+    const double bad = statusShare(e, "degraded") + statusShare(e, "lost");
+    std::printf("%-14s %-9s %15s %14s %13s %20s %12s %13.1f %12s\n",
+                (name + (name == kBaselineEstimator ? "*" : "")).c_str(),
+                formatNumber(jsonAt(e, {"health", "verdict"})).c_str(), cell(jsonAt(e, {"truth", "final_m"}), 15).c_str(),
+                cell(jsonAt(e, {"truth", "final_pct"}), 14).c_str(), cell(jsonAt(e, {"truth", "rmse_m"}), 13).c_str(),
+                cell(jsonAt(e, {"paper_metric", "max_m"}), 20).c_str(),
+                cell(jsonAt(e, {"paper_metric", "affine_scale"}), 12, "%.3f").c_str(), bad,
+                cell(jsonAt(e, {"timing", "median_ms"}), 12).c_str());
   }
+  for (const auto& name : orderedEstimators(m["estimators"])) {
+    const auto& h = jsonAt(m["estimators"][name], {"health"});
+    if (formatNumber(jsonAt(h, {"verdict"})) != "healthy")
+      std::printf("  %s: %s\n", name.c_str(), formatNumber(jsonAt(h, {"reason"})).c_str());
+  }
+  if (m["estimators"].contains(kBaselineEstimator)) std::printf("  * baseline (dead reckoning, no images)\n");
 }
 
 Command runCommand() {
@@ -41,7 +65,7 @@ Command runCommand() {
   c.add = [=](CLI::App& app) {
     auto* sub = app.add_subcommand("run", "Run a scenario: simulate, render, estimate, evaluate, report");
     sub->add_option("scenario", req->scenario, "Built-in scenario name or YAML file")->capture_default_str();
-    sub->add_option("--out", req->out_dir, "Run folder to write")->required();
+    sub->add_option("--out", req->out_dir, "Run folder to write (default: runs/<scenario>-s<seed>-<n>/)");
     sub->add_option("--seed", *seed, "Seed (replaces the scenario's)");
     sub->add_option("--estimators", *estimators, "Comma-separated: paper, essential5pt, opengv2pt")
         ->capture_default_str();
@@ -62,9 +86,11 @@ Command runCommand() {
     if (*seed >= 0) req->seed = static_cast<std::uint64_t>(*seed);
     req->plots = !*no_plots;
     req->progress = true;
-    const auto m = runScenario(*req).metrics;
-    printRunSummary(m);
-    std::printf("wrote %s\n", (req->out_dir / "metrics.json").string().c_str());
+    if (req->out_dir.empty()) req->out_root = "runs";
+    const auto outcome = runScenario(*req);
+    printRunSummary(outcome.metrics);
+    std::printf("wrote the run folder %s/ (metrics.json%s)\n", outcome.out_dir.string().c_str(),
+                req->plots ? ", report.html" : "");
     return 0;
   };
   return c;

@@ -157,14 +157,17 @@ EstimatorConfig loadEstimatorConfig(const YAML::Node& node, const std::string& w
 }
 
 EstimatorConfig estimatorConfigFor(const sim::Scenario& scenario, const sim::Simulator& simulator) {
-  EstimatorConfig c = loadEstimatorConfig(scenario.estimator, scenario.source);
-  const Eigen::Isometry3d T_body_cam = simulator.T_body_cam();
-  const Eigen::Isometry3d T_body_imu = simulator.T_body_imu();
+  return withCalibration(loadEstimatorConfig(scenario.estimator, scenario.source), simulator.intrinsics(),
+                         simulator.T_body_cam(), simulator.T_body_imu());
+}
+
+EstimatorConfig withCalibration(EstimatorConfig c, const PinholeRadtan& camera, const Eigen::Isometry3d& T_body_cam,
+                                const Eigen::Isometry3d& T_body_imu) {
   const Eigen::Matrix3d R_cam_imu = T_body_cam.linear().transpose() * T_body_imu.linear();
-  c.paper.camera = simulator.intrinsics();
+  c.paper.camera = camera;
   c.paper.orientation.R_cam_imu = R_cam_imu;
   c.paper.R_body_imu = T_body_imu.linear();
-  c.peers.camera = simulator.intrinsics();
+  c.peers.camera = camera;
   c.peers.orientation.R_cam_imu = R_cam_imu;
   c.peers.R_body_imu = T_body_imu.linear();
   c.peers.essential.focal_px = c.peers.camera.fx_px;

@@ -38,4 +38,10 @@ EstimatorConfig loadEstimatorConfig(const YAML::Node& node, const std::string& w
 /// defaults, then the simulated camera's intrinsics and mounting (R_cam_imu, R_body_imu).
 EstimatorConfig estimatorConfigFor(const sim::Scenario& scenario, const sim::Simulator& simulator);
 
+/// `config` with a camera's intrinsics and mounting (T_body_cam, T_body_imu) set for every
+/// estimator, validated: what estimatorConfigFor does with the simulator's, and replay with a
+/// dataset's sensor.yaml.
+EstimatorConfig withCalibration(EstimatorConfig config, const PinholeRadtan& camera, const Eigen::Isometry3d& T_body_cam,
+                                const Eigen::Isometry3d& T_body_imu);
+
 }  // namespace tamar::tools

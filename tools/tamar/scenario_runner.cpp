@@ -14,6 +14,7 @@
 
 #include "estimator_config.hpp"
 #include "report.hpp"
+#include "report_figures.hpp"
 #include "scenario_setup.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
 #include "tamar/eval/io.hpp"
@@ -63,6 +64,25 @@ double percentile(std::vector<double> v, double q) {
   return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
+nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+/// The truth a EuRoC dataset states: the IMU's pose and velocity in the world, the IMU model's biases.
+hil::GroundTruthRow groundTruthOf(const sim::BoatState& s, const sim::Simulator& sim) {
+  const Eigen::Isometry3d T_body_imu = sim.T_body_imu();
+  hil::GroundTruthRow g;
+  g.t_ns = s.t_ns;
+  const Eigen::Isometry3d T_world_imu = s.T_world_body * T_body_imu;
+  g.p_imu_in_world_m = T_world_imu.translation();
+  g.q_world_imu = Eigen::Quaterniond(T_world_imu.linear());
+  g.v_imu_in_world_mps =
+      s.v_body_in_world_mps + s.T_world_body.linear() * s.omega_body_radps.cross(T_body_imu.translation());
+  g.gyro_bias_radps = sim.imuModel().gyroBias();
+  g.accel_bias_mps2 = sim.imuModel().accelBias();
+  return g;
+}
+
+}  // namespace
+
 std::unique_ptr<Odometry> makeEstimator(const std::string& name, const EstimatorConfig& config) {
   if (name == "paper") return std::make_unique<VisualOdometry>(config.paper);
   if (name == "essential5pt") return std::make_unique<peers::PeerOdometry>(peers::PeerMethod::kEssential5pt, config.peers);
@@ -70,9 +90,12 @@ std::unique_ptr<Odometry> makeEstimator(const std::string& name, const Estimator
   throw std::invalid_argument("unknown estimator '" + name + "' (known: paper, essential5pt, opengv2pt)");
 }
 
-nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
-
-}  // namespace
+std::filesystem::path defaultRunDir(const std::filesystem::path& root, const std::string& scenario, std::uint64_t seed) {
+  for (int n = 1;; ++n) {
+    const auto d = root / (scenario + "-s" + std::to_string(seed) + "-" + std::to_string(n));
+    if (!std::filesystem::exists(d)) return d;
+  }
+}
 
 std::vector<std::string> knownEstimators() { return {"paper", "essential5pt", "opengv2pt"}; }
 
@@ -114,8 +137,24 @@ RunOutcome runScenario(const RunRequest& req) {
   // The sensor log in EuRoC layout (imu0, gps0 extension, cam0 with --frames) plus the raw
   // SiIMU02 bytes and NMEA text, exactly as the HIL bench records them: it replays with
   // `tamar replay DIR/log`.
+  std::filesystem::path out_dir = req.out_dir;
+  if (out_dir.empty() && !req.out_root.empty()) out_dir = defaultRunDir(req.out_root, scenario.name, scenario.seed);
+  // ... and a dataset EuRoC readers accept: sensor.yaml with its noise model, ground truth, the
+  // Kalibr files, and the estimators' tuning, so that `tamar replay --calib` needs no scenario.
   std::unique_ptr<hil::Recorder> recorder;
-  if (!req.out_dir.empty()) recorder = std::make_unique<hil::Recorder>(req.out_dir / "log");
+  if (!out_dir.empty()) {
+    recorder = std::make_unique<hil::Recorder>(out_dir / "log");
+    recorder->setWorldOrigin(scenario.origin);
+    recorder->writeCalibration(sim.intrinsics(), scenario.camera.timing.rate_hz, sim.T_body_cam(), sim.T_body_imu(),
+                               imuNoiseOf(scenario));
+    recorder->writeEstimatorOptions(YAML::Dump(scenario.estimator));
+  }
+  // Sample frames for the report: the few frames up to the outage start and to its end.
+  const bool figures = !out_dir.empty() && req.plots;
+  FrameHistory history(figures ? static_cast<std::size_t>(estimator_config.paper.tracker.max_track_frames) : 0);
+  std::vector<SampleFrames> samples;
+  const TimeNs outage_start_ns = scenario.outage.enabled ? secondsToNs(scenario.outage.start_s) : -1;
+  const TimeNs outage_end_ns = scenario.outage.enabled ? secondsToNs(scenario.outage.end_s) : -1;
 
   eval::Trajectory truth, gps;
   truth.source = "truth";
@@ -148,10 +187,22 @@ RunOutcome runScenario(const RunRequest& req) {
                                               e.t_arrival_ns);
                      }
                    },
+                   [&](const sim::TruthEvent& e) {
+                     if (recorder) recorder->writeGroundTruth(groundTruthOf(e.state, sim));
+                   },
                    [&](const sim::CameraEvent& e) {
                      double render_ms = 0.0;
                      const CameraFrame frame = renderCameraFrame(renderer, e, &render_ms);
                      render_ms_total += render_ms;
+                     if (figures && outage_start_ns >= 0) {
+                       history.push(frame, e.T_world_cam.linear());
+                       if (samples.empty() && e.t_ns >= outage_start_ns)
+                         samples.push_back(history.snapshot("outage_start", "GPS lost"));
+                       if (e.t_ns <= outage_end_ns && !samples.empty()) {
+                         if (samples.size() < 2) samples.push_back({});
+                         samples[1] = history.snapshot("outage_end", "last frame of the outage");
+                       }
+                     }
                      truth.poses.push_back(toStamped(e.t_ns, e.T_world_cam));
                      if (recorder && req.log_frames) recorder->writeFrame(frame);
                      for (auto& r : runs) {
@@ -202,9 +253,10 @@ RunOutcome runScenario(const RunRequest& req) {
 
   // The floor of the paper's metric: the true camera track scored against the noisy GPS fixes
   // it is compared with. No estimator can do much better than this (the reference is the noise).
+  std::optional<eval::PaperMetricResult> floor_result;
   try {
-    const auto fr = eval::evaluatePaperMetric(gps, truth, eval::PaperMetricOptions{},
-                                              have_outage ? std::optional(window) : std::nullopt);
+    const auto& fr = floor_result.emplace(eval::evaluatePaperMetric(
+        gps, truth, eval::PaperMetricOptions{}, have_outage ? std::optional(window) : std::nullopt));
     m["paper_floor"] = {{"max_m", num(fr.stats.max)}, {"mean_m", num(fr.stats.mean)}, {"rmse_m", num(fr.stats.rmse)}};
   } catch (const std::exception& ex) {
     m["paper_floor"] = {{"error", ex.what()}};
@@ -236,7 +288,7 @@ RunOutcome runScenario(const RunRequest& req) {
     try {
       eval::PaperMetricOptions po;
       const auto pr = eval::evaluatePaperMetric(gps, r.trajectory, po, have_outage ? std::optional(window) : std::nullopt);
-      e["paper"] = {{"max_m", num(pr.stats.max)},
+      e["paper_metric"] = {{"max_m", num(pr.stats.max)},
                     {"mean_m", num(pr.stats.mean)},
                     {"rmse_m", num(pr.stats.rmse)},
                     {"median_m", num(pr.stats.median)},
@@ -246,52 +298,56 @@ RunOutcome runScenario(const RunRequest& req) {
       if (status == "ok") status = std::string("paper evaluation failed: ") + ex.what();
     }
     e["status"] = status;
+    e["health"] = assessHealth(e);
     m["estimators"][name] = e;
   }
 
-  if (!req.out_dir.empty()) {
-    std::filesystem::create_directories(req.out_dir);
-    eval::writeTum(truth, req.out_dir / "truth.tum");
-    eval::writeTum(gps, req.out_dir / "gps.tum");
-    for (const auto& r : runs) eval::writeTum(r.trajectory, req.out_dir / (r.odometry->name() + ".tum"));
-    std::vector<ReportFigure> figures;
-    if (req.plots) {
-      const auto cap = eval::probePlotting();
-      if (!cap.available) {
-        spdlog::warn("plots skipped: {}", cap.detail);
-        m["plots"] = "skipped: " + cap.detail;
-      } else {
-        const scenes::MapImage map = scenes::renderMap(estuary);
-        const auto map_png = req.out_dir / "map.png";
-        cv::imwrite(map_png.string(), map.bgr);
-        eval::MapBackground bg{map_png, map.extent_m.min().x(), map.extent_m.max().x(), map.extent_m.min().y(),
-                               map.extent_m.max().y()};
-        for (const auto& r : runs) {
-          const std::string name = r.odometry->name();
-          eval::RunPlotInput in;
-          in.title = scenario.name + " - " + name;
-          in.background = bg;
-          if (auto it = paper_results.find(name); it != paper_results.end()) in.paper = &it->second;
-          if (auto it = truth_results.find(name); it != truth_results.end()) in.truth = &it->second;
-          try {
-            for (const auto& png : eval::plotRun(in, req.out_dir / "plots" / name))
-              figures.push_back({name + ": " + png.stem().string(),
-                                 std::filesystem::relative(png, req.out_dir).string()});
-          } catch (const std::exception& ex) {
-            spdlog::warn("plots for {} failed: {}", name, ex.what());
-          }
-        }
-      }
+  if (!out_dir.empty()) {
+    std::filesystem::create_directories(out_dir);
+    eval::writeTum(truth, out_dir / "truth.tum");
+    eval::writeTum(gps, out_dir / "gps.tum");
+    for (const auto& r : runs) eval::writeTum(r.trajectory, out_dir / (r.odometry->name() + ".tum"));
+    RunFigureInput fig;
+    if (figures) {
+      const scenes::MapImage map = scenes::renderMap(estuary);
+      cv::imwrite((out_dir / "map.png").string(), map.bgr);
+      fig.background = eval::MapBackground{out_dir / "map.png", map.extent_m.min().x(), map.extent_m.max().x(),
+                                           map.extent_m.min().y(), map.extent_m.max().y()};
+      m["map"] = {{"image", "map.png"},
+                  {"x_min_m", map.extent_m.min().x()},
+                  {"x_max_m", map.extent_m.max().x()},
+                  {"y_min_m", map.extent_m.min().y()},
+                  {"y_max_m", map.extent_m.max().y()}};
     }
-    {
-      std::ofstream f(req.out_dir / "metrics.json");
-      if (!f) throw std::runtime_error("cannot write " + (req.out_dir / "metrics.json").string());
+    m["route_enu_m"] = nlohmann::json::array();
+    for (const auto& w : scenario.route.waypoints_enu_m) m["route_enu_m"].push_back({w.x(), w.y()});
+    const auto write_metrics = [&] {
+      std::ofstream f(out_dir / "metrics.json");
+      if (!f) throw std::runtime_error("cannot write " + (out_dir / "metrics.json").string());
       f << m.dump(2) << "\n";
+    };
+    write_metrics();  // the overview plots read it
+    if (figures) {
+      fig.out_dir = out_dir;
+      fig.title = scenario.name;
+      for (const auto& r : runs) fig.estimators.push_back(r.odometry->name());
+      for (const auto& [name, tr] : truth_results) fig.truth[name] = &tr;
+      for (const auto& [name, pr] : paper_results) fig.paper[name] = &pr;
+      if (floor_result) fig.paper_floor = &*floor_result;
+      fig.samples = samples;
+      fig.features = {estimator_config.paper.camera, estimator_config.paper.tracker,
+                      estimator_config.paper.water_mask_below_horizon_deg};
+      const RunReport report = drawRunFigures(fig, m);
+      if (!report.plots_note.empty()) {
+        m["plots"] = report.plots_note;
+        write_metrics();
+      }
+      writeReport(out_dir, report);
     }
-    if (req.plots) writeReport(req.out_dir, m, figures);
   }
   RunOutcome out;
   out.metrics = m;
+  out.out_dir = out_dir;
   for (const auto& [name, pr] : paper_results) out.paper_errors_m[name] = pr.error_m;
   return out;
 }

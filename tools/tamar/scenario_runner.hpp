@@ -7,9 +7,13 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "estimator_config.hpp"
+#include "tamar/estimator/odometry.hpp"
 
 namespace tamar::tools {
 
@@ -19,6 +23,7 @@ struct RunRequest {
   std::optional<std::uint64_t> seed;         ///< replaces the scenario's seed
   std::vector<std::string> estimators = {"paper", "essential5pt", "opengv2pt"};
   std::filesystem::path out_dir;             ///< created; empty: metrics only, nothing written
+  std::filesystem::path out_root;            ///< out_dir empty and this set: defaultRunDir(out_root, ...)
   bool plots = true;                         ///< PNG plots and report.html (needs matplotlib)
   bool progress = false;                     ///< a progress line on stderr
   bool log_frames = false;                   ///< write rendered frames into the EuRoC log
@@ -28,11 +33,19 @@ struct RunRequest {
 /// The estimator names `tamar run` accepts.
 std::vector<std::string> knownEstimators();
 
+/// A fresh estimator by name, with the run's options (throws std::invalid_argument when unknown).
+std::unique_ptr<Odometry> makeEstimator(const std::string& name, const EstimatorConfig& config);
+
+/// `runs/<scenario>-s<seed>-<n>` under `root` with the smallest n >= 1 not yet taken: where
+/// `tamar run` writes without --out.
+std::filesystem::path defaultRunDir(const std::filesystem::path& root, const std::string& scenario, std::uint64_t seed);
+
 /// Resolves a built-in scenario name or a path.
 std::filesystem::path resolveScenario(const std::string& name_or_path);
 
 struct RunOutcome {
   nlohmann::json metrics;                                   ///< what metrics.json holds
+  std::filesystem::path out_dir;                            ///< where the run folder went (empty: none)
   std::map<std::string, std::vector<double>> paper_errors_m;  ///< per estimator: the paper metric's sample errors
 };
 

@@ -20,6 +20,16 @@ sim::Scenario loadScenarioFor(const std::string& name_or_path, const std::vector
   return sim::loadScenario(resolveScenario(name_or_path), all);
 }
 
+hil::ImuNoiseModel imuNoiseOf(const sim::Scenario& scenario) {
+  hil::ImuNoiseModel n;
+  n.rate_hz = scenario.imu.timing.rate_hz;
+  n.gyroscope_noise_density = scenario.imu.gyroscope_noise_density;
+  n.gyroscope_random_walk = scenario.imu.gyroscope_random_walk;
+  n.accelerometer_noise_density = scenario.imu.accelerometer_noise_density;
+  n.accelerometer_random_walk = scenario.imu.accelerometer_random_walk;
+  return n;
+}
+
 namespace {
 ScenarioCalibration calibrationOf(const sim::Scenario& scenario, const sim::Simulator& sim) {
   ScenarioCalibration c;
@@ -30,6 +40,7 @@ ScenarioCalibration calibrationOf(const sim::Scenario& scenario, const sim::Simu
   c.gps_latency_s = scenario.gps.latency_s;
   c.T_body_cam = sim.T_body_cam();
   c.T_body_imu = sim.T_body_imu();
+  c.imu_noise = imuNoiseOf(scenario);
   return c;
 }
 }  // namespace

@@ -6,13 +6,16 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "estimator_config.hpp"
 #include "tamar/estimator/messages.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
+#include "tamar/hil/recording.hpp"
 #include "tamar/scenes/estuary.hpp"
 #include "tamar/scenes/renderer.hpp"
 #include "tamar/sim/scenario.hpp"
@@ -42,8 +45,26 @@ struct ScenarioCalibration {
   double gps_latency_s = 0.0;      ///< the simulated receiver's epoch-to-output latency
   Eigen::Isometry3d T_body_cam = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d T_body_imu = Eigen::Isometry3d::Identity();
+  hil::ImuNoiseModel imu_noise;    ///< the IMU model's rate and noise (EuRoC / Kalibr keys)
 };
 ScenarioCalibration calibrationFor(const sim::Scenario& scenario);
+
+/// A dataset's calibration, from DIR/mav0/cam0/sensor.yaml (resolution, intrinsics,
+/// distortion_coefficients, T_BS) and DIR/mav0/imu0/sensor.yaml (T_BS). Throws
+/// std::invalid_argument naming the file and key when one is missing: no default is assumed.
+struct DatasetCalibration {
+  PinholeRadtan camera;
+  Eigen::Isometry3d T_body_cam = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d T_body_imu = Eigen::Isometry3d::Identity();
+};
+DatasetCalibration readDatasetCalibration(const std::filesystem::path& dir);
+
+/// Every estimator's options for a dataset: calibration from `calib_dir`, tuning from
+/// `tuning_dir`/tamar/estimator.yaml (the documented defaults, said on stderr, when absent).
+EstimatorConfig estimatorConfigForDataset(const std::filesystem::path& calib_dir, const std::filesystem::path& tuning_dir);
+
+/// The scenario's IMU noise model as a dataset states it.
+hil::ImuNoiseModel imuNoiseOf(const sim::Scenario& scenario);
 
 /// The simulator's sensor output for a whole scenario, times in simulation ns (0 = start).
 struct SimulatedSensors {

@@ -239,4 +239,41 @@ void writeErrorDistributionCsv(const std::vector<std::vector<double>>& errors_pe
   closeCsv(out, csv);
 }
 
+namespace {
+std::string joined(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ",") + x;
+  return s;
+}
+}  // namespace
+
+std::vector<std::filesystem::path> plotRunOverview(const std::filesystem::path& run_dir,
+                                                   const std::vector<std::string>& estimators,
+                                                   const std::string& baseline, const PlotOptions& options) {
+  runScript(options, "plot_report.py",
+            {"--run", run_dir.string(), "--estimators", joined(estimators), "--baseline", baseline}, run_dir / "plot_report.log");
+  std::vector<std::filesystem::path> pngs;
+  for (const char* name : {"overview_map.png", "truth_error_overlay.png", "paper_metric_overlay.png"})
+    pngs.push_back(run_dir / name);
+  for (const auto& p : pngs) requirePng(p);
+  return pngs;
+}
+
+std::vector<std::filesystem::path> plotStudy(const std::filesystem::path& runs_csv, const std::filesystem::path& out_dir,
+                                             const std::vector<std::string>& estimators,
+                                             const std::vector<std::string>& metrics,
+                                             const std::vector<std::string>& vary_keys,
+                                             const std::string& scatter_metric, const std::string& baseline,
+                                             const PlotOptions& options) {
+  runScript(options, "plot_study.py",
+            {"--input", runs_csv.string(), "--output", out_dir.string(), "--estimators", joined(estimators), "--metrics",
+             joined(metrics), "--vary", joined(vary_keys), "--scatter-metric", scatter_metric, "--baseline", baseline},
+            out_dir / "plot_study.log");
+  std::vector<std::filesystem::path> pngs;
+  for (const auto& m : metrics) pngs.push_back(out_dir / ("study_" + m + ".png"));
+  for (const auto& k : vary_keys) pngs.push_back(out_dir / ("scatter_" + k + ".png"));
+  for (const auto& p : pngs) requirePng(p);
+  return pngs;
+}
+
 }  // namespace tamar::eval

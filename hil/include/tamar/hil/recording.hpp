@@ -8,7 +8,11 @@
 //   recording.json                            sequence counters and source counters (nothing lost), world origin
 //   arrival.csv                               "stream,t_ns,arrival_ns" per message, in the order the
 //                                             estimator got them (replay reproduces that order)
-//   mav0/cam0/sensor.yaml, mav0/imu0/sensor.yaml  the calibration the live estimator used (when known)
+//   mav0/cam0/sensor.yaml, mav0/imu0/sensor.yaml  the calibration the live estimator used (when known),
+//                                             with EuRoC's keys (T_BS, rate_hz, intrinsics, noise densities)
+//   mav0/state_groundtruth_estimate0/data.csv EuRoC ground truth, 17 columns (simulated runs only)
+//   kalibr/camchain-imucam.yaml, kalibr/imu.yaml  the same calibration in Kalibr's format
+//   tamar/estimator.yaml                      the estimators' tuning (the scenario's estimator: section)
 // The raw streams replay through the very same drivers (file:raw/siimu02.bin).
 #pragma once
 
@@ -54,6 +58,25 @@ class RawStreamWriter {
   std::uint64_t offset_ = 0, chunks_ = 0;
 };
 
+/// The IMU's noise model, as EuRoC's imu0/sensor.yaml and Kalibr's imu.yaml state it.
+struct ImuNoiseModel {
+  double rate_hz = 0.0;
+  double gyroscope_noise_density = 0.0;      ///< rad/s/sqrt(Hz)
+  double gyroscope_random_walk = 0.0;        ///< rad/s^2/sqrt(Hz)
+  double accelerometer_noise_density = 0.0;  ///< m/s^2/sqrt(Hz)
+  double accelerometer_random_walk = 0.0;    ///< m/s^3/sqrt(Hz)
+};
+
+/// One row of EuRoC's state_groundtruth_estimate0: the IMU (EuRoC's body S) in the world (R).
+struct GroundTruthRow {
+  TimeNs t_ns = 0;
+  Eigen::Vector3d p_imu_in_world_m = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond q_world_imu = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d v_imu_in_world_mps = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gyro_bias_radps = Eigen::Vector3d::Zero();   ///< imu frame
+  Eigen::Vector3d accel_bias_mps2 = Eigen::Vector3d::Zero();   ///< imu frame
+};
+
 class Recorder {
  public:
   /// Creates the folder layout under `dir` (existing files are overwritten). Throws
@@ -73,11 +96,16 @@ class Recorder {
     calibration_overrides_ = overrides;
   }
   /// EuRoC sensor.yaml for cam0 (resolution, pinhole intrinsics, radial-tangential distortion,
-  /// T_BS = T_body_cam) and imu0 (T_BS = T_body_imu), numbers written to round-trip exactly.
+  /// T_BS = T_body_cam) and imu0 (T_BS = T_body_imu, rate and noise), and the same in Kalibr's
+  /// kalibr/camchain-imucam.yaml (T_cam_imu) and kalibr/imu.yaml; numbers round-trip exactly.
   void writeCalibration(const PinholeRadtan& camera, double camera_rate_hz, const Eigen::Isometry3d& T_body_cam,
-                        const Eigen::Isometry3d& T_body_imu);
-  /// Copies DIR/mav0/{cam0,imu0}/sensor.yaml of a EuRoC folder (those that exist).
+                        const Eigen::Isometry3d& T_body_imu, const ImuNoiseModel& imu);
+  /// Copies DIR/mav0/{cam0,imu0}/sensor.yaml and DIR/kalibr/*.yaml of a folder (those that exist).
   void copyCalibration(const std::filesystem::path& euroc_dir);
+  /// tamar/estimator.yaml: the estimators' tuning as YAML text (replay reads it back).
+  void writeEstimatorOptions(const std::string& yaml_text);
+  /// Appends a row to mav0/state_groundtruth_estimate0/data.csv (created on the first row).
+  void writeGroundTruth(const GroundTruthRow& row);
   void writeRawImu(const std::uint8_t* data, std::size_t n, TimeNs arrival_ns);
   void writeRawNmea(const std::uint8_t* data, std::size_t n, TimeNs arrival_ns);
   /// Writes recording.json: sequence counters and the given per-source counters. Idempotent.
@@ -91,7 +119,7 @@ class Recorder {
  private:
   std::filesystem::path dir_;
   void arrival(StreamKind s, TimeNs t_ns, TimeNs arrival_ns);
-  std::ofstream imu_, gps_, cam_, arrival_;
+  std::ofstream imu_, gps_, cam_, arrival_, truth_;
   std::optional<sim::GeodeticPoint> origin_;
   std::string calibration_source_;
   std::vector<std::string> calibration_overrides_;
@@ -116,6 +144,7 @@ struct EurocLog {
   };
   std::vector<FrameRef> frames;
   bool has_groundtruth = false;
+  std::vector<GroundTruthRow> groundtruth;         ///< state_groundtruth_estimate0 (EuRoC's 17 columns)
   std::vector<ArrivalRow> arrival;                 ///< arrival.csv (our live recordings), else empty
   std::optional<sim::GeodeticPoint> world_origin;  ///< recording.json "world_origin", when recorded
   std::string calibration_source;                  ///< recording.json "calibration" (empty when absent)

@@ -76,6 +76,8 @@ class Simulator {
   const PinholeRadtan& intrinsics() const { return scenario_.camera.intrinsics; }
   Eigen::Isometry3d T_body_cam() const { return scenario_.camera.T_body_cam(); }
   Eigen::Isometry3d T_body_imu() const { return imu_->T_body_imu(); }
+  /// The IMU model (its current biases are the ground truth a dataset states).
+  const ImuModel& imuModel() const { return *imu_; }
   /// Truth at the latest physics step.
   const BoatState& physicsState() const { return boat_->state(); }
   /// NMEA options the GPS sentences are encoded with (talker, UTC at time 0, geoid separation).

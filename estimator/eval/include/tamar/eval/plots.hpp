@@ -71,6 +71,25 @@ void plotEstimatorComparison(const std::filesystem::path& csv, const std::filesy
                              const std::string& title, const std::string& value_label,
                              const PlotOptions& options = {});
 
+/// plot_report.py over a run folder (metrics.json, truth.tum, gps.tum, <estimator>.tum and
+/// plots/<estimator>/*_samples.csv as `tamar run` writes them): one map with truth, GPS, the
+/// outage and every estimator unaligned, and the truth error and the paper metric against
+/// distance for every estimator, drawn in `estimators` order (`baseline` dashed). Returns the
+/// PNGs written into `run_dir`. Throws std::runtime_error.
+std::vector<std::filesystem::path> plotRunOverview(const std::filesystem::path& run_dir,
+                                                   const std::vector<std::string>& estimators,
+                                                   const std::string& baseline, const PlotOptions& options = {});
+
+/// plot_study.py over a study's runs.csv: per metric a box plot of every estimator across runs
+/// (study_<metric>.png), per varied key a scatter of `scatter_metric` against the drawn value
+/// (scatter_<key>.png, `vary_keys` without the "vary." prefix). Returns the PNGs written.
+std::vector<std::filesystem::path> plotStudy(const std::filesystem::path& runs_csv, const std::filesystem::path& out_dir,
+                                             const std::vector<std::string>& estimators,
+                                             const std::vector<std::string>& metrics,
+                                             const std::vector<std::string>& vary_keys,
+                                             const std::string& scatter_metric, const std::string& baseline,
+                                             const PlotOptions& options = {});
+
 /// Writes `run,error_m` rows for plotErrorDistribution.
 void writeErrorDistributionCsv(const std::vector<std::vector<double>>& errors_per_run_m,
                                const std::filesystem::path& csv);
