@@ -348,7 +348,7 @@ void writeTum(const std::string& path, const std::vector<PoseEstimate>& poses) {
   for (const auto& p : poses) {
     const Eigen::Vector3d t = p.T_world_cam.translation();
     const Eigen::Quaterniond q(p.T_world_cam.rotation());
-    std::snprintf(buf, sizeof buf, "%.9f %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n", nsToSeconds(p.t_ns), t.x(), t.y(), t.z(),
+    std::snprintf(buf, sizeof buf, "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", nsToSeconds(p.t_ns), t.x(), t.y(), t.z(),
                   q.x(), q.y(), q.z(), q.w());
     f << buf;
   }

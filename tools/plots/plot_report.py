@@ -63,11 +63,11 @@ def style(i, name, baseline):
 
 
 def at_time(t, x, y, ts):
-    """Position of a track at the first sample at or after ts (None when the track ends before)."""
-    for k, tk in enumerate(t):
-        if tk >= ts - 1e-9:
-            return x[k], y[k]
-    return None
+    """Position of a track at its sample nearest to ts (None for an empty track)."""
+    if not t:
+        return None
+    k = min(range(len(t)), key=lambda i: abs(t[i] - ts))
+    return x[k], y[k]
 
 
 def bounds(xs, ys, margin_frac, min_margin):
@@ -83,13 +83,13 @@ def draw_map(ax, meta, run, names, baseline, tracks, truth, gps, window, zoom):
         ax.imshow(img, extent=[bg["x_min_m"], bg["x_max_m"], bg["y_min_m"], bg["y_max_m"]], origin="upper", zorder=0)
     route = meta.get("route_enu_m")
     if route:
-        ax.plot([p[0] for p in route], [p[1] for p in route], ":", color="white", lw=1.5, zorder=1,
+        ax.plot([p[0] for p in route], [p[1] for p in route], "--", color="yellow", lw=1.2, zorder=1,
                 label="planned route")
     tt, tx, ty = truth
     ax.plot(tx, ty, color="k", lw=2.6, zorder=2, label="truth")
     gt, gx, gy = gps
     if gx:
-        ax.plot(gx, gy, ".", color="tab:gray", ms=3, zorder=3, label="GPS fixes")
+        ax.plot(gx, gy, "o", color="white", mec="k", mew=0.5, ms=4, alpha=0.8, zorder=3, label="GPS fixes")
     for i, n in enumerate(names):
         t, x, y = tracks[n]
         if x:
@@ -139,7 +139,7 @@ def overview_map(run, meta, names, baseline, out):
     fig.legend(h, lab, loc="lower center", ncol=min(5, len(lab)), fontsize=10, frameon=True)
     fig.suptitle(f"{meta.get('scenario', 'run')} seed {meta.get('seed', '?')}: tracks against truth, no alignment",
                  fontsize=13)
-    fig.tight_layout(rect=(0, 0.1, 1, 0.95))
+    fig.tight_layout(rect=(0, 0.13, 1, 0.95))
     fig.savefig(out, dpi=100)
     c.plt.close(fig)
 
@@ -164,8 +164,10 @@ def overlay(run, names, baseline, kind, out, meta):
             positive = positive and min(f[1]) > 0
     if drawn == 0:
         ax.text(0.5, 0.5, "no estimator could be evaluated", ha="center", va="center", transform=ax.transAxes)
-    elif positive:
-        ax.set_yscale("log")
+    elif kind == "truth" and positive:
+        ax.set_yscale("log")  # a lost estimator is 100x off a good one: both must stay readable
+    else:
+        ax.set_ylim(bottom=0)
     ax.set_xlabel("distance travelled in the outage (m)")
     if kind == "truth":
         ax.set_ylabel("unaligned position error against truth (m)")

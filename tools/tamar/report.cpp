@@ -62,7 +62,7 @@ const char* kStyle =
     "<style>body{font-family:sans-serif;max-width:1400px;margin:1.5em auto;padding:0 1em;color:#222;line-height:1.4}"
     "table{border-collapse:collapse;margin:0.8em 0;font-size:95%}td,th{border:1px solid #bbb;padding:4px 8px;"
     "text-align:right}th{background:#eef;vertical-align:bottom}td:first-child,th:first-child{text-align:left}"
-    "figure{margin:0.5em 0}figure.wide img{width:100%;max-width:1400px}figure.half{width:49%;display:inline-block;"
+    "figure{margin:0.5em 0}figure.wide img{width:100%;max-width:1150px}.scroll{overflow-x:auto}figure.half{width:49%;display:inline-block;"
     "vertical-align:top}figure.half img,figure.third img{width:100%}figure.third{width:32.5%;display:inline-block;"
     "vertical-align:top}img{border:1px solid #ccc}figcaption{font-size:90%;color:#444}.note{color:#555;font-size:92%}"
     ".healthy{background:#d9f2d9}.degraded{background:#fff0c2}.lost{background:#f8d0d0}"
@@ -131,7 +131,7 @@ void mainTable(std::ostringstream& h, const json& m, const std::vector<std::stri
       for (const auto& [k, v] : g.items()) gain_keys.insert(k);
   }
   const bool gain = !gain_keys.empty();
-  h << "<h2 id=\"table\">Every estimator, ours first</h2>\n<table><tr><th>estimator</th><th>health</th>"
+  h << "<h2 id=\"table\">Every estimator, ours first</h2>\n<div class=\"scroll\"><table><tr><th>estimator</th><th>health</th>"
        "<th>final error (m)</th><th>final error (% of outage distance)</th><th>truth RMSE (m)</th>"
        "<th>truth max (m)</th>";
   for (const auto& k : gain_keys) {
@@ -141,7 +141,7 @@ void mainTable(std::ostringstream& h, const json& m, const std::vector<std::stri
   }
   h << "<th>paper_metric max (m)</th><th>paper_metric mean (m)</th><th>affine_scale</th>";
   for (const auto& s : statuses) h << "<th>frames " << esc(s) << " (%)</th>";
-  h << "<th>median ms/frame</th><th>p99 ms/frame</th></tr>\n";
+  h << "<th>ms/frame median / p99</th></tr>\n";
   for (const auto& n : names) {
     const auto& e = ests[n];
     const std::string verdict = str(jsonAt(e, {"health", "verdict"}), "-");
@@ -161,10 +161,10 @@ void mainTable(std::ostringstream& h, const json& m, const std::vector<std::stri
       const auto it = shares.find(s);
       h << "<td>" << (it == shares.end() ? std::string("0.0") : formatNumber(json(100.0 * it->second), "%.1f")) << "</td>";
     }
-    h << "<td>" << formatNumber(jsonAt(e, {"timing", "median_ms"})) << "</td><td>"
-      << formatNumber(jsonAt(e, {"timing", "p99_ms"})) << "</td></tr>\n";
+    h << "<td>" << formatNumber(jsonAt(e, {"timing", "median_ms"}), "%.1f") << " / "
+      << formatNumber(jsonAt(e, {"timing", "p99_ms"}), "%.1f") << "</td></tr>\n";
   }
-  h << "</table>\n<p class=\"note\"><b>truth</b>: the estimate against the simulator's true camera track during "
+  h << "</table></div>\n<p class=\"note\"><b>truth</b>: the estimate against the simulator's true camera track during "
        "the GPS outage, unaligned (what a navigator suffers); the final error is at the end of the outage. "
        "<b>paper_metric</b>: the paper's metric (sec. IV-A: Catmull-Rom splines on a common arc-length "
        "parameter, a least-squares 2D affine map from the estimate to GPS, then the error). Its affine fit "

@@ -120,9 +120,9 @@ RunReport drawRunFigures(const RunFigureInput& in, const nlohmann::json& metrics
     try {
       const auto order = orderedEstimators(in.estimators);
       const char* captions[] = {
-          "Truth (black), GPS fixes (grey), the planned route (dotted) and every estimator unaligned; left the whole "
-          "run, right the outage. Yellow: GPS lost; green: GPS back.",
-          "Unaligned error against truth over the outage, every estimator (log scale when all errors are positive).",
+          "Truth (black), GPS fixes (white dots), the planned route (yellow dashes) and every estimator unaligned; "
+          "left the whole run, right the outage. Yellow triangle: GPS lost; green triangle: end of the outage.",
+          "Unaligned error against truth over the outage, every estimator (log scale).",
           "The paper's metric over the outage, every estimator, and its floor (the true track scored against GPS)."};
       int k = 0;
       for (const auto& png : eval::plotRunOverview(in.out_dir, order, kBaselineEstimator))
