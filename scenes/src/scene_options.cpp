@@ -5,6 +5,8 @@
 #include <map>
 #include <stdexcept>
 
+#include "tamar/sim/key_suggestion.hpp"
+
 namespace tamar::scenes {
 
 std::string toString(DepthMode m) { return m == DepthMode::kLogarithmic ? "logarithmic" : "standard"; }
@@ -107,9 +109,9 @@ SceneOptions loadSceneOptions(const YAML::Node& node, const std::string& where) 
     const std::string key = kv.first.as<std::string>();
     const auto it = setters.find(key);
     if (it == setters.end()) {
-      std::string known;
-      for (const auto& s : setters) known += (known.empty() ? "" : ", ") + s.first;
-      throw std::invalid_argument(at(kv.first) + "unknown key '" + key + "' (known: " + known + ")");
+      std::vector<std::string> known;
+      for (const auto& s : setters) known.push_back(s.first);
+      throw std::invalid_argument(at(kv.first) + "unknown key '" + key + "'" + sim::unknownKeyHint(key, known, "scene"));
     }
     try {
       it->second(kv.second);

@@ -1,5 +1,7 @@
 #include "tamar/sim/scenario.hpp"
 
+#include "tamar/sim/key_suggestion.hpp"
+
 #include <cstdlib>
 #include <fstream>
 #include <set>
@@ -78,7 +80,8 @@ class Reader {
     if (!node_ || !node_.IsMap()) return;
     for (const auto& kv : node_) {
       const std::string k = kv.first.as<std::string>();
-      if (!used_.count(k)) fail(kv.first, dotted(k), "unknown key");
+      if (!used_.count(k))
+        fail(kv.first, dotted(k), "unknown key" + unknownKeyHint(k, {used_.begin(), used_.end()}, prefix_));
     }
   }
 

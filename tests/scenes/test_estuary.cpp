@@ -102,6 +102,8 @@ TEST(SceneOptions, YamlLoadsKnownKeysAndRejectsUnknownOnes) {
   const std::string unknown = message("cloud_cover: 0.2\nbogus_key: 3\n");
   EXPECT_NE(unknown.find("scen.yaml:2"), std::string::npos) << unknown;
   EXPECT_NE(unknown.find("bogus_key"), std::string::npos) << unknown;
+  const std::string near = message("cloud_cover: 0.2\nclould_cover: 3\n");
+  EXPECT_NE(near.find("did you mean 'scene.cloud_cover'"), std::string::npos) << near;
   const std::string type = message("cloud_cover: lots\n");
   EXPECT_NE(type.find("cloud_cover"), std::string::npos) << type;
   EXPECT_NE(type.find("wrong type"), std::string::npos) << type;

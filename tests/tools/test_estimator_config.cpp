@@ -47,6 +47,8 @@ TEST(EstimatorConfig, NestedKeysReachTheirFields) {
 TEST(EstimatorConfig, UnknownKeysAndWrongTypesNameTheDottedKey) {
   EXPECT_NE(errorOf("paper: {motion_prior: 1}").find("estimator.paper.motion_prior"), std::string::npos);
   EXPECT_NE(errorOf("paper: {motion_prior: 1}").find("motion_prior_sigma_m"), std::string::npos);  // known keys listed
+  EXPECT_NE(errorOf("paper: {tracker: {max_feature: 1}}").find("did you mean 'estimator.paper.tracker.max_features'"),
+            std::string::npos);
   EXPECT_NE(errorOf("paper: {tracker: {max_feature: 1}}").find("estimator.paper.tracker.max_feature"),
             std::string::npos);
   EXPECT_NE(errorOf("orbslam: {}").find("estimator.orbslam"), std::string::npos);

@@ -15,7 +15,7 @@ RunRow row(int run, const std::string& est, double final_m, double max_m) {
   r.estimator = est;
   r.status = "ok";
   r.metrics["truth.final_m"] = final_m;
-  r.metrics["paper.max_m"] = max_m;
+  r.metrics["paper_metric.max_m"] = max_m;
   return r;
 }
 
@@ -44,9 +44,9 @@ TEST(MonteCarlo, CsvIsIndependentOfRowOrder) {
   std::vector<RunRow> b = {a[3], a[1], a[2], a[0]};
   EXPECT_EQ(formatRunsCsv(a), formatRunsCsv(b));
   const auto csv = formatRunsCsv(a);
-  EXPECT_EQ(csv.substr(0, csv.find('\n')), "run,seed,estimator,status,paper.max_m,truth.final_m");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "run,seed,estimator,status,paper_metric.max_m,truth.final_m");
   RunRow missing = row(2, "paper", 1.0, 1.0);
-  missing.metrics.erase("paper.max_m");
+  missing.metrics.erase("paper_metric.max_m");
   EXPECT_NE(formatRunsCsv({missing, a[0]}).find(",nan,"), std::string::npos);
 }
 
@@ -54,7 +54,7 @@ TEST(MonteCarlo, SummaryStatisticsAndBestShare) {
   std::vector<RunRow> rows = {row(0, "paper", 1.0, 2.0), row(0, "peer", 3.0, 1.0), row(1, "paper", 2.0, 2.0),
                               row(1, "peer", 5.0, 3.0), row(2, "paper", 3.0, 2.0),
                               row(2, "peer", std::nan(""), 0.5)};
-  const auto s = summarise(rows, {"truth.final_m", "paper.max_m"});
+  const auto s = summarise(rows, {"truth.final_m", "paper_metric.max_m"});
   EXPECT_EQ(s["runs"].get<int>(), 3);
   EXPECT_DOUBLE_EQ(s["estimators"]["paper"]["metrics"]["truth.final_m"]["mean"].get<double>(), 2.0);
   EXPECT_DOUBLE_EQ(s["estimators"]["paper"]["metrics"]["truth.final_m"]["median"].get<double>(), 2.0);
@@ -63,8 +63,8 @@ TEST(MonteCarlo, SummaryStatisticsAndBestShare) {
   // truth.final_m: paper wins all three (peer's NaN counts against it).
   EXPECT_DOUBLE_EQ(s["best_share"]["truth.final_m"]["paper"].get<double>(), 1.0);
   EXPECT_DOUBLE_EQ(s["best_share"]["truth.final_m"]["peer"].get<double>(), 0.0);
-  // paper.max_m: peer wins runs 0 and 2, paper run 1.
-  EXPECT_NEAR(s["best_share"]["paper.max_m"]["peer"].get<double>(), 2.0 / 3.0, 1e-12);
+  // paper_metric.max_m: peer wins runs 0 and 2, paper run 1.
+  EXPECT_NEAR(s["best_share"]["paper_metric.max_m"]["peer"].get<double>(), 2.0 / 3.0, 1e-12);
 }
 
 TEST(MonteCarlo, RowJsonRoundTripIsExact) {
@@ -73,7 +73,7 @@ TEST(MonteCarlo, RowJsonRoundTripIsExact) {
   const RunRow back = runRowFromJson(nlohmann::json::parse(toJson(r).dump()));
   EXPECT_EQ(back.seed, r.seed);
   EXPECT_EQ(back.metrics.at("truth.final_m"), r.metrics.at("truth.final_m"));
-  EXPECT_EQ(back.metrics.at("paper.max_m"), r.metrics.at("paper.max_m"));
+  EXPECT_EQ(back.metrics.at("paper_metric.max_m"), r.metrics.at("paper_metric.max_m"));
   EXPECT_TRUE(std::isnan(back.metrics.at("x")));
 }
 

@@ -45,9 +45,9 @@ TEST(ScenarioRun, ShortRunWritesFilesFiniteMetricsAndIsDeterministic) {
     ASSERT_TRUE(e.contains("truth")) << est << ": " << e.dump();
     for (const char* k : {"max_m", "rmse_m", "final_m", "final_pct"})
       EXPECT_TRUE(e["truth"][k].is_number() && std::isfinite(e["truth"][k].get<double>())) << est << " truth." << k;
-    ASSERT_TRUE(e.contains("paper")) << est << ": " << e.dump();
+    ASSERT_TRUE(e.contains("paper_metric")) << est << ": " << e.dump();
     for (const char* k : {"max_m", "mean_m", "rmse_m"})
-      EXPECT_TRUE(e["paper"][k].is_number() && std::isfinite(e["paper"][k].get<double>())) << est << " paper." << k;
+      EXPECT_TRUE(e["paper_metric"][k].is_number() && std::isfinite(e["paper_metric"][k].get<double>())) << est << " paper_metric." << k;
     EXPECT_TRUE(e["timing"]["median_ms"].is_number()) << est;
   }
 
@@ -59,7 +59,7 @@ TEST(ScenarioRun, ShortRunWritesFilesFiniteMetricsAndIsDeterministic) {
   auto mb = nlohmann::json::parse(tamar::test::readFile((b / "metrics.json").string()));
   for (const char* est : {"paper", "essential5pt", "opengv2pt"}) {
     EXPECT_EQ(m["estimators"][est]["truth"], mb["estimators"][est]["truth"]) << est;
-    EXPECT_EQ(m["estimators"][est]["paper"], mb["estimators"][est]["paper"]) << est;
+    EXPECT_EQ(m["estimators"][est]["paper_metric"], mb["estimators"][est]["paper_metric"]) << est;
   }
   fs::remove_all(a);
   fs::remove_all(b);

@@ -4,6 +4,8 @@
 #include <map>
 #include <stdexcept>
 
+#include "tamar/sim/key_suggestion.hpp"
+
 namespace tamar::tools {
 namespace {
 
@@ -36,9 +38,10 @@ class Section {
       const std::string key = kv.first.as<std::string>();
       const auto it = setters_.find(key);
       if (it == setters_.end()) {
-        std::string known;
-        for (const auto& s : setters_) known += (known.empty() ? "" : ", ") + s.first;
-        throw std::invalid_argument(at(kv.first) + "unknown key '" + path_ + "." + key + "' (known: " + known + ")");
+        std::vector<std::string> known;
+        for (const auto& s : setters_) known.push_back(s.first);
+        throw std::invalid_argument(at(kv.first) + "unknown key '" + path_ + "." + key + "'" +
+                                    sim::unknownKeyHint(key, known, path_));
       }
       try {
         it->second(kv.second);
