@@ -14,6 +14,8 @@ tamar_add_library(NAME estimator
     src/water_mask.cpp
     src/gps_anchor.cpp
     src/point_map.cpp
+    src/front_end.cpp
+    src/dead_reckoning.cpp
     src/visual_odometry.cpp
   PUBLIC_DEPS Eigen3::Eigen opencv_core opencv_imgproc opencv_video opencv_calib3d
   PRIVATE_DEPS)

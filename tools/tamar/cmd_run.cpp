@@ -34,7 +34,7 @@ void printRunSummary(const nlohmann::json& m) {
 
 Command runCommand() {
   auto req = std::make_shared<RunRequest>();
-  auto estimators = std::make_shared<std::string>("paper,essential5pt,opengv2pt");
+  auto estimators = std::make_shared<std::string>("paper,essential5pt,opengv2pt,deadreckoning");
   auto seed = std::make_shared<std::int64_t>(-1);
   auto no_plots = std::make_shared<bool>(false);
   Command c;
@@ -43,7 +43,7 @@ Command runCommand() {
     sub->add_option("scenario", req->scenario, "Built-in scenario name or YAML file")->capture_default_str();
     sub->add_option("--out", req->out_dir, "Run folder to write")->required();
     sub->add_option("--seed", *seed, "Seed (replaces the scenario's)");
-    sub->add_option("--estimators", *estimators, "Comma-separated: paper, essential5pt, opengv2pt")
+    sub->add_option("--estimators", *estimators, "Comma-separated: " + knownEstimatorList())
         ->capture_default_str();
     sub->add_option("--set", req->overrides, "Override a scenario key: dotted.key=value (repeatable)");
     sub->add_flag("--no-plots", *no_plots, "Skip PNG plots and the report");

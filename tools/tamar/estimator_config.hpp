@@ -18,6 +18,7 @@
 
 #include <string>
 
+#include "tamar/estimator/dead_reckoning.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
 #include "tamar/peers/peer_odometry.hpp"
 #include "tamar/sim/scenario.hpp"
@@ -28,7 +29,13 @@ namespace tamar::tools {
 struct EstimatorConfig {
   VoOptions paper;           ///< camera, R_cam_imu and R_body_imu are set by the wiring, not YAML
   peers::PeerOptions peers;  ///< idem
+  /// The dead-reckoning baseline: its front end takes the `paper` section's front-end settings
+  /// (smoothing, timeouts, gyro bias), so that it is exactly the paper's motion prior alone.
+  DeadReckoningOptions deadreckoning;
 };
+
+/// The front-end part of the paper's options (what the dead-reckoning baseline shares with it).
+FrontEndOptions frontEndOptionsOf(const VoOptions& paper);
 
 /// Applies `node` (the scenario's `estimator:` section; null or {} = defaults) onto `base`.
 /// `where` names the file for messages. Throws std::invalid_argument.

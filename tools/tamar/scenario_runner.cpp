@@ -15,6 +15,7 @@
 #include "estimator_config.hpp"
 #include "report.hpp"
 #include "scenario_setup.hpp"
+#include "tamar/estimator/dead_reckoning.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
 #include "tamar/eval/io.hpp"
 #include "tamar/hil/recording.hpp"
@@ -65,16 +66,23 @@ double percentile(std::vector<double> v, double q) {
 
 std::unique_ptr<Odometry> makeEstimator(const std::string& name, const EstimatorConfig& config) {
   if (name == "paper") return std::make_unique<VisualOdometry>(config.paper);
+  if (name == "deadreckoning") return std::make_unique<DeadReckoning>(config.deadreckoning);
   if (name == "essential5pt") return std::make_unique<peers::PeerOdometry>(peers::PeerMethod::kEssential5pt, config.peers);
   if (name == "opengv2pt") return std::make_unique<peers::PeerOdometry>(peers::PeerMethod::kOpengv2pt, config.peers);
-  throw std::invalid_argument("unknown estimator '" + name + "' (known: paper, essential5pt, opengv2pt)");
+  throw std::invalid_argument("unknown estimator '" + name + "' (known: " + knownEstimatorList() + ")");
 }
 
 nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 }  // namespace
 
-std::vector<std::string> knownEstimators() { return {"paper", "essential5pt", "opengv2pt"}; }
+std::vector<std::string> knownEstimators() { return {"paper", "essential5pt", "opengv2pt", "deadreckoning"}; }
+
+std::string knownEstimatorList() {
+  std::string s;
+  for (const auto& e : knownEstimators()) s += (s.empty() ? "" : ", ") + e;
+  return s;
+}
 
 void RunRequest::validate() const {
   if (scenario.empty()) throw std::invalid_argument("run: scenario must not be empty");
@@ -82,7 +90,7 @@ void RunRequest::validate() const {
   const auto known = knownEstimators();
   for (const auto& e : estimators)
     if (std::find(known.begin(), known.end(), e) == known.end())
-      throw std::invalid_argument("run: unknown estimator '" + e + "' (known: paper, essential5pt, opengv2pt)");
+      throw std::invalid_argument("run: unknown estimator '" + e + "' (known: " + knownEstimatorList() + ")");
 }
 
 std::filesystem::path resolveScenario(const std::string& s) {
@@ -247,6 +255,15 @@ RunOutcome runScenario(const RunRequest& req) {
     }
     e["status"] = status;
     m["estimators"][name] = e;
+  }
+
+  // What the images earn: dead reckoning's truth error over each other estimator's (> 1: better).
+  if (const auto dr = truth_results.find("deadreckoning"); dr != truth_results.end()) {
+    for (const auto& [name, tr] : truth_results) {
+      if (name == "deadreckoning") continue;
+      m["estimators"][name]["vision_gain"] = {{"final", num(dr->second.final_error_m / tr.final_error_m)},
+                                              {"rmse", num(dr->second.stats.rmse / tr.stats.rmse)}};
+    }
   }
 
   if (!req.out_dir.empty()) {

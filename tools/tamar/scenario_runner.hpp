@@ -17,7 +17,7 @@ struct RunRequest {
   std::string scenario = "halton_quay";     ///< built-in name or a YAML file
   std::vector<std::string> overrides;        ///< "dotted.key=value", applied in order
   std::optional<std::uint64_t> seed;         ///< replaces the scenario's seed
-  std::vector<std::string> estimators = {"paper", "essential5pt", "opengv2pt"};
+  std::vector<std::string> estimators = {"paper", "essential5pt", "opengv2pt", "deadreckoning"};
   std::filesystem::path out_dir;             ///< created; empty: metrics only, nothing written
   bool plots = true;                         ///< PNG plots and report.html (needs matplotlib)
   bool progress = false;                     ///< a progress line on stderr
@@ -25,8 +25,10 @@ struct RunRequest {
   void validate() const;                     ///< throws std::invalid_argument naming the field
 };
 
-/// The estimator names `tamar run` accepts.
+/// The estimator names `tamar run` accepts (every one runs by default).
 std::vector<std::string> knownEstimators();
+/// The same, comma-separated (for messages and --help).
+std::string knownEstimatorList();
 
 /// Resolves a built-in scenario name or a path.
 std::filesystem::path resolveScenario(const std::string& name_or_path);
