@@ -21,7 +21,7 @@ struct RunRequest {
   std::string scenario = "halton_quay";     ///< built-in name or a YAML file
   std::vector<std::string> overrides;        ///< "dotted.key=value", applied in order
   std::optional<std::uint64_t> seed;         ///< replaces the scenario's seed
-  std::vector<std::string> estimators = {"paper", "essential5pt", "opengv2pt"};
+  std::vector<std::string> estimators = {"paper", "essential5pt", "opengv2pt", "deadreckoning"};
   std::filesystem::path out_dir;             ///< created; empty: metrics only, nothing written
   std::filesystem::path out_root;            ///< out_dir empty and this set: defaultRunDir(out_root, ...)
   bool plots = true;                         ///< PNG plots and report.html (needs matplotlib)
@@ -30,8 +30,10 @@ struct RunRequest {
   void validate() const;                     ///< throws std::invalid_argument naming the field
 };
 
-/// The estimator names `tamar run` accepts.
+/// The estimator names `tamar run` accepts (every one runs by default).
 std::vector<std::string> knownEstimators();
+/// The same, comma-separated (for messages and --help).
+std::string knownEstimatorList();
 
 /// A fresh estimator by name, with the run's options (throws std::invalid_argument when unknown).
 std::unique_ptr<Odometry> makeEstimator(const std::string& name, const EstimatorConfig& config);
