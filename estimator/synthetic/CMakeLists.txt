@@ -4,5 +4,6 @@ tamar_add_library(NAME synthetic
   SOURCES
     src/correspondences.cpp
     src/plane_sequence.cpp
+    src/bank_sequence.cpp
   PUBLIC_DEPS tamar::estimator opencv_core opencv_imgproc
   PRIVATE_DEPS)

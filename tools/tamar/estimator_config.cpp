@@ -127,12 +127,74 @@ void applyPaper(const YAML::Node& n, const std::string& where, const std::string
   s.apply(n);
 }
 
+void applyKeyframeVo(const YAML::Node& n, const std::string& where, const std::string& path, peers::KeyframeVoOptions& o) {
+  Section s(where, path);
+  s.num("keyframe_parallax_deg", o.keyframe_parallax_deg);
+  s.integer("keyframe_max_frames", o.keyframe_max_frames);
+  s.integer("keyframe_min_map_inliers", o.keyframe_min_map_inliers);
+  s.integer("window_keyframes", o.window_keyframes);
+  s.integer("init_max_frames", o.init_max_frames);
+  s.integer("min_init_points", o.min_init_points);
+  s.integer("lost_after_frames", o.lost_after_frames);
+  s.num("max_reprojection_px", o.max_reprojection_px);
+  s.sub("essential", [&](const YAML::Node& v, const std::string& p) {
+    Section e(where, p);
+    e.num("threshold_px", o.essential.threshold_px);
+    e.num("confidence", o.essential.confidence);
+    e.integer("max_iterations", o.essential.max_iterations);
+    e.integer("min_inliers", o.essential.min_inliers);
+    e.num("distance_thresh_baselines", o.essential.distance_thresh_baselines);
+    e.apply(v);
+  });
+  s.sub("translation", [&](const YAML::Node& v, const std::string& p) {
+    Section e(where, p);
+    e.num("threshold_px", o.translation.threshold_px);
+    e.num("probability", o.translation.probability);
+    e.integer("max_iterations", o.translation.max_iterations);
+    e.integer("min_inliers", o.translation.min_inliers);
+    e.apply(v);
+  });
+  s.sub("absolute", [&](const YAML::Node& v, const std::string& p) {
+    Section e(where, p);
+    e.num("threshold_px", o.absolute.threshold_px);
+    e.integer("max_iterations", o.absolute.max_iterations);
+    e.num("confidence", o.absolute.confidence);
+    e.integer("min_inliers", o.absolute.min_inliers);
+    e.apply(v);
+  });
+  s.sub("triangulation", [&](const YAML::Node& v, const std::string& p) {
+    Section e(where, p);
+    e.num("min_parallax_deg", o.triangulation.min_parallax_deg);
+    e.num("max_reprojection_px", o.triangulation.max_reprojection_px);
+    e.apply(v);
+  });
+  s.sub("bundle_adjustment", [&](const YAML::Node& v, const std::string& p) {
+    Section e(where, p);
+    e.integer("max_iterations", o.bundle_adjustment.max_iterations);
+    e.num("huber_px", o.bundle_adjustment.huber_px);
+    e.integer("fixed_keyframes", o.bundle_adjustment.fixed_keyframes);
+    e.apply(v);
+  });
+  s.apply(n);
+}
+
 void applyPeers(const YAML::Node& n, const std::string& where, const std::string& path, peers::PeerOptions& o) {
   Section s(where, path);
   s.num("min_heading_speed_mps", o.min_heading_speed_mps);
   s.num("gps_timeout_s", o.gps_timeout_s);
   s.num("water_mask_below_horizon_deg", o.water_mask_below_horizon_deg);
+  s.num("registration_window_s", o.registration_window_s);
+  s.integer("registration_min_keyframes", o.registration_min_keyframes);
+  s.num("registration_min_extent_m", o.registration_min_extent_m);
+  s.sub("scale", [&](const YAML::Node& v, const std::string& p) {
+    try {
+      o.scale = peers::peerScaleFromString(v.as<std::string>());
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(where + ": key '" + p + "': " + e.what());
+    }
+  });
   s.sub("tracker", [&](const YAML::Node& v, const std::string& p) { applyTracker(v, where, p, o.tracker); });
+  s.sub("vo", [&](const YAML::Node& v, const std::string& p) { applyKeyframeVo(v, where, p, o.vo); });
   s.apply(n);
 }
 
@@ -167,8 +229,7 @@ EstimatorConfig estimatorConfigFor(const sim::Scenario& scenario, const sim::Sim
   c.peers.camera = simulator.intrinsics();
   c.peers.orientation.R_cam_imu = R_cam_imu;
   c.peers.R_body_imu = T_body_imu.linear();
-  c.peers.essential.focal_px = c.peers.camera.fx_px;
-  c.peers.translation.focal_px = c.peers.camera.fx_px;
+  c.peers.vo.setFocal(c.peers.camera.fx_px);
   c.paper.validate();
   c.peers.validate();
   return c;

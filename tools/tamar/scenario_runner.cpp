@@ -217,6 +217,14 @@ RunOutcome runScenario(const RunRequest& req) {
     nlohmann::json e;
     e["statuses"] = r.status_counts;
     e["timing"] = {{"median_ms", percentile(r.frame_ms, 0.5)}, {"p99_ms", percentile(r.frame_ms, 0.99)}};
+    if (const auto* peer = dynamic_cast<const peers::PeerOdometry*>(r.odometry.get())) {
+      // The peers' map: keyframes, points, losses and the similarity scale (docs/peers.md).
+      const peers::PeerStats ps = peer->stats();
+      e["map"] = {{"keyframes", ps.keyframes},       {"map_points", ps.map_points},
+                  {"map_points_created", ps.map_points_created}, {"map_losses", ps.map_losses},
+                  {"registrations", ps.registrations}, {"scale", num(ps.scale)},
+                  {"vo_statuses", ps.vo_statuses}};
+    }
     std::string status = "ok";
     try {
       eval::TruthOptions to;

@@ -1,36 +1,49 @@
 #include "tamar/peers/peer_odometry.hpp"
 
-#include "tamar/estimator/water_mask.hpp"
-
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
+
+#include "tamar/estimator/water_mask.hpp"
 
 namespace tamar::peers {
 namespace {
 constexpr double kDeg = M_PI / 180.0;
 }
 
+std::string_view toString(PeerScale s) { return s == PeerScale::kMap ? "map" : "sog"; }
+
+PeerScale peerScaleFromString(const std::string& s) {
+  if (s == "map") return PeerScale::kMap;
+  if (s == "sog") return PeerScale::kSog;
+  throw std::invalid_argument("peers.scale must be 'map' or 'sog', not '" + s + "'");
+}
+
 void PeerOptions::validate() const {
   camera.validate();
   orientation.validate();
   tracker.validate();
-  essential.validate();
-  translation.validate();
-  if (!(std::abs(R_body_imu.determinant() - 1.0) < 1e-6)) throw std::invalid_argument("peer.R_body_imu must be a rotation");
-  if (!(min_heading_speed_mps >= 0.0)) throw std::invalid_argument("peer.min_heading_speed_mps must be >= 0");
-  if (!(gps_timeout_s > 0.0)) throw std::invalid_argument("peer.gps_timeout_s must be > 0");
+  vo.validate();
+  if (!(std::abs(R_body_imu.determinant() - 1.0) < 1e-6)) throw std::invalid_argument("peers.R_body_imu must be a rotation");
+  if (!(registration_window_s > 0.0)) throw std::invalid_argument("peers.registration_window_s must be > 0");
+  if (registration_min_keyframes < 3) throw std::invalid_argument("peers.registration_min_keyframes must be >= 3");
+  if (!(registration_min_extent_m >= 0.0)) throw std::invalid_argument("peers.registration_min_extent_m must be >= 0");
+  if (!(min_heading_speed_mps >= 0.0)) throw std::invalid_argument("peers.min_heading_speed_mps must be >= 0");
+  if (!(gps_timeout_s > 0.0)) throw std::invalid_argument("peers.gps_timeout_s must be > 0");
 }
+
+namespace {
+KeyframeVoOptions withFocal(KeyframeVoOptions o, double f) {
+  o.setFocal(f);
+  return o;
+}
+}  // namespace
 
 PeerOdometry::PeerOdometry(PeerMethod method, PeerOptions options)
-    : method_(method), options_(std::move(options)), integrator_(options_.orientation),
-      tracker_(options_.camera, options_.tracker) {
-  options_.validate();
-}
+    : method_(method), options_((options.validate(), std::move(options))), integrator_(options_.orientation),
+      tracker_(options_.camera, options_.tracker), vo_(method, withFocal(options_.vo, options_.camera.fx_px)) {}
 
-std::string PeerOdometry::name() const {
-  return method_ == PeerMethod::kEssential5pt ? "essential5pt" : "opengv2pt";
-}
+std::string PeerOdometry::name() const { return method_ == PeerMethod::kEssential5pt ? "essential5pt" : "opengv2pt"; }
 
 void PeerOdometry::addImu(const ImuSample& s) {
   if (!s.valid() || s.frame != ImuFrame::kImuBody) return;  // the integrator would refuse it too
@@ -38,7 +51,8 @@ void PeerOdometry::addImu(const ImuSample& s) {
     // Roll and pitch from gravity: a static accelerometer reads +g along world up.
     const Eigen::Vector3d up_in_imu =
         s.accel_mps2.norm() > 1.0 ? s.accel_mps2.normalized() : Eigen::Vector3d::UnitZ();
-    integrator_.setInitialOrientation(Eigen::Quaterniond::FromTwoVectors(up_in_imu, Eigen::Vector3d::UnitZ()).toRotationMatrix());
+    integrator_.setInitialOrientation(
+        Eigen::Quaterniond::FromTwoVectors(up_in_imu, Eigen::Vector3d::UnitZ()).toRotationMatrix());
     attitude_set_ = true;
   }
   if (!integrator_.empty() && s.t_ns <= integrator_.lastTime()) return;
@@ -74,18 +88,16 @@ std::optional<Eigen::Vector3d> PeerOdometry::gpsPositionAt(TimeNs t) const {
 }
 
 PoseEstimate PeerOdometry::addFrame(const CameraFrame& frame) {
-  PoseEstimate out;
-  out.t_ns = frame.t_ns;
-  out.status = TrackingStatus::kInitialising;
   if (!frame.valid() || frame.image.cols != options_.camera.width_px || frame.image.rows != options_.camera.height_px ||
       frame.t_ns <= prev_t_ns_) {
+    PoseEstimate out;
+    out.t_ns = frame.t_ns;
     out.status = TrackingStatus::kLost;
     if (prev_T_world_cam_) out.T_world_cam = *prev_T_world_cam_;
     return out;
   }
   cv::Mat grey = frame.image;
   if (grey.channels() == 3) cv::cvtColor(frame.image, grey, cv::COLOR_BGR2GRAY);
-
   const auto R_wc_gyro = heading_aligned_ ? integrator_.cameraOrientationAt(frame.t_ns) : std::nullopt;
   std::optional<Eigen::Matrix3d> R_cur_prev;
   if (R_wc_gyro && prev_R_world_cam_gyro_) R_cur_prev = R_wc_gyro->transpose() * *prev_R_world_cam_gyro_;
@@ -94,65 +106,117 @@ PoseEstimate PeerOdometry::addFrame(const CameraFrame& frame) {
   if (R_wc_gyro && options_.water_mask_below_horizon_deg > 0.0)
     mask = belowHorizonMask(options_.camera, *R_wc_gyro, options_.water_mask_below_horizon_deg);
   const auto& tracks = tracker_.track(grey, R_cur_prev, mask);
+  if (R_wc_gyro) prev_R_world_cam_gyro_ = R_wc_gyro;
+  return addTracks(frame.t_ns, tracks);
+}
 
-  std::vector<Eigen::Vector3d> m_prev, m_cur;
-  std::unordered_map<std::uint64_t, Eigen::Vector3d> now_m;
-  for (const Track& tr : tracks) {
-    now_m[tr.id] = tr.m_cur;
-    if (const auto it = prev_m_.find(tr.id); it != prev_m_.end()) {
-      m_prev.push_back(it->second);
-      m_cur.push_back(tr.m_cur);
-    }
+void PeerOdometry::refitRegistration(TimeNs t_ns) {
+  std::vector<Eigen::Vector3d> map, world;
+  const auto& records = vo_.keyframes();
+  for (const auto& a : anchors_) {
+    if (nsToSeconds(t_ns - a.t_ns) > options_.registration_window_s) continue;
+    if (records[a.record].epoch != vo_.epoch()) continue;
+    map.push_back(records[a.record].pose.p_cam_in_map);
+    world.push_back(a.p_in_world_m);
   }
-  prev_m_ = std::move(now_m);
-  out.quality.tracks = static_cast<int>(m_prev.size());
+  if (static_cast<int>(map.size()) < options_.registration_min_keyframes) return;
+  double extent = 0.0;
+  for (const auto& w : world) extent = std::max(extent, (w - world.front()).head<2>().norm());
+  if (extent < options_.registration_min_extent_m) return;
+  if (const auto fit = fitMapToWorld(map, world, options_.registration_min_keyframes)) {
+    registration_ = fit;
+    ++registrations_;
+  }
+}
 
-  const double dt = prev_t_ns_ >= 0 ? nsToSeconds(frame.t_ns - prev_t_ns_) : 0.0;
-  const auto p_gps = gpsPositionAt(frame.t_ns);
+PoseEstimate PeerOdometry::addTracks(TimeNs t_ns, const std::vector<Track>& tracks) {
+  PoseEstimate out;
+  out.t_ns = t_ns;
+  out.status = TrackingStatus::kInitialising;
+  if (t_ns <= prev_t_ns_) {
+    out.status = TrackingStatus::kLost;
+    if (prev_T_world_cam_) out.T_world_cam = *prev_T_world_cam_;
+    return out;
+  }
+  const auto R_wc_gyro = heading_aligned_ ? integrator_.cameraOrientationAt(t_ns) : std::nullopt;
+  const auto p_gps = gpsPositionAt(t_ns);
+  const VoResult vo = vo_.track(t_ns, tracks, R_wc_gyro, p_gps);
+  ++vo_statuses_[std::string(toString(vo.status))];
+  out.quality.tracks = vo.tracks;
+  out.quality.inliers = vo.inliers;
+  out.quality.parallax_deg = vo.parallax_deg;
+  if (vo.keyframe && p_gps) {
+    anchors_.push_back({vo_.keyframes().size() - 1, t_ns, *p_gps});
+    while (!anchors_.empty() && nsToSeconds(t_ns - anchors_.front().t_ns) > options_.registration_window_s)
+      anchors_.erase(anchors_.begin());
+    refitRegistration(t_ns);
+  }
   if (R_wc_gyro && p_gps) {
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = *R_wc_gyro;
-    T.translation() = *p_gps;
-    if (prev_T_world_cam_ && dt > 0.0) last_velocity_mps_ = (T.translation() - prev_T_world_cam_->translation()) / dt;
-    out.T_world_cam = T;
+    out.T_world_cam.linear() = *R_wc_gyro;
+    out.T_world_cam.translation() = *p_gps;
     out.status = TrackingStatus::kGpsAnchored;
-  } else if (R_wc_gyro && prev_T_world_cam_ && prev_R_world_cam_gyro_ && dt > 0.0) {
-    std::optional<RelativeMotion> rel;
-    if (method_ == PeerMethod::kEssential5pt) {
-      rel = essentialRelativeMotion(m_prev, m_cur, options_.essential);
-    } else {
-      rel = translationOnlyRelativeMotion(m_prev, m_cur, prev_R_world_cam_gyro_->transpose() * *R_wc_gyro,
-                                          options_.translation);
-    }
-    Eigen::Isometry3d T = *prev_T_world_cam_;
-    if (rel) {
-      const Eigen::Matrix3d R_world_prev = prev_T_world_cam_->linear();
-      // essential5pt: rotation from vision, composed; opengv2pt: the gyro's.
-      T.linear() = method_ == PeerMethod::kEssential5pt ? Eigen::Matrix3d(R_world_prev * rel->R_prev_cur) : *R_wc_gyro;
-      const Eigen::Vector3d step = R_world_prev * rel->p_cur_in_prev_dir * (last_sog_mps_ * dt);
-      T.translation() += step;
-      last_velocity_mps_ = step / dt;
-      out.status = TrackingStatus::kTracking;
-      out.quality.inliers = std::min(rel->inliers, out.quality.tracks);
-    } else {
-      // No solution: constant velocity, and say so.
-      ++failed_solves_;
-      T.linear() = *R_wc_gyro;
-      T.translation() += last_velocity_mps_ * dt;
-      out.status = TrackingStatus::kDegraded;
-    }
-    // Keep the rotation orthonormal after composition.
-    T.linear() = Eigen::Quaterniond(T.linear()).normalized().toRotationMatrix();
-    out.T_world_cam = T;
+    in_outage_ = false;
+    last_anchor_world_m_ = *p_gps;
+    last_anchor_map_ = vo.pose.p_cam_in_map;
+  } else if (R_wc_gyro && prev_T_world_cam_) {
+    out = outagePose(t_ns, vo, *R_wc_gyro);
   } else if (prev_T_world_cam_) {
     out.T_world_cam = *prev_T_world_cam_;
     out.status = TrackingStatus::kLost;
   }
-
   if (out.status != TrackingStatus::kInitialising) prev_T_world_cam_ = out.T_world_cam;
-  if (R_wc_gyro) prev_R_world_cam_gyro_ = R_wc_gyro;
-  prev_t_ns_ = frame.t_ns;
+  prev_p_map_ = vo.pose.p_cam_in_map;
+  prev_t_ns_ = t_ns;
   return out;
+}
+
+PoseEstimate PeerOdometry::outagePose(TimeNs t_ns, const VoResult& vo, const Eigen::Matrix3d& R_wc_gyro) {
+  PoseEstimate out;
+  out.t_ns = t_ns;
+  out.quality.tracks = vo.tracks;
+  out.quality.inliers = vo.inliers;
+  out.quality.parallax_deg = vo.parallax_deg;
+  const double dt = nsToSeconds(t_ns - prev_t_ns_);
+  Eigen::Vector3d p = prev_T_world_cam_->translation();
+  if (!registration_) {
+    // No metric map (never registered): the last GPS velocity, and say so.
+    p += gps_velocity_world_ * dt;
+    out.status = TrackingStatus::kDegraded;
+    out.T_world_cam.linear() = R_wc_gyro;
+    out.T_world_cam.translation() = p;
+    return out;
+  }
+  if (!in_outage_) {
+    // Continuity at the outage start: the last GPS anchor, as ours.
+    in_outage_ = true;
+    outage_offset_m_ = last_anchor_world_m_ - registration_->apply(last_anchor_map_);
+  }
+  if (options_.scale == PeerScale::kMap) {
+    p = registration_->apply(vo.pose.p_cam_in_map) + outage_offset_m_;
+  } else {
+    // The direction from the map, the length from the last speed over ground.
+    const Eigen::Vector3d step = registration_->R_world_map * (vo.pose.p_cam_in_map - prev_p_map_);
+    if (step.norm() > 1e-9) last_step_dir_world_ = step.normalized();
+    p += last_step_dir_world_ * last_sog_mps_ * dt;
+  }
+  out.T_world_cam.linear() = method_ == PeerMethod::kOpengv2pt
+                                 ? R_wc_gyro
+                                 : Eigen::Matrix3d(registration_->R_world_map * vo.pose.R_map_cam);
+  out.T_world_cam.translation() = p;
+  out.status = vo.status == TrackingStatus::kInitialising ? TrackingStatus::kDegraded : vo.status;
+  return out;
+}
+
+PeerStats PeerOdometry::stats() const {
+  PeerStats s;
+  s.keyframes = vo_.keyframes().size();
+  s.map_points = vo_.mapPoints();
+  s.map_points_created = vo_.mapPointsCreated();
+  s.map_losses = vo_.epoch();
+  s.registrations = registrations_;
+  s.scale = registration_ ? registration_->scale : 0.0;
+  s.vo_statuses = vo_statuses_;
+  return s;
 }
 
 }  // namespace tamar::peers

@@ -18,6 +18,7 @@ void EssentialOptions::validate() const {
   if (!(confidence > 0.0 && confidence < 1.0)) throw std::invalid_argument("essential5pt.confidence must be in (0, 1)");
   if (max_iterations < 1) throw std::invalid_argument("essential5pt.max_iterations must be >= 1");
   if (min_inliers < 5) throw std::invalid_argument("essential5pt.min_inliers must be >= 5");
+  if (!(distance_thresh_baselines > 1.0)) throw std::invalid_argument("essential5pt.distance_thresh_baselines must be > 1");
 }
 
 void TranslationOnlyOptions::validate() const {
@@ -47,7 +48,8 @@ std::optional<RelativeMotion> essentialRelativeMotion(const std::vector<Eigen::V
   const cv::Mat E = cv::findEssentialMat(p1, p2, K, cv::RANSAC, o.confidence, o.threshold_px / o.focal_px, o.max_iterations, mask);
   if (E.rows != 3 || E.cols != 3) return std::nullopt;  // degenerate or several solutions stacked
   cv::Mat R, t;
-  const int good = cv::recoverPose(E, p1, p2, K, R, t, mask);
+  cv::Mat triangulated;
+  const int good = cv::recoverPose(E, p1, p2, K, R, t, o.distance_thresh_baselines, mask, triangulated);
   if (good < o.min_inliers) return std::nullopt;
   Eigen::Matrix3d R_cur_prev;
   Eigen::Vector3d t_cur;
@@ -58,6 +60,8 @@ std::optional<RelativeMotion> essentialRelativeMotion(const std::vector<Eigen::V
   out.R_prev_cur = R_cur_prev.transpose();
   out.p_cur_in_prev_dir = (-R_cur_prev.transpose() * t_cur).normalized();
   out.inliers = good;
+  out.inlier.assign(m_prev.size(), 0);
+  for (int i = 0; i < mask.rows * mask.cols; ++i) out.inlier[static_cast<std::size_t>(i)] = mask.at<uchar>(i) != 0;
   return out;
 }
 
@@ -104,6 +108,8 @@ std::optional<RelativeMotion> translationOnlyRelativeMotion(const std::vector<Ei
   out.R_prev_cur = R_prev_cur;
   out.p_cur_in_prev_dir = t.normalized();
   out.inliers = static_cast<int>(ransac.inliers_.size());
+  out.inlier.assign(m_prev.size(), 0);
+  for (const int i : ransac.inliers_) out.inlier[static_cast<std::size_t>(i)] = 1;
   return out;
 }
 

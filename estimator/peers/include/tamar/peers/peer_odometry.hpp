@@ -1,41 +1,64 @@
 // The peer estimators behind the same Odometry interface as ours, fed the very same streams:
-//   "essential5pt": OpenCV findEssentialMat + recoverPose per frame pair (rotation and direction
-//                   from vision alone), scale from the GPS speed over ground — the classic
-//                   monocular baseline;
-//   "opengv2pt":    the gyro rotation with OpenGV's TranslationOnlySacProblem RANSAC (as
-//                   Kimera-VIO's mono front end), scale from the speed over ground.
-// Both use our FeatureTracker (same tracks as ours: fair) and our OrientationIntegrator, and the
-// same GPS policy as ours: anchored to the fix while it is valid, dead reckoning by vision after.
-// Frame-to-frame only: no multi-view scale, no refinement — that is what makes them baselines.
+// keyframe, map-based monocular VO as the field builds it (keyframe_vo.hpp), in two variants:
+//   "essential5pt": vision only (OpenCV 5-point, PnP; rotation from vision);
+//   "opengv2pt":    with the gyro's rotation (OpenGV 2-point relative and absolute problems).
+// Both are exactly as informed as ours: the same tracker (with longer tracks: a map needs them),
+// the same water mask, the same front end (attitude from gravity, heading from the course over
+// ground, the GPS anchor while the fix is valid). Scale and registration: a similarity of the
+// keyframes to their GPS anchors while GPS is valid (registration.hpp); in the outage the map
+// carries the scale (`scale: map`) — or, for comparison, the last speed over ground does
+// (`scale: sog`, the classic "scale from an outside source").
 #pragma once
 
 #include <Eigen/Geometry>
 #include <deque>
+#include <map>
 #include <optional>
-#include <unordered_map>
+#include <string>
 
 #include "tamar/estimator/camera_model.hpp"
 #include "tamar/estimator/feature_tracker.hpp"
 #include "tamar/estimator/gps_anchor.hpp"
 #include "tamar/estimator/odometry.hpp"
 #include "tamar/estimator/orientation_integrator.hpp"
-#include "tamar/peers/relative_motion.hpp"
+#include "tamar/peers/keyframe_vo.hpp"
+#include "tamar/peers/registration.hpp"
 
 namespace tamar::peers {
 
-enum class PeerMethod { kEssential5pt, kOpengv2pt };
+enum class PeerScale { kMap, kSog };
+std::string_view toString(PeerScale s);
+PeerScale peerScaleFromString(const std::string& s);  ///< "map" | "sog"; throws std::invalid_argument
 
 struct PeerOptions {
   PinholeRadtan camera = flea3Default();
   OrientationOptions orientation;   ///< holds R_cam_imu
-  TrackerOptions tracker;
-  EssentialOptions essential;
-  TranslationOnlyOptions translation;
+  TrackerOptions tracker = [] {     ///< ours, with tracks that live until lost (a map needs them)
+    TrackerOptions t;
+    t.max_track_frames = 400;
+    return t;
+  }();
+  KeyframeVoOptions vo;
+  PeerScale scale = PeerScale::kMap;
+  double registration_window_s = 60.0;  ///< keyframes of the last this many seconds of GPS fit the similarity
+  int registration_min_keyframes = 5;
+  double registration_min_extent_m = 5.0;  ///< GPS anchors must span this much
   Eigen::Matrix3d R_body_imu = Eigen::Matrix3d::Identity();
   double min_heading_speed_mps = 0.5;  ///< slower fixes do not give a course
   double gps_timeout_s = 1.5;          ///< a valid fix older than this no longer anchors
-  double water_mask_below_horizon_deg = 1.5;  ///< as VoOptions: the same tracks as ours
+  double water_mask_below_horizon_deg = 1.5;  ///< as VoOptions: the same mask as ours
   void validate() const;               ///< throws std::invalid_argument naming the field
+};
+
+/// What a peer's map did over a run (for metrics.json).
+struct PeerStats {
+  std::size_t keyframes = 0;
+  std::size_t map_points = 0;          ///< in the map now
+  std::size_t map_points_created = 0;
+  int map_losses = 0;
+  std::size_t registrations = 0;       ///< similarity fits while GPS was valid
+  double scale = 0.0;                  ///< world metres per map unit, last fit
+  std::map<std::string, int> vo_statuses;  ///< the map's own status, GPS or not
 };
 
 class PeerOdometry : public Odometry {
@@ -46,28 +69,47 @@ class PeerOdometry : public Odometry {
   void addImu(const ImuSample& sample) override;
   void addGps(const GpsFix& fix, const Eigen::Vector3d& p_gps_in_world_m) override;
   PoseEstimate addFrame(const CameraFrame& frame) override;
+  /// The pipeline after the tracker (what addFrame calls): tests feed synthetic tracks here.
+  PoseEstimate addTracks(TimeNs t_ns, const std::vector<Track>& tracks);
 
-  std::size_t failedSolves() const { return failed_solves_; }
+  PeerStats stats() const;
+  const KeyframeVo& vo() const { return vo_; }
 
  private:
   std::optional<Eigen::Vector3d> gpsPositionAt(TimeNs t) const;
+  void refitRegistration(TimeNs t_ns);
+  PoseEstimate outagePose(TimeNs t_ns, const VoResult& vo, const Eigen::Matrix3d& R_wc_gyro);
 
   PeerMethod method_;
   PeerOptions options_;
   OrientationIntegrator integrator_;
   FeatureTracker tracker_;
+  KeyframeVo vo_;
   bool attitude_set_ = false;
   bool heading_aligned_ = false;
   std::deque<AnchorFix> fixes_;
   bool gps_valid_ = false;
   double last_sog_mps_ = 0.0;
-  std::unordered_map<std::uint64_t, Eigen::Vector3d> prev_m_;  ///< track id -> m in the previous frame
+  Eigen::Vector3d gps_velocity_world_ = Eigen::Vector3d::Zero();
   std::optional<Eigen::Matrix3d> prev_R_world_cam_gyro_;
-  std::optional<Eigen::Isometry3d> prev_T_world_cam_;
-  Eigen::Vector3d last_velocity_mps_ = Eigen::Vector3d::Zero();
-  Eigen::Vector3d gps_velocity_world_ = Eigen::Vector3d::Zero();  ///< from the last fix's SOG and COG
   TimeNs prev_t_ns_ = -1;
-  std::size_t failed_solves_ = 0;
+
+  struct KeyframeAnchor {
+    std::size_t record = 0;
+    TimeNs t_ns = 0;
+    Eigen::Vector3d p_in_world_m;
+  };
+  std::vector<KeyframeAnchor> anchors_;
+  std::optional<MapToWorld> registration_;
+  std::size_t registrations_ = 0;
+  bool in_outage_ = false;
+  Eigen::Vector3d outage_offset_m_ = Eigen::Vector3d::Zero();
+  std::optional<Eigen::Isometry3d> prev_T_world_cam_;
+  Eigen::Vector3d prev_p_map_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d last_anchor_world_m_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d last_anchor_map_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d last_step_dir_world_ = Eigen::Vector3d::Zero();
+  std::map<std::string, int> vo_statuses_;
 };
 
 }  // namespace tamar::peers

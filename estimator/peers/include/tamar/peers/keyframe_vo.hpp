@@ -1,0 +1,137 @@
+// The keyframe, map-based monocular VO both peers share (PTAM / ORB-SLAM's family, built from the
+// field's libraries). They differ only where their methods differ:
+//
+//                     essential5pt (vision only)             opengv2pt (gyro rotation)
+//   two views         cv::findEssentialMat + recoverPose     OpenGV 2-point TranslationOnly RANSAC
+//   triangulation     cv::triangulatePoints                  opengv::triangulation::triangulate2
+//   frame tracking    cv::solvePnPRansac + solvePnPRefineLM  OpenGV absolute TWOPT (R known) + refit
+//   local BA (Ceres)  poses and points                       positions and points (R held)
+//
+// Pipeline, per frame: track the live map points (a map point is a feature track triangulated
+// between keyframes); take a keyframe when the median de-rotated parallax since the last one
+// reaches `keyframe_parallax_deg`, after `keyframe_max_frames`, or when few map points are left;
+// at a keyframe, the two-view method against the last keyframe rejects outlier tracks, new points
+// are triangulated from the oldest window keyframe that saw them, and the window of the last
+// `window_keyframes` is bundle-adjusted; points that leave the image or reproject badly are culled.
+// The first two keyframes come from the two-view method alone; their baseline sets the map unit
+// (from the GPS anchors when given, else the map's own last speed: scale is carried, not invented).
+// The map frame is upright: its first keyframe takes the front end's attitude.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <deque>
+#include <optional>
+#include <unordered_map>
+#include <vector>
+
+#include "tamar/estimator/feature_tracker.hpp"
+#include "tamar/estimator/messages.hpp"
+#include "tamar/peers/bundle_adjustment.hpp"
+#include "tamar/peers/map_geometry.hpp"
+#include "tamar/peers/relative_motion.hpp"
+
+namespace tamar::peers {
+
+enum class PeerMethod { kEssential5pt, kOpengv2pt };
+
+struct KeyframeVoOptions {
+  double keyframe_parallax_deg = 1.5;  ///< median de-rotated parallax since the last keyframe
+  int keyframe_max_frames = 20;        ///< or this many frames (1 s at 20 fps)
+  int keyframe_min_map_inliers = 60;   ///< or fewer map points tracked than this
+  int window_keyframes = 8;            ///< local bundle adjustment window
+  int init_max_frames = 60;            ///< a bootstrap that finds no two-view motion restarts after this
+  int min_init_points = 30;            ///< points the two first keyframes must triangulate
+  int lost_after_frames = 10;          ///< consecutive frames without a pose: the map is lost
+  double max_reprojection_px = 3.0;    ///< culling after bundle adjustment
+  EssentialOptions essential;
+  TranslationOnlyOptions translation;
+  AbsolutePoseOptions absolute;
+  TriangulationOptions triangulation;
+  BundleAdjustmentOptions bundle_adjustment;
+  void validate() const;  ///< throws std::invalid_argument naming the field
+  /// Sets every focal_px (thresholds in pixels -> normalised units) from the camera.
+  void setFocal(double focal_px);
+};
+
+/// One frame's answer, in the map frame.
+struct VoResult {
+  TrackingStatus status = TrackingStatus::kInitialising;  ///< kTracking / kDegraded / kLost / kInitialising
+  MapPose pose;
+  int inliers = 0;   ///< map points consistent with the pose
+  int tracks = 0;    ///< map points offered
+  double parallax_deg = 0.0;  ///< median de-rotated parallax since the last keyframe
+  bool keyframe = false;      ///< this frame became a keyframe
+};
+
+/// Every keyframe ever taken; poses are updated while it is in the adjustment window.
+struct KeyframeRecord {
+  TimeNs t_ns = 0;
+  MapPose pose;
+  int epoch = 0;  ///< map generation: a lost map starts a new one
+};
+
+class KeyframeVo {
+ public:
+  KeyframeVo(PeerMethod method, KeyframeVoOptions options = {});
+
+  /// Tracks one frame. `R_world_cam_gyro`: the front end's attitude (opengv2pt needs it; both
+  /// use it to de-rotate parallax and to set the map's first attitude). `p_hint_in_world`: the GPS
+  /// anchor of this frame, when valid (sets the map unit at the first bootstrap only).
+  VoResult track(TimeNs t_ns, const std::vector<Track>& tracks, const std::optional<Eigen::Matrix3d>& R_world_cam_gyro,
+                 const std::optional<Eigen::Vector3d>& p_hint_in_world);
+
+  const std::vector<KeyframeRecord>& keyframes() const { return records_; }
+  std::size_t mapPoints() const { return points_.size(); }
+  std::size_t mapPointsCreated() const { return points_created_; }
+  int epoch() const { return epoch_; }
+  PeerMethod method() const { return method_; }
+
+ private:
+  using Obs = std::unordered_map<std::uint64_t, Eigen::Vector3d>;
+  struct Keyframe {
+    TimeNs t_ns = 0;
+    MapPose pose;
+    std::optional<Eigen::Matrix3d> R_gyro;
+    std::optional<Eigen::Vector3d> p_hint;
+    Obs obs;
+    std::size_t record = 0;
+  };
+  struct Frame {
+    TimeNs t_ns = 0;
+    Obs obs;
+    std::optional<Eigen::Matrix3d> R_gyro;
+    std::optional<Eigen::Vector3d> p_hint;
+  };
+
+  VoResult bootstrap(const Frame& f);
+  VoResult trackMap(const Frame& f);
+  std::optional<RelativeMotion> twoView(const Keyframe& a, const Frame& f, const std::vector<std::uint64_t>& ids) const;
+  double parallaxDeg(const Keyframe& kf, const Frame& f, const Eigen::Matrix3d& R_map_cur) const;
+  MapPose predict(TimeNs t_ns, const std::optional<Eigen::Matrix3d>& R_gyro) const;
+  void addKeyframe(const Frame& f, const MapPose& pose);
+  void triangulateNew(const Keyframe& kf, const std::vector<std::uint64_t>& rejected);
+  void adjustWindow();
+  void cull(const Frame& f);
+  void startMap(const Frame& f, const MapPose& pose);
+  std::size_t pushKeyframe(const Frame& f, const MapPose& pose);
+  void setLast(TimeNs t_ns, const MapPose& pose);
+
+  PeerMethod method_;
+  KeyframeVoOptions options_;
+  std::deque<Keyframe> window_;  ///< the last keyframes (bootstrap: the first one alone)
+  std::unordered_map<std::uint64_t, Eigen::Vector3d> points_;  ///< track id -> point in the map
+  std::vector<KeyframeRecord> records_;
+  bool initialised_ = false;   ///< the current map has two keyframes and points
+  bool ever_initialised_ = false;
+  int epoch_ = 0;
+  int frames_since_keyframe_ = 0;
+  int failures_ = 0;
+  std::size_t points_created_ = 0;
+  std::optional<MapPose> last_pose_;
+  TimeNs last_t_ns_ = -1;
+  Eigen::Vector3d velocity_map_ = Eigen::Vector3d::Zero();  ///< map units per second, from keyframes
+  bool have_velocity_ = false;
+};
+
+}  // namespace tamar::peers

@@ -1,0 +1,111 @@
+#include "tamar/peers/bundle_adjustment.hpp"
+
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <stdexcept>
+
+namespace tamar::peers {
+namespace {
+
+struct ReprojectionResidual {
+  Eigen::Vector2d m;
+  double focal;
+
+  template <typename T>
+  bool operator()(const T* aa_map_cam, const T* p_cam_in_map, const T* X, T* r) const {
+    const T d[3] = {X[0] - p_cam_in_map[0], X[1] - p_cam_in_map[1], X[2] - p_cam_in_map[2]};
+    const T aa_cam_map[3] = {-aa_map_cam[0], -aa_map_cam[1], -aa_map_cam[2]};
+    T x[3];
+    ceres::AngleAxisRotatePoint(aa_cam_map, d, x);
+    r[0] = T(focal) * (x[0] / x[2] - T(m.x()));
+    r[1] = T(focal) * (x[1] / x[2] - T(m.y()));
+    return true;
+  }
+};
+
+Eigen::Vector3d angleAxisOf(const Eigen::Matrix3d& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.angle() * aa.axis();
+}
+
+Eigen::Matrix3d rotationOf(const Eigen::Vector3d& aa) {
+  const double a = aa.norm();
+  return a < 1e-15 ? Eigen::Matrix3d::Identity() : Eigen::AngleAxisd(a, aa / a).toRotationMatrix();
+}
+
+double rmsPx(const std::vector<BaCamera>& cams, const std::vector<Eigen::Vector3d>& pts,
+             const std::vector<BaObservation>& obs, double focal) {
+  if (obs.empty()) return 0.0;
+  double s = 0.0;
+  for (const auto& o : obs) {
+    const double e = reprojectionErrorPx(cams[static_cast<std::size_t>(o.camera)].pose,
+                                         pts[static_cast<std::size_t>(o.point)], o.m, focal);
+    s += std::isfinite(e) ? e * e : 1e6;
+  }
+  return std::sqrt(s / static_cast<double>(obs.size()));
+}
+
+}  // namespace
+
+void BundleAdjustmentOptions::validate() const {
+  if (max_iterations < 1) throw std::invalid_argument("bundle_adjustment.max_iterations must be >= 1");
+  if (!(huber_px > 0.0)) throw std::invalid_argument("bundle_adjustment.huber_px must be > 0");
+  if (!(focal_px > 0.0)) throw std::invalid_argument("bundle_adjustment.focal_px must be > 0");
+  if (fixed_keyframes < 1) throw std::invalid_argument("bundle_adjustment.fixed_keyframes must be >= 1");
+}
+
+std::unique_ptr<ceres::CostFunction> makeReprojectionCost(const Eigen::Vector3d& m, double focal_px) {
+  return std::make_unique<ceres::AutoDiffCostFunction<ReprojectionResidual, 2, 3, 3, 3>>(
+      new ReprojectionResidual{m.head<2>() / m.z(), focal_px});
+}
+
+BaReport bundleAdjust(std::vector<BaCamera>& cameras, std::vector<Eigen::Vector3d>& points,
+                      const std::vector<BaObservation>& observations, const BundleAdjustmentOptions& o) {
+  o.validate();
+  for (const auto& ob : observations)
+    if (ob.camera < 0 || ob.camera >= static_cast<int>(cameras.size()) || ob.point < 0 ||
+        ob.point >= static_cast<int>(points.size()))
+      throw std::invalid_argument("bundleAdjust: observation index out of range");
+  BaReport report;
+  report.initial_rms_px = rmsPx(cameras, points, observations, o.focal_px);
+  if (observations.empty()) return report;
+
+  std::vector<Eigen::Vector3d> aa(cameras.size()), p(cameras.size());
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    aa[i] = angleAxisOf(cameras[i].pose.R_map_cam);
+    p[i] = cameras[i].pose.p_cam_in_map;
+  }
+  ceres::Problem::Options po;
+  po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  for (const auto& ob : observations) {
+    const auto c = static_cast<std::size_t>(ob.camera);
+    problem.AddResidualBlock(makeReprojectionCost(ob.m, o.focal_px).release(), new ceres::HuberLoss(o.huber_px),
+                             aa[c].data(), p[c].data(), points[static_cast<std::size_t>(ob.point)].data());
+  }
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    if (!problem.HasParameterBlock(aa[i].data())) continue;
+    if (cameras[i].fixed || cameras[i].fixed_rotation) problem.SetParameterBlockConstant(aa[i].data());
+    if (cameras[i].fixed) problem.SetParameterBlockConstant(p[i].data());
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_SCHUR;
+  so.max_num_iterations = o.max_iterations;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    cameras[i].pose.R_map_cam = rotationOf(aa[i]);
+    cameras[i].pose.p_cam_in_map = p[i];
+  }
+  report.iterations = static_cast<int>(summary.iterations.size());
+  report.converged = summary.termination_type == ceres::CONVERGENCE;
+  report.final_rms_px = rmsPx(cameras, points, observations, o.focal_px);
+  return report;
+}
+
+}  // namespace tamar::peers

@@ -1,0 +1,360 @@
+#include "tamar/peers/keyframe_vo.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+
+namespace tamar::peers {
+namespace {
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+Eigen::Matrix3d orthonormal(const Eigen::Matrix3d& R) { return Eigen::Quaterniond(R).normalized().toRotationMatrix(); }
+}  // namespace
+
+void KeyframeVoOptions::validate() const {
+  auto bad = [](const char* f, const char* why) { throw std::invalid_argument(std::string(f) + " " + why); };
+  if (!(keyframe_parallax_deg > 0.0)) bad("keyframe_parallax_deg", "must be > 0");
+  if (keyframe_max_frames < 2) bad("keyframe_max_frames", "must be >= 2");
+  if (keyframe_min_map_inliers < 0) bad("keyframe_min_map_inliers", "must be >= 0");
+  if (window_keyframes < 3) bad("window_keyframes", "must be >= 3");
+  if (init_max_frames < keyframe_max_frames) bad("init_max_frames", "must be >= keyframe_max_frames");
+  if (min_init_points < 8) bad("min_init_points", "must be >= 8");
+  if (lost_after_frames < 1) bad("lost_after_frames", "must be >= 1");
+  if (!(max_reprojection_px > 0.0)) bad("max_reprojection_px", "must be > 0");
+  essential.validate();
+  translation.validate();
+  absolute.validate();
+  triangulation.validate();
+  bundle_adjustment.validate();
+  if (bundle_adjustment.fixed_keyframes >= window_keyframes)
+    bad("bundle_adjustment.fixed_keyframes", "must be < window_keyframes");
+}
+
+void KeyframeVoOptions::setFocal(double f) {
+  essential.focal_px = translation.focal_px = absolute.focal_px = triangulation.focal_px = bundle_adjustment.focal_px = f;
+}
+
+KeyframeVo::KeyframeVo(PeerMethod method, KeyframeVoOptions options) : method_(method), options_(std::move(options)) {
+  options_.validate();
+}
+
+VoResult KeyframeVo::track(TimeNs t_ns, const std::vector<Track>& tracks,
+                           const std::optional<Eigen::Matrix3d>& R_gyro, const std::optional<Eigen::Vector3d>& p_hint) {
+  Frame f;
+  f.t_ns = t_ns;
+  f.R_gyro = R_gyro;
+  f.p_hint = p_hint;
+  for (const Track& tr : tracks) f.obs.emplace(tr.id, tr.m_cur);
+  VoResult r;
+  if (t_ns <= last_t_ns_) {  // out of order: refuse, keep the state
+    r.status = TrackingStatus::kLost;
+    if (last_pose_) r.pose = *last_pose_;
+    return r;
+  }
+  if (method_ == PeerMethod::kOpengv2pt && !R_gyro) {
+    r.status = ever_initialised_ ? TrackingStatus::kLost : TrackingStatus::kInitialising;
+    if (last_pose_) r.pose = *last_pose_;
+    return r;
+  }
+  if (window_.empty()) {
+    MapPose start;
+    if (last_pose_) start = predict(t_ns, R_gyro);
+    else if (R_gyro) start.R_map_cam = *R_gyro;  // the map is upright: the front end's attitude
+    startMap(f, start);
+    r.status = ever_initialised_ ? TrackingStatus::kDegraded : TrackingStatus::kInitialising;
+    r.pose = start;
+    setLast(t_ns, start);
+    return r;
+  }
+  r = initialised_ ? trackMap(f) : bootstrap(f);
+  setLast(t_ns, r.pose);
+  return r;
+}
+
+void KeyframeVo::setLast(TimeNs t_ns, const MapPose& pose) {
+  last_pose_ = pose;
+  last_t_ns_ = t_ns;
+}
+
+MapPose KeyframeVo::predict(TimeNs t_ns, const std::optional<Eigen::Matrix3d>& R_gyro) const {
+  MapPose p = last_pose_.value_or(MapPose{});
+  if (have_velocity_ && last_t_ns_ >= 0) p.p_cam_in_map += velocity_map_ * nsToSeconds(t_ns - last_t_ns_);
+  // opengv2pt's rotations are the gyro's; essential5pt holds its last visual rotation.
+  if (method_ == PeerMethod::kOpengv2pt && R_gyro) p.R_map_cam = *R_gyro;
+  return p;
+}
+
+void KeyframeVo::startMap(const Frame& f, const MapPose& pose) {
+  window_.clear();
+  points_.clear();
+  initialised_ = false;
+  frames_since_keyframe_ = 0;
+  failures_ = 0;
+  Keyframe kf;
+  kf.t_ns = f.t_ns;
+  kf.pose = pose;
+  kf.R_gyro = f.R_gyro;
+  kf.p_hint = f.p_hint;
+  kf.obs = f.obs;
+  kf.record = records_.size();
+  records_.push_back({f.t_ns, pose, epoch_});
+  window_.push_back(std::move(kf));
+}
+
+double KeyframeVo::parallaxDeg(const Keyframe& kf, const Frame& f, const Eigen::Matrix3d& R_map_cur) const {
+  // De-rotated: the keyframe's ray turned into the current camera by the gyro (or, without it,
+  // by the map rotations), against the current ray. Distant points give ~0.
+  const Eigen::Matrix3d R_cur_kf = kf.R_gyro && f.R_gyro ? Eigen::Matrix3d(f.R_gyro->transpose() * *kf.R_gyro)
+                                                         : Eigen::Matrix3d(R_map_cur.transpose() * kf.pose.R_map_cam);
+  std::vector<double> a;
+  a.reserve(f.obs.size());
+  for (const auto& [id, m] : f.obs) {
+    const auto it = kf.obs.find(id);
+    if (it == kf.obs.end()) continue;
+    const double c = (R_cur_kf * it->second.normalized()).dot(m.normalized());
+    a.push_back(std::acos(std::clamp(c, -1.0, 1.0)) * kRadToDeg);
+  }
+  return median(std::move(a));
+}
+
+std::optional<RelativeMotion> KeyframeVo::twoView(const Keyframe& a, const Frame& f,
+                                                  const std::vector<std::uint64_t>& ids) const {
+  std::vector<Eigen::Vector3d> ma, mb;
+  ma.reserve(ids.size());
+  mb.reserve(ids.size());
+  for (const auto id : ids) {
+    ma.push_back(a.obs.at(id));
+    mb.push_back(f.obs.at(id));
+  }
+  if (method_ == PeerMethod::kEssential5pt) return essentialRelativeMotion(ma, mb, options_.essential);
+  return translationOnlyRelativeMotion(ma, mb, a.R_gyro->transpose() * *f.R_gyro, options_.translation);
+}
+
+VoResult KeyframeVo::bootstrap(const Frame& f) {
+  VoResult r;
+  r.status = ever_initialised_ ? TrackingStatus::kDegraded : TrackingStatus::kInitialising;
+  r.pose = predict(f.t_ns, f.R_gyro);
+  Keyframe& kf0 = window_.front();
+  ++frames_since_keyframe_;
+  std::vector<std::uint64_t> common;
+  for (const auto& [id, m] : f.obs)
+    if (kf0.obs.count(id)) common.push_back(id);
+  std::sort(common.begin(), common.end());  // deterministic order for the RANSACs
+  r.parallax_deg = parallaxDeg(kf0, f, r.pose.R_map_cam);
+  const bool restart = frames_since_keyframe_ >= options_.init_max_frames ||
+                       static_cast<int>(common.size()) < options_.min_init_points;
+  if (r.parallax_deg < options_.keyframe_parallax_deg && frames_since_keyframe_ < options_.keyframe_max_frames && !restart)
+    return r;
+  const auto rel = restart && static_cast<int>(common.size()) < options_.min_init_points ? std::nullopt : twoView(kf0, f, common);
+  auto giveUp = [&] {
+    if (restart) startMap(f, r.pose);
+    return r;
+  };
+  if (!rel) return giveUp();
+  // The map unit: the GPS anchors' distance at the very first bootstrap; after a lost map, the
+  // old map's own speed (the scale is carried); 1 with neither.
+  const double dt = nsToSeconds(f.t_ns - kf0.t_ns);
+  double baseline = 1.0;
+  if (have_velocity_) baseline = velocity_map_.norm() * dt;
+  else if (kf0.p_hint && f.p_hint && (*f.p_hint - *kf0.p_hint).norm() > 1e-3) baseline = (*f.p_hint - *kf0.p_hint).norm();
+  if (!(baseline > 1e-9)) baseline = 1.0;
+  MapPose cur;
+  cur.R_map_cam = method_ == PeerMethod::kOpengv2pt ? *f.R_gyro : orthonormal(kf0.pose.R_map_cam * rel->R_prev_cur);
+  cur.p_cam_in_map = kf0.pose.p_cam_in_map + kf0.pose.R_map_cam * rel->p_cur_in_prev_dir * baseline;
+  std::vector<Eigen::Vector3d> ma, mb;
+  std::vector<std::uint64_t> ids;
+  for (std::size_t i = 0; i < common.size(); ++i)
+    if (rel->inlier[i]) {
+      ids.push_back(common[i]);
+      ma.push_back(kf0.obs.at(common[i]));
+      mb.push_back(f.obs.at(common[i]));
+    }
+  const auto X = triangulate(method_ == PeerMethod::kEssential5pt ? Triangulator::kOpenCv : Triangulator::kOpenGv,
+                             kf0.pose, cur, ma, mb, options_.triangulation);
+  const auto good = std::count_if(X.begin(), X.end(), [](const auto& x) { return x.has_value(); });
+  if (good < options_.min_init_points) return giveUp();
+  for (std::size_t i = 0; i < X.size(); ++i)
+    if (X[i]) points_[ids[i]] = *X[i];
+  points_created_ += static_cast<std::size_t>(good);
+  pushKeyframe(f, cur);
+  adjustWindow();
+  cull(f);
+  initialised_ = ever_initialised_ = true;
+  velocity_map_ = (window_.back().pose.p_cam_in_map - window_.front().pose.p_cam_in_map) / dt;
+  have_velocity_ = true;
+  r.status = TrackingStatus::kTracking;
+  r.pose = window_.back().pose;
+  r.keyframe = true;
+  r.inliers = static_cast<int>(good);
+  r.tracks = static_cast<int>(common.size());
+  return r;
+}
+
+VoResult KeyframeVo::trackMap(const Frame& f) {
+  VoResult r;
+  ++frames_since_keyframe_;
+  std::vector<std::uint64_t> ids;
+  for (const auto& [id, m] : f.obs)
+    if (points_.count(id)) ids.push_back(id);
+  std::sort(ids.begin(), ids.end());
+  std::vector<Eigen::Vector3d> X, m;
+  X.reserve(ids.size());
+  m.reserve(ids.size());
+  for (const auto id : ids) {
+    X.push_back(points_.at(id));
+    m.push_back(f.obs.at(id));
+  }
+  r.tracks = static_cast<int>(ids.size());
+  const auto pose = method_ == PeerMethod::kEssential5pt ? pnpPose(X, m, options_.absolute)
+                                                         : knownRotationPose(X, m, *f.R_gyro, options_.absolute);
+  if (!pose) {
+    r.pose = predict(f.t_ns, f.R_gyro);
+    r.status = TrackingStatus::kDegraded;
+    if (++failures_ >= options_.lost_after_frames) {
+      // The map is lost: start a new one from the predicted pose (same frame, scale carried).
+      r.status = TrackingStatus::kLost;
+      ++epoch_;
+      startMap(f, r.pose);
+    }
+    return r;
+  }
+  failures_ = 0;
+  r.pose = pose->pose;
+  r.inliers = pose->inliers;
+  r.status = TrackingStatus::kTracking;
+  r.parallax_deg = parallaxDeg(window_.back(), f, r.pose.R_map_cam);
+  const bool need = frames_since_keyframe_ >= options_.keyframe_max_frames ||
+                    r.parallax_deg >= options_.keyframe_parallax_deg ||
+                    (r.inliers < options_.keyframe_min_map_inliers && frames_since_keyframe_ >= 2);
+  if (need) {
+    addKeyframe(f, r.pose);
+    r.pose = window_.back().pose;
+    r.keyframe = true;
+  }
+  return r;
+}
+
+std::size_t KeyframeVo::pushKeyframe(const Frame& f, const MapPose& pose) {
+  Keyframe kf;
+  kf.t_ns = f.t_ns;
+  kf.pose = pose;
+  kf.R_gyro = f.R_gyro;
+  kf.p_hint = f.p_hint;
+  kf.obs = f.obs;
+  kf.record = records_.size();
+  records_.push_back({f.t_ns, pose, epoch_});
+  window_.push_back(std::move(kf));
+  while (static_cast<int>(window_.size()) > options_.window_keyframes) window_.pop_front();
+  frames_since_keyframe_ = 0;
+  return window_.size() - 1;
+}
+
+void KeyframeVo::addKeyframe(const Frame& f, const MapPose& pose) {
+  // The two-view method against the last keyframe: tracks it rejects are neither triangulated
+  // nor kept as map points.
+  const Keyframe& last = window_.back();
+  std::vector<std::uint64_t> common;
+  for (const auto& [id, m] : f.obs)
+    if (last.obs.count(id)) common.push_back(id);
+  std::sort(common.begin(), common.end());
+  std::vector<std::uint64_t> rejected;
+  if (const auto rel = twoView(last, f, common))
+    for (std::size_t i = 0; i < common.size(); ++i)
+      if (!rel->inlier[i]) rejected.push_back(common[i]);
+  const TimeNs t_prev = last.t_ns;
+  const Eigen::Vector3d p_prev = last.pose.p_cam_in_map;
+  pushKeyframe(f, pose);
+  for (const auto id : rejected) points_.erase(id);
+  triangulateNew(window_.back(), rejected);
+  adjustWindow();
+  cull(f);
+  const double dt = nsToSeconds(f.t_ns - t_prev);
+  if (dt > 0.0) {
+    velocity_map_ = (window_.back().pose.p_cam_in_map - p_prev) / dt;
+    have_velocity_ = true;
+  }
+}
+
+void KeyframeVo::triangulateNew(const Keyframe& kf, const std::vector<std::uint64_t>& rejected) {
+  // Each new track from the oldest window keyframe that saw it: the longest baseline.
+  std::map<std::size_t, std::vector<std::uint64_t>> by_source;
+  for (const auto& [id, m] : kf.obs) {
+    if (points_.count(id) || std::binary_search(rejected.begin(), rejected.end(), id)) continue;
+    for (std::size_t k = 0; k + 1 < window_.size(); ++k)
+      if (window_[k].obs.count(id)) {
+        by_source[k].push_back(id);
+        break;
+      }
+  }
+  const Triangulator how = method_ == PeerMethod::kEssential5pt ? Triangulator::kOpenCv : Triangulator::kOpenGv;
+  for (auto& [k, ids] : by_source) {
+    std::sort(ids.begin(), ids.end());
+    std::vector<Eigen::Vector3d> ma, mb;
+    for (const auto id : ids) {
+      ma.push_back(window_[k].obs.at(id));
+      mb.push_back(kf.obs.at(id));
+    }
+    const auto X = triangulate(how, window_[k].pose, kf.pose, ma, mb, options_.triangulation);
+    for (std::size_t i = 0; i < X.size(); ++i)
+      if (X[i]) {
+        points_[ids[i]] = *X[i];
+        ++points_created_;
+      }
+  }
+}
+
+void KeyframeVo::adjustWindow() {
+  std::vector<BaCamera> cams(window_.size());
+  const int fixed = std::min<int>(options_.bundle_adjustment.fixed_keyframes, static_cast<int>(window_.size()));
+  for (std::size_t k = 0; k < window_.size(); ++k) {
+    cams[k].pose = window_[k].pose;
+    cams[k].fixed = static_cast<int>(k) < fixed;
+    cams[k].fixed_rotation = method_ == PeerMethod::kOpengv2pt;
+  }
+  // Points seen by at least two window keyframes (one view does not constrain a point).
+  std::vector<std::uint64_t> ids;
+  for (const auto& [id, p] : points_) {
+    int seen = 0;
+    for (const auto& kf : window_) seen += kf.obs.count(id) ? 1 : 0;
+    if (seen >= 2) ids.push_back(id);
+  }
+  std::sort(ids.begin(), ids.end());
+  std::vector<Eigen::Vector3d> pts;
+  std::vector<BaObservation> obs;
+  pts.reserve(ids.size());
+  for (std::size_t j = 0; j < ids.size(); ++j) {
+    pts.push_back(points_.at(ids[j]));
+    for (std::size_t k = 0; k < window_.size(); ++k)
+      if (const auto it = window_[k].obs.find(ids[j]); it != window_[k].obs.end())
+        obs.push_back({static_cast<int>(k), static_cast<int>(j), it->second});
+  }
+  bundleAdjust(cams, pts, obs, options_.bundle_adjustment);
+  for (std::size_t k = 0; k < window_.size(); ++k) {
+    window_[k].pose = cams[k].pose;
+    records_[window_[k].record].pose = cams[k].pose;
+  }
+  for (std::size_t j = 0; j < ids.size(); ++j) points_[ids[j]] = pts[j];
+}
+
+void KeyframeVo::cull(const Frame& f) {
+  // A map point lives while its track does and while it reprojects in every window keyframe.
+  for (auto it = points_.begin(); it != points_.end();) {
+    bool bad = !f.obs.count(it->first);
+    for (std::size_t k = 0; k < window_.size() && !bad; ++k)
+      if (const auto o = window_[k].obs.find(it->first); o != window_[k].obs.end())
+        bad = !(reprojectionErrorPx(window_[k].pose, it->second, o->second, options_.absolute.focal_px) <=
+                options_.max_reprojection_px);
+    it = bad ? points_.erase(it) : std::next(it);
+  }
+}
+
+}  // namespace tamar::peers

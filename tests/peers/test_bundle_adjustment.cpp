@@ -1,0 +1,132 @@
+// Local bundle adjustment of the keyframe peers: the autodiff reprojection residual against
+// central differences, and the adjustment itself on a perturbed keyframe window in the scenarios'
+// regime (points 25-150 m, 1.5 m between keyframes).
+#include <ceres/ceres.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <random>
+
+#include "tamar/peers/bundle_adjustment.hpp"
+#include "tamar/test/numeric_jacobian.hpp"
+
+namespace tamar::peers {
+namespace {
+
+constexpr double kFocal = 660.0;
+
+Eigen::Vector2d residual(ceres::CostFunction& cost, const Eigen::Vector3d& aa, const Eigen::Vector3d& p,
+                         const Eigen::Vector3d& X, Eigen::Matrix<double, 2, 9>* J = nullptr) {
+  const double* params[3] = {aa.data(), p.data(), X.data()};
+  Eigen::Vector2d r;
+  Eigen::Matrix<double, 2, 3, Eigen::RowMajor> J0, J1, J2;
+  double* jac[3] = {J0.data(), J1.data(), J2.data()};
+  EXPECT_TRUE(cost.Evaluate(params, r.data(), J ? jac : nullptr));
+  if (J) *J << J0, J1, J2;
+  return r;
+}
+
+TEST(PeerBundleAdjustment, ReprojectionJacobiansMatchCentralDifferences) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::Vector3d aa(0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng));
+    const Eigen::Vector3d p(2.0 * u(rng), 0.5 * u(rng), 0.2 * u(rng));
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(aa.norm(), aa.normalized()).toRotationMatrix();
+    const Eigen::Vector3d X = p + R * Eigen::Vector3d(10.0 * u(rng), 5.0 * u(rng), 25.0 + 60.0 * (u(rng) + 1.0));
+    const Eigen::Vector3d m(0.1 * u(rng), 0.1 * u(rng), 1.0);
+    const auto cost = makeReprojectionCost(m, kFocal);
+    Eigen::Matrix<double, 2, 9> J;
+    residual(*cost, aa, p, X, &J);
+    const auto numeric = test::numericJacobian(
+        [&](const Eigen::VectorXd& d) -> Eigen::VectorXd {
+          return residual(*cost, aa + d.segment<3>(0), p + d.segment<3>(3), X + d.segment<3>(6));
+        },
+        9, 1e-6);
+    EXPECT_TRUE(test::jacobiansMatch(J, numeric, 1e-5)) << "trial " << trial;
+  }
+}
+
+struct Window {
+  std::vector<BaCamera> truth_cams;
+  std::vector<Eigen::Vector3d> truth_points;
+  std::vector<BaObservation> obs;
+};
+
+// Six keyframes 1.5 m apart along the camera x axis, points 25-150 m ahead, 0.5 px noise.
+Window makeWindow(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 0.5 / kFocal);
+  Window w;
+  for (int k = 0; k < 6; ++k) {
+    BaCamera c;
+    c.pose.R_map_cam = Eigen::AngleAxisd(0.02 * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix();
+    c.pose.p_cam_in_map = Eigen::Vector3d(1.5 * k, 0.05 * u(rng), 0.05 * u(rng));
+    w.truth_cams.push_back(c);
+  }
+  for (int j = 0; j < 300; ++j) {
+    const double depth = 25.0 + 62.5 * (u(rng) + 1.0);
+    w.truth_points.emplace_back(4.0 + 0.5 * depth * u(rng), 0.3 * depth * u(rng), depth);
+    for (int k = 0; k < 6; ++k) {
+      const auto& c = w.truth_cams[static_cast<std::size_t>(k)].pose;
+      const Eigen::Vector3d x = c.R_map_cam.transpose() * (w.truth_points.back() - c.p_cam_in_map);
+      w.obs.push_back({k, j, Eigen::Vector3d(x.x() / x.z() + noise(rng), x.y() / x.z() + noise(rng), 1.0)});
+    }
+  }
+  return w;
+}
+
+TEST(PeerBundleAdjustment, ReducesReprojectionErrorAndHoldsTheGauge) {
+  const Window w = makeWindow(7);
+  std::mt19937_64 rng(8);
+  std::normal_distribution<double> n(0.0, 1.0);
+  auto cams = w.truth_cams;
+  auto pts = w.truth_points;
+  for (std::size_t k = 2; k < cams.size(); ++k) {
+    cams[k].pose.p_cam_in_map += 0.2 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    cams[k].pose.R_map_cam = cams[k].pose.R_map_cam * Eigen::AngleAxisd(0.002, Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized());
+  }
+  for (auto& p : pts) p *= 1.0 + 0.05 * n(rng);
+  cams[0].fixed = cams[1].fixed = true;
+  std::vector<BaCamera> truth_cams = w.truth_cams;
+  std::vector<Eigen::Vector3d> truth_pts = w.truth_points;
+  BundleAdjustmentOptions at_truth;
+  at_truth.focal_px = kFocal;
+  at_truth.max_iterations = 1;
+  for (auto& c : truth_cams) c.fixed = true;
+  const double noise_rms = bundleAdjust(truth_cams, truth_pts, w.obs, at_truth).initial_rms_px;
+  BundleAdjustmentOptions o;
+  o.focal_px = kFocal;
+  o.max_iterations = 20;
+  const BaReport r = bundleAdjust(cams, pts, w.obs, o);
+  EXPECT_GT(r.initial_rms_px, 5.0 * noise_rms);
+  EXPECT_LE(r.final_rms_px, noise_rms);  // down to the noise floor (0.5 px each coordinate)
+  EXPECT_EQ(cams[0].pose.p_cam_in_map, w.truth_cams[0].pose.p_cam_in_map);
+  EXPECT_EQ(cams[1].pose.p_cam_in_map, w.truth_cams[1].pose.p_cam_in_map);
+  // Fixing two keyframes fixes the scale: the adjusted poses are the true ones.
+  for (std::size_t k = 2; k < cams.size(); ++k)
+    EXPECT_LT((cams[k].pose.p_cam_in_map - w.truth_cams[k].pose.p_cam_in_map).norm(), 0.05) << "keyframe " << k;
+}
+
+TEST(PeerBundleAdjustment, HeldRotationsStayAndBadIndicesAreRefused) {
+  const Window w = makeWindow(9);
+  auto cams = w.truth_cams;
+  auto pts = w.truth_points;
+  for (auto& c : cams) c.fixed_rotation = true;
+  cams[0].fixed = cams[1].fixed = true;
+  cams[4].pose.p_cam_in_map.x() += 0.2;
+  BundleAdjustmentOptions o;
+  o.focal_px = kFocal;
+  const BaReport r = bundleAdjust(cams, pts, w.obs, o);
+  EXPECT_LT(r.final_rms_px, r.initial_rms_px);
+  for (std::size_t k = 0; k < cams.size(); ++k)
+    EXPECT_TRUE(cams[k].pose.R_map_cam.isApprox(w.truth_cams[k].pose.R_map_cam, 1e-9));
+  EXPECT_LT(std::abs(cams[4].pose.p_cam_in_map.x() - w.truth_cams[4].pose.p_cam_in_map.x()), 0.03);
+  auto bad = w.obs;
+  bad.push_back({99, 0, Eigen::Vector3d::UnitZ()});
+  EXPECT_THROW(bundleAdjust(cams, pts, bad, o), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace tamar::peers
