@@ -25,7 +25,7 @@ struct PeerRun {
 PeerRun runPeer(PeerMethod method, const synthetic::BankSequence& seq, PeerScale scale = PeerScale::kMap) {
   PeerOptions o;
   o.camera = seq.camera;
-  o.orientation.R_cam_imu = seq.R_cam_imu;
+  o.front_end.orientation.R_cam_imu = seq.R_cam_imu;
   o.scale = scale;
   if (const char* e = std::getenv("PEER_WIN")) o.vo.window_keyframes = std::atoi(e);
   if (const char* e = std::getenv("PEER_IT")) o.vo.bundle_adjustment.max_iterations = std::atoi(e);

@@ -180,9 +180,6 @@ void applyKeyframeVo(const YAML::Node& n, const std::string& where, const std::s
 
 void applyPeers(const YAML::Node& n, const std::string& where, const std::string& path, peers::PeerOptions& o) {
   Section s(where, path);
-  s.num("min_heading_speed_mps", o.min_heading_speed_mps);
-  s.num("gps_timeout_s", o.gps_timeout_s);
-  s.num("water_mask_below_horizon_deg", o.water_mask_below_horizon_deg);
   s.num("registration_window_s", o.registration_window_s);
   s.integer("registration_min_keyframes", o.registration_min_keyframes);
   s.num("registration_min_extent_m", o.registration_min_extent_m);
@@ -199,6 +196,23 @@ void applyPeers(const YAML::Node& n, const std::string& where, const std::string
 }
 
 }  // namespace
+
+FrontEndOptions frontEndOptionsOf(const VoOptions& v) {
+  FrontEndOptions f;
+  f.orientation = v.orientation;
+  f.R_world_imu_initial = v.R_world_imu_initial;
+  f.R_body_imu = v.R_body_imu;
+  f.min_heading_speed_mps = v.min_heading_speed_mps;
+  f.gps_timeout_s = v.gps_timeout_s;
+  f.velocity_smoothing_fixes = v.velocity_smoothing_fixes;
+  f.gps_smoothing_fixes = v.gps_smoothing_fixes;
+  f.gps_smoothing_window_s = v.gps_smoothing_window_s;
+  f.estimate_gyro_bias = v.estimate_gyro_bias;
+  f.static_window_s = v.static_window_s;
+  f.static_gyro_std_radps = v.static_gyro_std_radps;
+  f.static_accel_std_mps2 = v.static_accel_std_mps2;
+  return f;
+}
 
 EstimatorConfig loadEstimatorConfig(const YAML::Node& node, const std::string& where, EstimatorConfig c) {
   Section top(where, "estimator");
@@ -227,11 +241,15 @@ EstimatorConfig estimatorConfigFor(const sim::Scenario& scenario, const sim::Sim
   c.paper.orientation.R_cam_imu = R_cam_imu;
   c.paper.R_body_imu = T_body_imu.linear();
   c.peers.camera = simulator.intrinsics();
-  c.peers.orientation.R_cam_imu = R_cam_imu;
-  c.peers.R_body_imu = T_body_imu.linear();
   c.peers.vo.setFocal(c.peers.camera.fx_px);
+  // The peers are exactly as informed as ours: our front end and our water mask.
+  c.peers.front_end = frontEndOptionsOf(c.paper);
+  c.peers.water_mask_below_horizon_deg = c.paper.water_mask_below_horizon_deg;
+  c.deadreckoning.front_end = frontEndOptionsOf(c.paper);
+  c.deadreckoning.hold_height = c.paper.height_sigma_m > 0.0;
   c.paper.validate();
   c.peers.validate();
+  c.deadreckoning.validate();
   return c;
 }
 

@@ -7,9 +7,6 @@
 #include "tamar/estimator/water_mask.hpp"
 
 namespace tamar::peers {
-namespace {
-constexpr double kDeg = M_PI / 180.0;
-}
 
 std::string_view toString(PeerScale s) { return s == PeerScale::kMap ? "map" : "sog"; }
 
@@ -21,15 +18,12 @@ PeerScale peerScaleFromString(const std::string& s) {
 
 void PeerOptions::validate() const {
   camera.validate();
-  orientation.validate();
+  front_end.validate();
   tracker.validate();
   vo.validate();
-  if (!(std::abs(R_body_imu.determinant() - 1.0) < 1e-6)) throw std::invalid_argument("peers.R_body_imu must be a rotation");
   if (!(registration_window_s > 0.0)) throw std::invalid_argument("peers.registration_window_s must be > 0");
   if (registration_min_keyframes < 3) throw std::invalid_argument("peers.registration_min_keyframes must be >= 3");
   if (!(registration_min_extent_m >= 0.0)) throw std::invalid_argument("peers.registration_min_extent_m must be >= 0");
-  if (!(min_heading_speed_mps >= 0.0)) throw std::invalid_argument("peers.min_heading_speed_mps must be >= 0");
-  if (!(gps_timeout_s > 0.0)) throw std::invalid_argument("peers.gps_timeout_s must be > 0");
 }
 
 namespace {
@@ -40,52 +34,14 @@ KeyframeVoOptions withFocal(KeyframeVoOptions o, double f) {
 }  // namespace
 
 PeerOdometry::PeerOdometry(PeerMethod method, PeerOptions options)
-    : method_(method), options_((options.validate(), std::move(options))), integrator_(options_.orientation),
+    : method_(method), options_((options.validate(), std::move(options))), front_end_(options_.front_end),
       tracker_(options_.camera, options_.tracker), vo_(method, withFocal(options_.vo, options_.camera.fx_px)) {}
 
 std::string PeerOdometry::name() const { return method_ == PeerMethod::kEssential5pt ? "essential5pt" : "opengv2pt"; }
 
-void PeerOdometry::addImu(const ImuSample& s) {
-  if (!s.valid() || s.frame != ImuFrame::kImuBody) return;  // the integrator would refuse it too
-  if (!attitude_set_) {
-    // Roll and pitch from gravity: a static accelerometer reads +g along world up.
-    const Eigen::Vector3d up_in_imu =
-        s.accel_mps2.norm() > 1.0 ? s.accel_mps2.normalized() : Eigen::Vector3d::UnitZ();
-    integrator_.setInitialOrientation(
-        Eigen::Quaterniond::FromTwoVectors(up_in_imu, Eigen::Vector3d::UnitZ()).toRotationMatrix());
-    attitude_set_ = true;
-  }
-  if (!integrator_.empty() && s.t_ns <= integrator_.lastTime()) return;
-  integrator_.integrate(s);
-}
+void PeerOdometry::addImu(const ImuSample& s) { front_end_.addImu(s); }
 
-void PeerOdometry::addGps(const GpsFix& fix, const Eigen::Vector3d& p) {
-  gps_valid_ = fix.fix_valid && fix.valid() && p.allFinite();
-  if (!gps_valid_) return;
-  if (!fixes_.empty() && fix.t_ns <= fixes_.back().t_ns) return;
-  fixes_.push_back({fix.t_ns, p});
-  while (fixes_.size() > 4) fixes_.pop_front();
-  last_sog_mps_ = fix.speed_over_ground_mps;
-  gps_velocity_world_ = gpsVelocityWorld(fix, options_.min_heading_speed_mps);
-  if (!heading_aligned_ && attitude_set_ && !integrator_.empty() &&
-      fix.speed_over_ground_mps >= options_.min_heading_speed_mps) {
-    // Yaw from the course over ground, the body x axis along the course.
-    const auto R_wi = integrator_.orientationAt(integrator_.lastTime());
-    if (R_wi) {
-      const Eigen::Vector3d fwd = (*R_wi * options_.R_body_imu.transpose()).col(0);
-      const double heading = std::atan2(fwd.y(), fwd.x());
-      const double wanted = (90.0 - fix.course_over_ground_deg) * kDeg;
-      integrator_.rotateWorld(Eigen::AngleAxisd(wanted - heading, Eigen::Vector3d::UnitZ()).toRotationMatrix());
-      heading_aligned_ = true;
-    }
-  }
-}
-
-std::optional<Eigen::Vector3d> PeerOdometry::gpsPositionAt(TimeNs t) const {
-  // The same anchor as ours (VisualOdometry's defaults: the last 4 fixes within 4.5 s).
-  if (!gps_valid_) return std::nullopt;
-  return gpsAnchorPosition(fixes_, gps_velocity_world_, t, options_.gps_timeout_s, 4.5);
-}
+void PeerOdometry::addGps(const GpsFix& fix, const Eigen::Vector3d& p) { front_end_.addGps(fix, p); }
 
 PoseEstimate PeerOdometry::addFrame(const CameraFrame& frame) {
   if (!frame.valid() || frame.image.cols != options_.camera.width_px || frame.image.rows != options_.camera.height_px ||
@@ -98,7 +54,7 @@ PoseEstimate PeerOdometry::addFrame(const CameraFrame& frame) {
   }
   cv::Mat grey = frame.image;
   if (grey.channels() == 3) cv::cvtColor(frame.image, grey, cv::COLOR_BGR2GRAY);
-  const auto R_wc_gyro = heading_aligned_ ? integrator_.cameraOrientationAt(frame.t_ns) : std::nullopt;
+  const auto R_wc_gyro = front_end_.ready() ? front_end_.cameraOrientationAt(frame.t_ns) : std::nullopt;
   std::optional<Eigen::Matrix3d> R_cur_prev;
   if (R_wc_gyro && prev_R_world_cam_gyro_) R_cur_prev = R_wc_gyro->transpose() * *prev_R_world_cam_gyro_;
   // The same water mask as ours (VoOptions::water_mask_below_horizon_deg): same tracks, fair.
@@ -138,8 +94,8 @@ PoseEstimate PeerOdometry::addTracks(TimeNs t_ns, const std::vector<Track>& trac
     if (prev_T_world_cam_) out.T_world_cam = *prev_T_world_cam_;
     return out;
   }
-  const auto R_wc_gyro = heading_aligned_ ? integrator_.cameraOrientationAt(t_ns) : std::nullopt;
-  const auto p_gps = gpsPositionAt(t_ns);
+  const auto R_wc_gyro = front_end_.ready() ? front_end_.cameraOrientationAt(t_ns) : std::nullopt;
+  const auto p_gps = front_end_.anchor(t_ns);
   const VoResult vo = vo_.track(t_ns, tracks, R_wc_gyro, p_gps);
   ++vo_statuses_[std::string(toString(vo.status))];
   out.quality.tracks = vo.tracks;
@@ -165,6 +121,7 @@ PoseEstimate PeerOdometry::addTracks(TimeNs t_ns, const std::vector<Track>& trac
     out.status = TrackingStatus::kLost;
   }
   if (out.status != TrackingStatus::kInitialising) prev_T_world_cam_ = out.T_world_cam;
+  prev_anchored_ = out.status == TrackingStatus::kGpsAnchored;
   prev_p_map_ = vo.pose.p_cam_in_map;
   prev_t_ns_ = t_ns;
   return out;
@@ -177,10 +134,17 @@ PoseEstimate PeerOdometry::outagePose(TimeNs t_ns, const VoResult& vo, const Eig
   out.quality.inliers = vo.inliers;
   out.quality.parallax_deg = vo.parallax_deg;
   const double dt = nsToSeconds(t_ns - prev_t_ns_);
+  (void)dt;
   Eigen::Vector3d p = prev_T_world_cam_->translation();
   if (!registration_) {
-    // No metric map (never registered): the last GPS velocity, and say so.
-    p += gps_velocity_world_ * dt;
+    // No metric map (never registered): the front end's dead-reckoned prior, and say so.
+    MotionPriorInput in;
+    in.p_prev_cam_in_world = p;
+    in.t_prev_ns = prev_t_ns_;
+    in.prev_gps_anchored = prev_anchored_;
+    in.t_ns = t_ns;
+    in.R_world_cam = R_wc_gyro;
+    p = front_end_.predict(in).p_pred_cam_in_world;
     out.status = TrackingStatus::kDegraded;
     out.T_world_cam.linear() = R_wc_gyro;
     out.T_world_cam.translation() = p;
@@ -197,7 +161,7 @@ PoseEstimate PeerOdometry::outagePose(TimeNs t_ns, const VoResult& vo, const Eig
     // The direction from the map, the length from the last speed over ground.
     const Eigen::Vector3d step = registration_->R_world_map * (vo.pose.p_cam_in_map - prev_p_map_);
     if (step.norm() > 1e-9) last_step_dir_world_ = step.normalized();
-    p += last_step_dir_world_ * last_sog_mps_ * dt;
+    p += last_step_dir_world_ * front_end_.speedOverGroundMps() * dt;
   }
   out.T_world_cam.linear() = method_ == PeerMethod::kOpengv2pt
                                  ? R_wc_gyro

@@ -18,9 +18,8 @@
 
 #include "tamar/estimator/camera_model.hpp"
 #include "tamar/estimator/feature_tracker.hpp"
-#include "tamar/estimator/gps_anchor.hpp"
+#include "tamar/estimator/front_end.hpp"
 #include "tamar/estimator/odometry.hpp"
-#include "tamar/estimator/orientation_integrator.hpp"
 #include "tamar/peers/keyframe_vo.hpp"
 #include "tamar/peers/registration.hpp"
 
@@ -32,7 +31,7 @@ PeerScale peerScaleFromString(const std::string& s);  ///< "map" | "sog"; throws
 
 struct PeerOptions {
   PinholeRadtan camera = flea3Default();
-  OrientationOptions orientation;   ///< holds R_cam_imu
+  FrontEndOptions front_end;        ///< ours (the wiring copies the paper's): holds R_cam_imu
   TrackerOptions tracker = [] {     ///< ours, with tracks that live until lost (a map needs them)
     TrackerOptions t;
     t.max_track_frames = 400;
@@ -43,9 +42,6 @@ struct PeerOptions {
   double registration_window_s = 60.0;  ///< keyframes of the last this many seconds of GPS fit the similarity
   int registration_min_keyframes = 5;
   double registration_min_extent_m = 5.0;  ///< GPS anchors must span this much
-  Eigen::Matrix3d R_body_imu = Eigen::Matrix3d::Identity();
-  double min_heading_speed_mps = 0.5;  ///< slower fixes do not give a course
-  double gps_timeout_s = 1.5;          ///< a valid fix older than this no longer anchors
   double water_mask_below_horizon_deg = 1.5;  ///< as VoOptions: the same mask as ours
   void validate() const;               ///< throws std::invalid_argument naming the field
 };
@@ -76,21 +72,15 @@ class PeerOdometry : public Odometry {
   const KeyframeVo& vo() const { return vo_; }
 
  private:
-  std::optional<Eigen::Vector3d> gpsPositionAt(TimeNs t) const;
   void refitRegistration(TimeNs t_ns);
   PoseEstimate outagePose(TimeNs t_ns, const VoResult& vo, const Eigen::Matrix3d& R_wc_gyro);
 
   PeerMethod method_;
   PeerOptions options_;
-  OrientationIntegrator integrator_;
+  FrontEnd front_end_;
   FeatureTracker tracker_;
   KeyframeVo vo_;
-  bool attitude_set_ = false;
-  bool heading_aligned_ = false;
-  std::deque<AnchorFix> fixes_;
-  bool gps_valid_ = false;
-  double last_sog_mps_ = 0.0;
-  Eigen::Vector3d gps_velocity_world_ = Eigen::Vector3d::Zero();
+  bool prev_anchored_ = false;
   std::optional<Eigen::Matrix3d> prev_R_world_cam_gyro_;
   TimeNs prev_t_ns_ = -1;
 
