@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <memory>
+#include <numeric>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
@@ -15,6 +16,8 @@
 #include <opengv/sac_problems/relative_pose/TranslationOnlySacProblem.hpp>
 
 #include "tamar/estimator/mlesac.hpp"
+#include "tamar/peers/peer_odometry.hpp"
+#include "tamar/synthetic/bank_sequence.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
 #include "tamar/synthetic/correspondences.hpp"
 #include "tamar/synthetic/plane_sequence.hpp"
@@ -196,3 +199,48 @@ int main(int argc, char** argv) {
   benchmark::Shutdown();
   return 0;
 }
+
+// The keyframe peers' pipeline after the tracker (tracks given: the KLT cost is BM_KltAlone's, the
+// same tracker), per frame, on the synthetic bank passage (25-150 m, 0.15 m per frame, ~250
+// tracks): 10 s of GPS, then 20 s of outage. Keyframe frames carry the bundle adjustment.
+void peerPerFrame(benchmark::State& state, peers::PeerMethod method) {
+  static const synthetic::BankSequence seq = [] {
+    synthetic::BankSequenceOptions o;
+    o.duration_s = 30.0;
+    o.outage_start_s = 10.0;
+    o.seed = 31;
+    return synthetic::makeBankSequence(o);
+  }();
+  std::vector<double> all, keyframes;
+  for (auto _ : state) {
+    peers::PeerOptions o;
+    o.camera = seq.camera;
+    o.front_end.orientation.R_cam_imu = seq.R_cam_imu;
+    peers::PeerOdometry peer(method, o);
+    std::size_t i_imu = 0, i_gps = 0;
+    for (std::size_t k = 0; k < seq.frame_t_ns.size(); ++k) {
+      const TimeNs t = seq.frame_t_ns[k];
+      while (i_imu < seq.imu.size() && seq.imu[i_imu].t_ns <= t) peer.addImu(seq.imu[i_imu++]);
+      while (i_gps < seq.gps.size() && seq.gps[i_gps].t_ns <= t) {
+        peer.addGps(seq.gps[i_gps], seq.gps_p_in_world[i_gps]);
+        ++i_gps;
+      }
+      const std::size_t kf_before = peer.vo().keyframes().size();
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto pose = peer.addTracks(t, seq.tracks[k]);
+      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      benchmark::DoNotOptimize(pose);
+      all.push_back(ms);
+      if (peer.vo().keyframes().size() != kf_before) keyframes.push_back(ms);
+    }
+  }
+  state.counters["frame_median_ms"] = percentile(all, 0.5);
+  state.counters["frame_mean_ms"] = std::accumulate(all.begin(), all.end(), 0.0) / static_cast<double>(all.size());
+  state.counters["frame_p99_ms"] = percentile(all, 0.99);
+  state.counters["keyframe_median_ms"] = keyframes.empty() ? 0.0 : percentile(keyframes, 0.5);
+  state.counters["keyframe_share"] = static_cast<double>(keyframes.size()) / static_cast<double>(all.size());
+}
+void BM_PeerEssential5ptPerFrame(benchmark::State& state) { peerPerFrame(state, peers::PeerMethod::kEssential5pt); }
+void BM_PeerOpengv2ptPerFrame(benchmark::State& state) { peerPerFrame(state, peers::PeerMethod::kOpengv2pt); }
+BENCHMARK(BM_PeerEssential5ptPerFrame)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_PeerOpengv2ptPerFrame)->Unit(benchmark::kMillisecond)->Iterations(1);

@@ -90,6 +90,8 @@ BaReport bundleAdjust(std::vector<BaCamera>& cameras, std::vector<Eigen::Vector3
     if (!problem.HasParameterBlock(aa[i].data())) continue;
     if (cameras[i].fixed || cameras[i].fixed_rotation) problem.SetParameterBlockConstant(aa[i].data());
     if (cameras[i].fixed) problem.SetParameterBlockConstant(p[i].data());
+    else if (cameras[i].fixed_coordinate >= 0 && cameras[i].fixed_coordinate < 3)
+      problem.SetManifold(p[i].data(), new ceres::SubsetManifold(3, {cameras[i].fixed_coordinate}));
   }
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_SCHUR;

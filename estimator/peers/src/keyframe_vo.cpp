@@ -35,8 +35,8 @@ void KeyframeVoOptions::validate() const {
   absolute.validate();
   triangulation.validate();
   bundle_adjustment.validate();
-  if (bundle_adjustment.fixed_keyframes >= window_keyframes)
-    bad("bundle_adjustment.fixed_keyframes", "must be < window_keyframes");
+  if (bundle_adjustment.fixed_keyframes >= window_keyframes - 1)
+    bad("bundle_adjustment.fixed_keyframes", "must be < window_keyframes - 1");
 }
 
 void KeyframeVoOptions::setFocal(double f) {
@@ -319,6 +319,14 @@ void KeyframeVo::adjustWindow() {
     cams[k].pose = window_[k].pose;
     cams[k].fixed = static_cast<int>(k) < fixed;
     cams[k].fixed_rotation = method_ == PeerMethod::kOpengv2pt;
+  }
+  if (fixed == 1 && window_.size() > 1) {
+    // The scale gauge: the largest coordinate of the next keyframe's offset from the last held one.
+    const Eigen::Vector3d d = window_[static_cast<std::size_t>(fixed)].pose.p_cam_in_map -
+                              window_[static_cast<std::size_t>(fixed - 1)].pose.p_cam_in_map;
+    Eigen::Index i = 0;
+    d.cwiseAbs().maxCoeff(&i);
+    cams[static_cast<std::size_t>(fixed)].fixed_coordinate = static_cast<int>(i);
   }
   // Points seen by at least two window keyframes (one view does not constrain a point).
   std::vector<std::uint64_t> ids;

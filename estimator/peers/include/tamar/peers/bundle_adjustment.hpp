@@ -1,6 +1,9 @@
 // Local bundle adjustment of the keyframe peers with Ceres: the last N keyframes and the map
-// points they see, reprojection residuals in pixels, a robust (Huber) loss, the gauge fixed by
-// holding the oldest keyframes (two fix position, orientation and scale), automatic derivatives.
+// points they see, reprojection residuals in pixels, a robust (Huber) loss, automatic derivatives.
+// Gauge (7 DOF for a monocular map): the two oldest keyframes are held (position, orientation,
+// scale). With `fixed_keyframes: 1` only the oldest is held and the scale by the largest coordinate
+// of the next one's offset from it (ceres::SubsetManifold); measured worse on the synthetic bank
+// (essential5pt 13 % scale drift per 100 m against 7 %), so not the default.
 // opengv2pt holds every rotation (they come from the gyro) and adjusts positions and points only.
 #pragma once
 
@@ -21,7 +24,7 @@ struct BundleAdjustmentOptions {
   int max_iterations = 10;
   double huber_px = 1.5;      ///< Huber loss scale (pixels)
   double focal_px = 660.0;    ///< residuals in pixels
-  int fixed_keyframes = 2;    ///< the oldest ones in the window: gauge (and scale) fixed
+  int fixed_keyframes = 2;    ///< the oldest ones in the window held (1: the next holds the scale)
   void validate() const;
 };
 
@@ -29,6 +32,7 @@ struct BaCamera {
   MapPose pose;
   bool fixed = false;           ///< held (gauge)
   bool fixed_rotation = false;  ///< rotation held (known from the gyro)
+  int fixed_coordinate = -1;    ///< 0..2: this position coordinate held (the scale gauge)
 };
 
 struct BaObservation {
