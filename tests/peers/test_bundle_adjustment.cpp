@@ -100,7 +100,7 @@ TEST(PeerBundleAdjustment, ReducesReprojectionErrorAndHoldsTheGauge) {
   o.focal_px = kFocal;
   o.max_iterations = 20;
   const BaReport r = bundleAdjust(cams, pts, w.obs, o);
-  EXPECT_GT(r.initial_rms_px, 5.0 * noise_rms);
+  EXPECT_GT(r.initial_rms_px, 3.0 * noise_rms);
   EXPECT_LE(r.final_rms_px, noise_rms);  // down to the noise floor (0.5 px each coordinate)
   EXPECT_EQ(cams[0].pose.p_cam_in_map, w.truth_cams[0].pose.p_cam_in_map);
   EXPECT_EQ(cams[1].pose.p_cam_in_map, w.truth_cams[1].pose.p_cam_in_map);

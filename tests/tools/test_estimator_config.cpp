@@ -32,14 +32,19 @@ TEST(EstimatorConfig, NestedKeysReachTheirFields) {
   const EstimatorConfig c = load(
       "paper: {motion_prior_sigma_m: 0.05, refine: false, tracker: {max_features: 120}, "
       "mlesac: {cutoff_deg: 4, seed: 9}, refiner: {rotation_prior_sigma_rad: 0.001}}\n"
-      "peers: {gps_timeout_s: 2.5, tracker: {klt_window_px: 15}}");
+      "peers: {scale: sog, registration_window_s: 30, tracker: {klt_window_px: 15}, "
+      "vo: {window_keyframes: 6, essential: {distance_thresh_baselines: 500}, bundle_adjustment: {huber_px: 2}}}");
   EXPECT_DOUBLE_EQ(c.paper.motion_prior_sigma_m, 0.05);
   EXPECT_FALSE(c.paper.refine);
   EXPECT_EQ(c.paper.tracker.max_features, 120);
   EXPECT_DOUBLE_EQ(c.paper.mlesac.cutoff_deg, 4.0);
   EXPECT_EQ(c.paper.mlesac.seed, 9U);
   EXPECT_DOUBLE_EQ(c.paper.refiner.rotation_prior_sigma_rad, 0.001);
-  EXPECT_DOUBLE_EQ(c.peers.gps_timeout_s, 2.5);
+  EXPECT_EQ(c.peers.scale, peers::PeerScale::kSog);
+  EXPECT_DOUBLE_EQ(c.peers.registration_window_s, 30.0);
+  EXPECT_EQ(c.peers.vo.window_keyframes, 6);
+  EXPECT_DOUBLE_EQ(c.peers.vo.essential.distance_thresh_baselines, 500.0);
+  EXPECT_DOUBLE_EQ(c.peers.vo.bundle_adjustment.huber_px, 2.0);
   EXPECT_EQ(c.peers.tracker.klt_window_px, 15);
   EXPECT_EQ(c.paper.tracker.klt_window_px, TrackerOptions{}.klt_window_px);  // sections stay apart
 }
@@ -54,6 +59,9 @@ TEST(EstimatorConfig, UnknownKeysAndWrongTypesNameTheDottedKey) {
   EXPECT_NE(errorOf("paper: 3").find("must be a mapping"), std::string::npos);
   EXPECT_NE(errorOf("min_inliers: 5").find("estimator.min_inliers"), std::string::npos);
   EXPECT_EQ(errorOf("paper: {min_inliers: 5}"), "");
+  EXPECT_NE(errorOf("peers: {scale: gps}").find("estimator.peers.scale"), std::string::npos);
+  EXPECT_NE(errorOf("peers: {vo: {window: 3}}").find("estimator.peers.vo.window"), std::string::npos);
+  EXPECT_NE(errorOf("peers: {gps_timeout_s: 2}").find("estimator.peers.gps_timeout_s"), std::string::npos);  // the front end is ours
 }
 
 TEST(EstimatorConfig, ValuesAreValidatedWithTheFileNamed) {
