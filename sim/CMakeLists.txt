@@ -12,6 +12,7 @@ tamar_add_library(NAME sim
     src/geodesy.cpp
     src/wave_field.cpp
     src/clock.cpp
+    src/world.cpp
     src/boat.cpp
     src/sensors.cpp
     src/scenario.cpp

@@ -52,6 +52,12 @@ void BoatOptions::validate() const {
   require(yaw_disturbance_nm >= 0 && yaw_disturbance_nm < 1e4, "BoatOptions.yaw_disturbance_nm", "must be in [0, 1e4)");
   require(yaw_disturbance_tau_s > 0.01 && yaw_disturbance_tau_s < 1000, "BoatOptions.yaw_disturbance_tau_s",
           "must be in (0.01, 1000)");
+  require(windage_area_m2 >= 0 && windage_area_m2 < 1000, "BoatOptions.windage_area_m2", "must be in [0, 1000)");
+  require(wind_drag_coefficient >= 0 && wind_drag_coefficient <= 3, "BoatOptions.wind_drag_coefficient",
+          "must be in [0, 3]");
+  require(std::fabs(windage_centre_x_m) <= hull_length_m / 2, "BoatOptions.windage_centre_x_m",
+          "must be within +-hull_length_m / 2");
+  require(windage_height_m >= 0 && windage_height_m < 10, "BoatOptions.windage_height_m", "must be in [0, 10)");
 }
 
 double BoatOptions::designDraftM() const {
@@ -67,6 +73,25 @@ void RouteOptions::validate() const {
   require(lookahead_m >= 1.0 && lookahead_m <= 200.0, "RouteOptions.lookahead_m", "must be in [1, 200]");
   require(heading_kp >= 0 && heading_kd >= 0 && speed_kp >= 0 && speed_ki >= 0, "RouteOptions.*_k?",
           "gains must be >= 0");
+  require(speeds_kn.empty() || speeds_kn.size() == waypoints_enu_m.size(), "RouteOptions.speeds_kn",
+          "must have one speed per waypoint (or be absent)");
+  for (double v : speeds_kn)
+    require(v >= 0.5 && v <= 20.0, "RouteOptions.speeds_kn", "every speed must be in [0.5, 20]");
+  require(start_hold_s >= 0 && start_hold_s <= 600, "RouteOptions.start_hold_s", "must be in [0, 600]");
+}
+
+double RouteOptions::speedAtMps(double s_m) const {
+  if (speeds_kn.empty()) return speed_kn * 1852.0 / 3600.0;  // (the same rounding as before speeds_kn)
+  double cum = 0.0;
+  for (std::size_t i = 1; i < waypoints_enu_m.size(); ++i) {
+    const double len = (waypoints_enu_m[i] - waypoints_enu_m[i - 1]).norm();
+    if (s_m <= cum + len || i + 1 == waypoints_enu_m.size()) {
+      const double f = std::clamp((s_m - cum) / len, 0.0, 1.0);
+      return ((1 - f) * speeds_kn[i - 1] + f * speeds_kn[i]) * 1852.0 / 3600.0;
+    }
+    cum += len;
+  }
+  return speeds_kn.back() * 1852.0 / 3600.0;
 }
 
 double RouteOptions::lengthM() const {
@@ -124,8 +149,9 @@ struct Boat::Impl {
 };
 
 Boat::Boat(const BoatOptions& boat, const RouteOptions& route, const WaveField& waves, double step_s,
-           std::uint64_t seed)
-    : impl_(std::make_unique<Impl>()), boat_(boat), route_(route), waves_(waves), step_s_(step_s) {
+           std::uint64_t seed, const TidalStream* current, const Wind* wind)
+    : impl_(std::make_unique<Impl>()), boat_(boat), route_(route), waves_(waves), current_(current), wind_(wind),
+      step_s_(step_s) {
   boat_.validate();
   route_.validate();
   require(step_s >= 1e-4 && step_s <= 0.01, "physics_step_s", "must be in [0.0001, 0.01]");
@@ -163,22 +189,72 @@ Boat::Boat(const BoatOptions& boat, const RouteOptions& route, const WaveField& 
   tr.setOrigin(toBt(p_com));
   tr.setRotation(btQuaternion(q.x(), q.y(), q.z(), q.w()));
   impl_->body->setWorldTransform(tr);
-  const double u = route_.speed_kn * 1852.0 / 3600.0;
-  impl_->body->setLinearVelocity(toBt(R * Eigen::Vector3d(u, 0, 0)));
+  // Under way at the first waypoint's speed through the water, or at rest at the quay.
+  const Eigen::Vector3d c0 = current_ ? Eigen::Vector3d(current_->velocityAt(p_body.x(), p_body.y(), 0.0).x(),
+                                                        current_->velocityAt(p_body.x(), p_body.y(), 0.0).y(), 0.0)
+                                      : Eigen::Vector3d::Zero();
+  const bool hold = route_.start_hold_s > 0.0;
+  const double u = hold ? 0.0 : route_.speedAtMps(0.0);
+  const Eigen::Vector3d v0 = hold ? Eigen::Vector3d::Zero() : Eigen::Vector3d(R * Eigen::Vector3d(u, 0, 0) + c0);
+  impl_->body->setLinearVelocity(toBt(v0));
   impl_->body->setAngularVelocity(btVector3(0, 0, 0));
 
   state_.t_ns = 0;
   state_.T_world_body.linear() = R;
   state_.T_world_body.translation() = p_body;
-  state_.v_body_in_world_mps = R * Eigen::Vector3d(u, 0, 0);
+  state_.v_body_in_world_mps = v0;
   state_.p_com_in_body_m = p_com_body;
   state_.f_com_world_mps2 = Eigen::Vector3d(0, 0, kG);
+  fillWorld(state_, 0.0);
+}
+
+void Boat::fillWorld(BoatState& s, double t_s) const {
+  const Eigen::Vector3d p = s.T_world_body.translation();
+  s.current_in_world_mps.setZero();
+  if (current_) s.current_in_world_mps.head<2>() = current_->velocityAt(p.x(), p.y(), t_s);
+  s.wind_in_world_mps.setZero();
+  if (wind_) s.wind_in_world_mps.head<2>() = wind_->velocityAt(t_s);
+  s.v_water_in_world_mps = s.v_body_in_world_mps - s.current_in_world_mps;
+  s.v_water_in_world_mps.z() = 0.0;
+  const Eigen::Vector2d v = s.v_body_in_world_mps.head<2>();
+  const Eigen::Matrix3d& R = s.T_world_body.linear();
+  s.crab_rad = v.norm() < 0.3 ? 0.0 : wrapPi(std::atan2(v.y(), v.x()) - std::atan2(R(1, 0), R(0, 0)));
+}
+
+Eigen::Vector3d Boat::windForceWorld(const Eigen::Matrix3d& R, const Eigen::Vector3d& v_com, double t_s) const {
+  // Calm air (no wind keys): no air drag at all, so still-water scenarios keep their numbers.
+  if (!wind_ || boat_.windage_area_m2 == 0.0 || (wind_->options().speed_mps == 0.0 && wind_->options().gust_std_mps == 0.0))
+    return Eigen::Vector3d::Zero();
+  constexpr double kAirDensity = 1.225;
+  const Eigen::Vector2d w = wind_->velocityAt(t_s);
+  Eigen::Vector3d v_a_body = R.transpose() * (Eigen::Vector3d(w.x(), w.y(), 0.0) - v_com);
+  v_a_body.z() = 0.0;
+  const double frontal = boat_.windage_area_m2 * (boat_.hull_separation_m + boat_.hull_beam_m) / boat_.hull_length_m;
+  const double q = 0.5 * kAirDensity * boat_.wind_drag_coefficient * v_a_body.norm();
+  return R * Eigen::Vector3d(q * frontal * v_a_body.x(), q * boat_.windage_area_m2 * v_a_body.y(), 0.0);
+}
+
+double Boat::routeProgressM(const Eigen::Vector2d& pos) const {
+  const auto& wp = route_.waypoints_enu_m;
+  double cum = 0.0;
+  for (int i = 0; i < impl_->leg; ++i) cum += (wp[i + 1] - wp[i]).norm();
+  const Eigen::Vector2d a = wp[impl_->leg], b = wp[impl_->leg + 1];
+  return cum + std::max(0.0, (pos - a).dot((b - a).normalized()));
 }
 
 Boat::~Boat() = default;
 
 void Boat::step() {
   btRigidBody& body = *impl_->body;
+  if (nsToSeconds(impl_->t_ns) < route_.start_hold_s) {
+    // Moored at the quay: held still (the crew powers up; the IMU sees gravity only).
+    impl_->t_ns += impl_->step_ns;
+    state_.t_ns = impl_->t_ns;
+    state_.held = nsToSeconds(impl_->t_ns) < route_.start_hold_s;
+    fillWorld(state_, nsToSeconds(impl_->t_ns));
+    return;
+  }
+  state_.held = false;
   const btTransform& tr = body.getWorldTransform();
   const Eigen::Vector3d p_com = fromBt(tr.getOrigin());
   const btQuaternion bq = tr.getRotation();
@@ -203,7 +279,9 @@ void Boat::step() {
     const double d = std::clamp(w.height_m - P.z(), 0.0, boat_.hull_height_m);
     if (d <= 0.0) continue;
     Eigen::Vector3d f(0, 0, boat_.water_density_kgpm3 * kG * column_area * d);
-    const Eigen::Vector3d v_rel_body = R.transpose() * (v_com + w_world.cross(r) - w.velocity_mps);
+    Eigen::Vector3d v_water = w.velocity_mps;  // wave orbital velocity plus the tidal stream
+    if (current_) v_water.head<2>() += current_->velocityAt(P.x(), P.y(), t_s);
+    const Eigen::Vector3d v_rel_body = R.transpose() * (v_com + w_world.cross(r) - v_water);
     const double weight = d / (draft * n_samples);
     const Eigen::Vector3d drag_body =
         -weight * (c_lin.cwiseProduct(v_rel_body) + c_quad.cwiseProduct(v_rel_body.cwiseAbs().cwiseProduct(v_rel_body)));
@@ -233,9 +311,18 @@ void Boat::step() {
                               boat_.yaw_disturbance_nm * std::sqrt(1 - phi * phi) * impl_->normal(impl_->rng);
   const double tau = route_.heading_kp * wrapPi(psi_d - psi) - route_.heading_kd * yaw_rate;
 
-  // Speed: feed-forward drag at the set speed plus PI on the surge speed.
-  const double u_d = route_.speed_kn * 1852.0 / 3600.0;
-  const double u = (R.transpose() * v_com).x();
+  // Wind drag at the centre of effort: leeway, heel and a yaw moment.
+  if (const Eigen::Vector3d fw = windForceWorld(R, v_com, t_s); fw.squaredNorm() > 0.0) {
+    const Eigen::Vector3d r = R * (Eigen::Vector3d(boat_.windage_centre_x_m, 0.0, boat_.windage_height_m) - p_com_body);
+    body.applyForce(toBt(fw), toBt(r));
+    f_total += fw;
+  }
+
+  // Speed through the water: feed-forward drag at the set speed plus PI on the surge speed.
+  const double u_d = route_.speedAtMps(routeProgressM(pos));
+  Eigen::Vector3d v_water_com = v_com;
+  if (current_) v_water_com.head<2>() -= current_->velocityAt(p_com.x(), p_com.y(), t_s);
+  const double u = (R.transpose() * v_water_com).x();
   impl_->speed_integral = std::clamp(impl_->speed_integral + (u_d - u) * step_s_, -20.0, 20.0);
   const double thrust = boat_.surge_drag_linear_nspm * u_d + boat_.surge_drag_quadratic_ns2pm2 * u_d * u_d +
                         route_.speed_kp * (u_d - u) + route_.speed_ki * impl_->speed_integral;
@@ -272,6 +359,8 @@ void Boat::step() {
   state_.cross_track_m = e;
   state_.active_leg = impl_->leg;
   state_.thrust_n = t_left + t_right;
+  state_.commanded_speed_mps = u_d;
+  fillWorld(state_, nsToSeconds(impl_->t_ns));
 }
 
 }  // namespace tamar::sim

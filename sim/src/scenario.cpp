@@ -73,6 +73,22 @@ class Reader {
     }
   }
 
+  /// A list of numbers (route.speeds_kn); `present` says whether the key was given.
+  void getNumbers(const std::string& key, std::vector<double>& out, bool& present) {
+    const YAML::Node n = child(key);
+    present = n && !n.IsNull();
+    if (!present) return;
+    if (!n.IsSequence()) fail(n, dotted(key), "must be a list of numbers");
+    out.clear();
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      try {
+        out.push_back(n[i].as<double>());
+      } catch (const YAML::Exception&) {
+        fail(n[i], dotted(key), "entry " + std::to_string(i) + " is not a number");
+      }
+    }
+  }
+
   /// Rejects keys that were never asked for.
   void finish() const {
     if (!node_ || !node_.IsMap()) return;
@@ -153,6 +169,8 @@ void Scenario::validate() const {
   gps.validate();
   outage.validate();
   camera.validate();
+  current.validate();
+  wind.validate();
 }
 
 Scenario parseScenario(const YAML::Node& root, const std::string& source) {
@@ -201,6 +219,33 @@ Scenario parseScenario(const YAML::Node& root, const std::string& source) {
     checked(w, "waves", [&] { s.waves.validate(); });
   }
   {
+    // The tidal stream (sim/world.hpp; docs/scenarios.md).
+    Reader c(r.child("current"), "current", source);
+    CurrentOptions& o = s.current;
+    c.get("speed_mps", o.speed_mps);
+    bool axis = false;
+    c.getPoints2("axis_enu_m", o.axis_enu_m, axis);
+    c.get("width_m", o.width_m);
+    c.get("variation", o.variation);
+    c.get("wavelength_m", o.wavelength_m);
+    c.get("tide_time_h", o.tide_time_h);
+    c.get("turbulence_mps", o.turbulence_mps);
+    c.get("turbulence_tau_s", o.turbulence_tau_s);
+    c.get("turbulence_length_m", o.turbulence_length_m);
+    c.finish();
+    checked(c, "current", [&] { o.validate(); });
+  }
+  {
+    Reader w(r.child("wind"), "wind", source);
+    WindOptions& o = s.wind;
+    w.get("speed_mps", o.speed_mps);
+    w.get("direction_deg", o.direction_deg);
+    w.get("gust_std_mps", o.gust_std_mps);
+    w.get("gust_tau_s", o.gust_tau_s);
+    w.finish();
+    checked(w, "wind", [&] { o.validate(); });
+  }
+  {
     Reader b(r.child("boat"), "boat", source);
     BoatOptions& o = s.boat;
     b.get("mass_kg", o.mass_kg);
@@ -222,6 +267,10 @@ Scenario parseScenario(const YAML::Node& root, const std::string& source) {
     b.get("max_thrust_n", o.max_thrust_n);
     b.get("yaw_disturbance_nm", o.yaw_disturbance_nm);
     b.get("yaw_disturbance_tau_s", o.yaw_disturbance_tau_s);
+    b.get("windage_area_m2", o.windage_area_m2);
+    b.get("wind_drag_coefficient", o.wind_drag_coefficient);
+    b.get("windage_centre_x_m", o.windage_centre_x_m);
+    b.get("windage_height_m", o.windage_height_m);
     b.finish();
     checked(b, "boat", [&] { o.validate(); });
   }
@@ -249,12 +298,24 @@ Scenario parseScenario(const YAML::Node& root, const std::string& source) {
     ro.get("heading_kd", o.heading_kd);
     ro.get("speed_kp", o.speed_kp);
     ro.get("speed_ki", o.speed_ki);
+    bool speeds = false;
+    ro.getNumbers("speeds_kn", o.speeds_kn, speeds);
+    if (speeds && o.speeds_kn.size() != o.waypoints_enu_m.size())
+      ro.fail(ro.node()["speeds_kn"], "route.speeds_kn",
+              "has " + std::to_string(o.speeds_kn.size()) + " speeds for " + std::to_string(o.waypoints_enu_m.size()) +
+                  " waypoints (one per waypoint)");
+    ro.get("start_hold_s", o.start_hold_s);
     ro.finish();
     checked(ro, "route", [&] { o.validate(); });
   }
   {
     Reader i(r.child("imu"), "imu", source);
     ImuOptions& o = s.imu;
+    // The grade sets every noise figure first; the keys below override single ones.
+    std::string grade = "siimu02";
+    i.get("grade", grade);
+    if (grade != "siimu02" && grade != "mems") i.fail(i.node()["grade"], "imu.grade", "'" + grade + "' is not siimu02 or mems");
+    o = imuGrade(grade);
     readTiming(i, o.timing);
     i.get("gyroscope_noise_density", o.gyroscope_noise_density);
     i.get("gyroscope_random_walk", o.gyroscope_random_walk);

@@ -55,6 +55,21 @@ void ImuOptions::validate() const {
   require(resonator_hz >= 0 && resonator_hz < 1e6, "imu.resonator_hz", "must be in [0, 1e6)");
 }
 
+ImuOptions imuGrade(const std::string& grade) {
+  ImuOptions o;  // siimu02
+  if (grade == "siimu02") return o;
+  if (grade != "mems") throw std::invalid_argument("imu.grade: '" + grade + "' is not siimu02 or mems");
+  o.gyroscope_noise_density = 1.6968e-4;
+  o.gyroscope_random_walk = 1.9393e-5;
+  o.accelerometer_noise_density = 2.0e-3;
+  o.accelerometer_random_walk = 3.0e-3;
+  o.gyroscope_turn_on_bias_radps = 5e-4;
+  o.accelerometer_turn_on_bias_mps2 = 0.02;
+  o.scale_factor_ppm = 300.0;
+  o.misalignment_rad = 5e-4;
+  return o;
+}
+
 ImuModel::ImuModel(const ImuOptions& options, std::uint64_t seed) : o_(options), rng_(seed) {
   o_.validate();
   T_body_imu_.setIdentity();

@@ -7,7 +7,7 @@
 namespace tamar::sim {
 namespace {
 
-enum Stream : std::uint64_t { kWaves = 1, kBoat, kImu, kGps, kTruthClock, kImuClock, kLegacyClock, kGpsClock, kCamClock };
+enum Stream : std::uint64_t { kWaves = 1, kBoat, kImu, kGps, kTruthClock, kImuClock, kLegacyClock, kGpsClock, kCamClock, kCurrent, kWind };
 
 SensorTiming legacyTiming(const ImuOptions& o) { return SensorTiming{o.legacy_log_rate_hz, 0.0, 0.0}; }
 SensorTiming truthTiming(double rate_hz) { return SensorTiming{rate_hz, 0.0, 0.0}; }
@@ -37,8 +37,11 @@ Simulator::Simulator(const Scenario& scenario)
       cam_sched_(scenario.camera.timing, streamSeed(scenario.seed, kCamClock)) {
   scenario_.validate();
   waves_ = std::make_unique<WaveField>(scenario_.waves, streamSeed(scenario_.seed, kWaves));
+  current_ = std::make_unique<TidalStream>(scenario_.current, scenario_.route.waypoints_enu_m,
+                                           streamSeed(scenario_.seed, kCurrent));
+  wind_ = std::make_unique<Wind>(scenario_.wind, streamSeed(scenario_.seed, kWind));
   boat_ = std::make_unique<Boat>(scenario_.boat, scenario_.route, *waves_, scenario_.physics_step_s,
-                                 streamSeed(scenario_.seed, kBoat));
+                                 streamSeed(scenario_.seed, kBoat), current_.get(), wind_.get());
   imu_ = std::make_unique<ImuModel>(scenario_.imu, streamSeed(scenario_.seed, kImu));
   gps_ = std::make_unique<GpsModel>(scenario_.gps, scenario_.outage, plane_, streamSeed(scenario_.seed, kGps));
   nmea_.talker = scenario_.gps.talker;

@@ -14,7 +14,9 @@
 #include <optional>
 
 #include "commands.hpp"
+#include "estimator_config.hpp"
 #include "scenario_setup.hpp"
+#include "tamar/estimator/dead_reckoning.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
 #include "tamar/hil/gps_sources.hpp"
 #include "tamar/hil/paced_sources.hpp"
@@ -29,6 +31,32 @@ VoOptions voOptionsForLog(const std::filesystem::path& dir);
 nlohmann::json sessionSummary(const hil::SessionResult& r);
 
 namespace {
+
+/// The live estimator with the dead-reckoning baseline beside it: both get every message, the
+/// session sees the primary's poses; the baseline's are kept for its own trajectory.
+class WithDeadReckoning : public Odometry {
+ public:
+  WithDeadReckoning(Odometry& primary, DeadReckoningOptions o) : primary_(primary), dr_(std::move(o)) {}
+  std::string name() const override { return primary_.name(); }
+  void addImu(const ImuSample& s) override {
+    primary_.addImu(s);
+    dr_.addImu(s);
+  }
+  void addGps(const GpsFix& f, const Eigen::Vector3d& p) override {
+    primary_.addGps(f, p);
+    dr_.addGps(f, p);
+  }
+  PoseEstimate addFrame(const CameraFrame& frame) override {
+    dr_poses_.push_back(dr_.addFrame(frame));
+    return primary_.addFrame(frame);
+  }
+  const std::vector<PoseEstimate>& deadReckoningPoses() const { return dr_poses_; }
+
+ private:
+  Odometry& primary_;
+  DeadReckoning dr_;
+  std::vector<PoseEstimate> dr_poses_;
+};
 
 std::atomic<bool> g_stop{false};
 extern "C" void onSigint(int) { g_stop = true; }
@@ -141,11 +169,24 @@ int runHil(const HilArgs& a) {
   if (a.gps_latency_ms >= 0) so.gps_latency_ms = a.gps_latency_ms;
   std::signal(SIGINT, onSigint);
   std::signal(SIGTERM, onSigint);
-  const auto r = hil::runLive(cam.get(), imu.get(), gps.get(), vo, &rec, so, &g_stop);
+  DeadReckoningOptions dr_options;
+  dr_options.front_end = frontEndOptionsOf(vo_options);
+  dr_options.hold_height = vo_options.height_sigma_m > 0.0;
+  WithDeadReckoning both(vo, dr_options);
+  const auto r = hil::runLive(cam.get(), imu.get(), gps.get(), both, &rec, so, &g_stop);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   hil::writeTum((std::filesystem::path(a.out) / "trajectory.tum").string(), r.poses);
   auto j = sessionSummary(r);
+  {
+    // The baseline, summarised like the estimator (its trajectory beside trajectory.tum).
+    hil::SessionResult dr = r;
+    dr.poses = both.deadReckoningPoses();
+    hil::writeTum((std::filesystem::path(a.out) / "deadreckoning.tum").string(), dr.poses);
+    const auto jd = sessionSummary(dr);
+    j["deadreckoning"] = {{"status", jd["status"]}};
+    if (jd.contains("vs_gps")) j["deadreckoning"]["vs_gps"] = jd["vs_gps"];
+  }
   if (!calib.empty()) j["calibration"] = calib;
   std::ofstream(std::filesystem::path(a.out) / "metrics.json") << j.dump(2) << '\n';
   for (const auto& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());

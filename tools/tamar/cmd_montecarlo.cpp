@@ -43,7 +43,11 @@ Vary parseVary(const std::string& s) {
 const char* kDeterministicMetrics[][2] = {
     {"truth", "max_m"},  {"truth", "rmse_m"}, {"truth", "final_m"}, {"truth", "final_pct"},
     {"paper", "max_m"},  {"paper", "mean_m"}, {"paper", "rmse_m"},
+    {"vision_gain", "final"}, {"vision_gain", "rmse"},
 };
+
+/// The world of the run (metrics.json `world`), the same for every estimator of the run.
+const char* kWorldMetrics[] = {"sog_ratio", "crab_range_deg", "current_mean_mps", "wind_mean_mps"};
 
 }  // namespace
 
@@ -137,6 +141,10 @@ Command monteCarloCommand() {
             row.metrics[std::string(km[0]) + "." + km[1]] =
                 v.contains(km[1]) && v[km[1]].is_number() ? v[km[1]].get<double>() : std::nan("");
           }
+          for (const char* k : kWorldMetrics) {
+            const auto& w = outcome.metrics["world"];
+            row.metrics[std::string("world.") + k] = w.contains(k) && w[k].is_number() ? w[k].get<double>() : std::nan("");
+          }
           const auto& ms = e["timing"]["median_ms"];
           run.median_ms[est] = ms.is_number() ? ms.get<double>() : std::nan("");
         }
@@ -222,9 +230,12 @@ Command monteCarloCommand() {
       auto med = [&](const char* k) {
         return mm.contains(k) ? mm[k]["median"].get<double>() : std::nan("");
       };
-      std::printf("  %-13s median truth.final_m %.2f  truth.final_pct %.2f  paper.max_m %.2f  best(final) %.0f %%\n",
+      const auto& beats = summary["beats_deadreckoning_share"];
+      const double beat = beats.contains("truth.final_m") ? beats["truth.final_m"].value(est, std::nan("")) : std::nan("");
+      std::printf("  %-13s median truth.final_m %.2f  truth.final_pct %.2f  paper.max_m %.2f  best(final) %.0f %%"
+                  "  beats deadreckoning(final) %.0f %%\n",
                   est.c_str(), med("truth.final_m"), med("truth.final_pct"), med("paper.max_m"),
-                  100.0 * summary["best_share"]["truth.final_m"].value(est, 0.0));
+                  100.0 * summary["best_share"]["truth.final_m"].value(est, 0.0), 100.0 * beat);
     }
     std::printf("wrote %s\n", (a->out / "runs.csv").string().c_str());
     return 0;

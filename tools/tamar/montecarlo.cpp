@@ -119,6 +119,28 @@ nlohmann::json summarise(const std::vector<RunRow>& rows, const std::vector<std:
           by_run.empty() ? 0.0 : static_cast<double>(wins[est]) / static_cast<double>(by_run.size());
     }
   }
+  // The share of runs in which each estimator beats dead reckoning (a strictly lower finite
+  // value of the metric; a run where either value is missing counts as not beating it).
+  for (const auto& metric : ranking_metrics) {
+    if (metric.rfind("truth.", 0) != 0) continue;
+    std::map<int, double> dr;
+    for (const auto& r : rows)
+      if (r.estimator == "deadreckoning")
+        if (const auto it = r.metrics.find(metric); it != r.metrics.end()) dr[r.run] = it->second;
+    if (dr.empty()) continue;
+    std::map<std::string, int> beats, runs;
+    for (const auto& r : rows) {
+      if (r.estimator == "deadreckoning") continue;
+      ++runs[r.estimator];
+      const auto it = r.metrics.find(metric);
+      const auto d = dr.find(r.run);
+      if (it != r.metrics.end() && d != dr.end() && std::isfinite(it->second) && std::isfinite(d->second) &&
+          it->second < d->second)
+        ++beats[r.estimator];
+    }
+    for (const auto& [est, n] : runs)
+      j["beats_deadreckoning_share"][metric][est] = static_cast<double>(beats[est]) / static_cast<double>(n);
+  }
   j["runs"] = [&] {
     std::set<int> s;
     for (const auto& r : rows) s.insert(r.run);

@@ -74,6 +74,70 @@ std::unique_ptr<Odometry> makeEstimator(const std::string& name, const Estimator
 
 nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
+/// The world at the boat, from the simulator's truth (100 Hz by default).
+struct WorldSample {
+  TimeNs t_ns;
+  Eigen::Vector2d p_body_m;
+  double heading_rad;
+  Eigen::Vector2d current_mps, wind_mps, v_water_mps;
+  double crab_rad;
+};
+
+/// metrics.json `world`: over the outage, speed over ground and crab angle (course minus
+/// heading) as 5 s means (windows every second), the mean stream and wind at the boat.
+nlohmann::json worldFigures(const std::vector<WorldSample>& w, TimeNs begin_ns, TimeNs end_ns) {
+  constexpr TimeNs kWindow = 5 * kNsPerSecond;
+  double sog_min = INFINITY, sog_max = -INFINITY, crab_min = INFINITY, crab_max = -INFINITY;
+  double current = 0.0, wind = 0.0;
+  std::size_t n = 0;
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    if (w[i].t_ns < begin_ns || w[i].t_ns > end_ns) continue;
+    current += w[i].current_mps.norm();
+    wind += w[i].wind_mps.norm();
+    ++n;
+    // Windows start on whole seconds after begin.
+    if ((w[i].t_ns - begin_ns) % kNsPerSecond >= 10'000'000 || w[i].t_ns + kWindow > end_ns) continue;
+    j = std::max(j, i);
+    while (j < w.size() && w[j].t_ns < w[i].t_ns + kWindow) ++j;
+    if (j >= w.size()) break;
+    const Eigen::Vector2d d = w[j].p_body_m - w[i].p_body_m;
+    const double dt = nsToSeconds(w[j].t_ns - w[i].t_ns);
+    double sx = 0.0, sy = 0.0;
+    for (std::size_t k = i; k <= j; ++k) {
+      sx += std::cos(w[k].heading_rad);
+      sy += std::sin(w[k].heading_rad);
+    }
+    const double sog = d.norm() / dt;
+    sog_min = std::min(sog_min, sog);
+    sog_max = std::max(sog_max, sog);
+    if (sog < 0.3) continue;  // no course
+    const double crab = std::remainder(std::atan2(d.y(), d.x()) - std::atan2(sy, sx), 2.0 * M_PI) * 180.0 / M_PI;
+    crab_min = std::min(crab_min, crab);
+    crab_max = std::max(crab_max, crab);
+  }
+  nlohmann::json j_out = {{"sog_min_mps", num(sog_min)},   {"sog_max_mps", num(sog_max)},
+                          {"crab_deg_min", num(crab_min)}, {"crab_deg_max", num(crab_max)},
+                          {"current_mean_mps", num(n ? current / static_cast<double>(n) : NAN)},
+                          {"wind_mean_mps", num(n ? wind / static_cast<double>(n) : NAN)}};
+  j_out["sog_ratio"] = num(sog_max / sog_min);
+  j_out["crab_range_deg"] = num(crab_max - crab_min);
+  return j_out;
+}
+
+void writeWorldCsv(const std::vector<WorldSample>& w, const std::filesystem::path& path) {
+  std::FILE* f = std::fopen(path.string().c_str(), "w");
+  if (!f) throw std::runtime_error("cannot write " + path.string());
+  std::fprintf(f, "# t_ns,x_m,y_m,heading_deg,crab_deg,current_e_mps,current_n_mps,wind_e_mps,wind_n_mps,"
+                  "water_e_mps,water_n_mps\n");
+  for (const auto& s : w)
+    std::fprintf(f, "%lld,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n", static_cast<long long>(s.t_ns),
+                 s.p_body_m.x(), s.p_body_m.y(), s.heading_rad * 180.0 / M_PI, s.crab_rad * 180.0 / M_PI,
+                 s.current_mps.x(), s.current_mps.y(), s.wind_mps.x(), s.wind_mps.y(), s.v_water_mps.x(),
+                 s.v_water_mps.y());
+  std::fclose(f);
+}
+
 }  // namespace
 
 std::vector<std::string> knownEstimators() { return {"paper", "essential5pt", "opengv2pt", "deadreckoning"}; }
@@ -129,6 +193,7 @@ RunOutcome runScenario(const RunRequest& req) {
   truth.source = "truth";
   gps.source = "gps";
   gps.has_orientation = false;
+  std::vector<WorldSample> world;
   std::size_t frames = 0;
   double render_ms_total = 0.0;
   const double duration_s = scenario.duration_s;
@@ -180,6 +245,13 @@ RunOutcome runScenario(const RunRequest& req) {
                                     scenario.name.c_str(), frames, sim_t, duration_s, eval::pathLength(truth), eta);
                      }
                    },
+                   [&](const sim::TruthEvent& e) {
+                     const auto& st = e.state;
+                     const Eigen::Matrix3d& R = st.T_world_body.linear();
+                     world.push_back({st.t_ns, st.T_world_body.translation().head<2>(), std::atan2(R(1, 0), R(0, 0)),
+                                      st.current_in_world_mps.head<2>(), st.wind_in_world_mps.head<2>(),
+                                      st.v_water_in_world_mps.head<2>(), st.crab_rad});
+                   },
                    [](const auto&) {},
                },
                *ev);
@@ -207,6 +279,8 @@ RunOutcome runScenario(const RunRequest& req) {
   m["wall_s"] = wall_s;
   m["realtime_factor"] = duration_s / wall_s;
   m["render_ms_mean"] = render_ms_total / static_cast<double>(frames);
+  // The world the outage was sailed in, from the truth (docs/scenarios.md, "The world").
+  m["world"] = worldFigures(world, window.begin_ns, window.end_ns);
 
   // The floor of the paper's metric: the true camera track scored against the noisy GPS fixes
   // it is compared with. No estimator can do much better than this (the reference is the noise).
@@ -270,6 +344,7 @@ RunOutcome runScenario(const RunRequest& req) {
     std::filesystem::create_directories(req.out_dir);
     eval::writeTum(truth, req.out_dir / "truth.tum");
     eval::writeTum(gps, req.out_dir / "gps.tum");
+    writeWorldCsv(world, req.out_dir / "truth_world.csv");
     for (const auto& r : runs) eval::writeTum(r.trajectory, req.out_dir / (r.odometry->name() + ".tum"));
     std::vector<ReportFigure> figures;
     if (req.plots) {

@@ -12,6 +12,7 @@
 
 #include "tamar/estimator/messages.hpp"
 #include "tamar/sim/wave_field.hpp"
+#include "tamar/sim/world.hpp"
 
 namespace tamar::sim {
 
@@ -39,6 +40,14 @@ struct BoatOptions {
   // Slowly varying yaw disturbance (wind gusts, current shear): Gauss-Markov torque.
   double yaw_disturbance_nm = 4.0;        ///< standard deviation
   double yaw_disturbance_tau_s = 3.0;     ///< correlation time
+  // Wind drag on the above-water area (docs/scenarios.md): F = 1/2 rho_air C A |v_a| v_a, with the
+  // apparent wind v_a = wind - boat, per body axis: the lateral area below, the frontal area
+  // that times (hull_separation_m + hull_beam_m) / hull_length_m. Applied at the centre of
+  // effort: leeway, heel and a yaw moment.
+  double windage_area_m2 = 1.5;           ///< lateral above-water area (hulls, deck, mast, electronics)
+  double wind_drag_coefficient = 1.0;     ///< C (bluff bodies: 0.8-1.2)
+  double windage_centre_x_m = 0.25;       ///< centre of effort ahead of the body origin (m)
+  double windage_height_m = 0.5;          ///< centre of effort above the design waterline (m)
   void validate() const;  ///< throws std::invalid_argument naming the field
   double designDraftM() const;
 };
@@ -46,7 +55,13 @@ struct BoatOptions {
 /// Line-of-sight route following (Fossen's LOS guidance) with PD heading and PI speed control.
 struct RouteOptions {
   std::vector<Eigen::Vector2d> waypoints_enu_m;  ///< at least 2, world ENU (x east, y north)
-  double speed_kn = 6.0;             ///< held speed, 5-7 knots in the paper
+  double speed_kn = 6.0;             ///< held speed through the water, 5-7 knots in the paper
+  /// Beyond one speed: the commanded speed through the water at each waypoint (knots, same length
+  /// as the waypoints), interpolated along the route; empty = speed_kn everywhere.
+  std::vector<double> speeds_kn;
+  /// The boat lies still at the quay (held: moored) for this long before setting off from rest;
+  /// 0 = it starts under way at the first waypoint's speed.
+  double start_hold_s = 0.0;
   double lookahead_m = 12.0;         ///< LOS lookahead distance
   double heading_kp = 500.0;         ///< yaw torque per rad of heading error (N m / rad)
   double heading_kd = 400.0;         ///< yaw torque per rad/s of yaw rate (N m s / rad)
@@ -54,6 +69,8 @@ struct RouteOptions {
   double speed_ki = 20.0;            ///< (N / m)
   void validate() const;
   double lengthM() const;
+  /// The commanded speed through the water (m/s) at arc length s along the route.
+  double speedAtMps(double s_m) const;
 };
 
 /// Truth at one instant. Velocities and accelerations refer to the body origin unless named.
@@ -68,6 +85,13 @@ struct BoatState {
   double cross_track_m = 0.0;   ///< signed distance from the active route leg (left positive)
   int active_leg = 0;
   double thrust_n = 0.0;        ///< total thrust commanded
+  // The world at the boat (body origin), world ENU, horizontal (z = 0).
+  Eigen::Vector3d current_in_world_mps = Eigen::Vector3d::Zero();     ///< tidal stream
+  Eigen::Vector3d v_water_in_world_mps = Eigen::Vector3d::Zero();     ///< velocity through the water
+  Eigen::Vector3d wind_in_world_mps = Eigen::Vector3d::Zero();        ///< true wind (where it blows to)
+  double crab_rad = 0.0;        ///< course over ground minus heading (0 below 0.3 m/s over ground)
+  double commanded_speed_mps = 0.0;  ///< through the water (0 while held at the quay)
+  bool held = false;            ///< lying still at the quay (route.start_hold_s)
 
   /// Specific force (m/s^2) at a point fixed in the body, expressed in the body frame:
   /// f = f_com + alpha x r + omega x (omega x r), r from the centre of mass.
@@ -82,8 +106,9 @@ BoatState interpolate(const BoatState& a, const BoatState& b, TimeNs t_ns);
 /// The boat on Bullet. One step() advances physics by the fixed step.
 class Boat {
  public:
+  /// `current` and `wind` (optional, not owned, must outlive the boat): still water, calm air when null.
   Boat(const BoatOptions& boat, const RouteOptions& route, const WaveField& waves, double step_s,
-       std::uint64_t seed);
+       std::uint64_t seed, const TidalStream* current = nullptr, const Wind* wind = nullptr);
   ~Boat();
   Boat(const Boat&) = delete;
   Boat& operator=(const Boat&) = delete;
@@ -101,9 +126,14 @@ class Boat {
   BoatOptions boat_;
   RouteOptions route_;
   const WaveField& waves_;
+  const TidalStream* current_;
+  const Wind* wind_;
   double step_s_;
   std::vector<Eigen::Vector3d> samples_;
   BoatState state_;
+  void fillWorld(BoatState& s, double t_s) const;
+  Eigen::Vector3d windForceWorld(const Eigen::Matrix3d& R, const Eigen::Vector3d& v_com, double t_s) const;
+  double routeProgressM(const Eigen::Vector2d& pos) const;
 };
 
 }  // namespace tamar::sim

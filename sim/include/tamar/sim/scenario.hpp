@@ -14,6 +14,7 @@
 #include "tamar/sim/geodesy.hpp"
 #include "tamar/sim/sensors.hpp"
 #include "tamar/sim/wave_field.hpp"
+#include "tamar/sim/world.hpp"
 
 namespace tamar::sim {
 
@@ -27,6 +28,8 @@ struct Scenario {
   double truth_rate_hz = 100.0;
   GeodeticPoint origin{50.4975, -4.2096, 60.0};
   WaveOptions waves;
+  CurrentOptions current;  ///< tidal stream (default: still water)
+  WindOptions wind;        ///< (default: calm)
   BoatOptions boat;
   RouteOptions route;
   ImuOptions imu;

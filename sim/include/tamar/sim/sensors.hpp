@@ -29,17 +29,19 @@ struct Mounting {
 /// IMU model (Kalibr convention, continuous-time densities; ../shared/notes/sim-models.md):
 ///   measured = (I + scale + misalignment) true + b + n,  n[k] = sigma / sqrt(dt) w[k],
 ///   b[k] = b[k-1] + sigma_b sqrt(dt) w'[k],  b[0] = turn-on bias.
-/// Defaults: EuRoC's ADIS16448 values, a documented stand-in (no public SiIMU02 figures).
+/// Defaults: the tactical-grade SiIMU02 the paper used (`imu.grade: siimu02`), from secondary
+/// sources, not the datasheet, with their uncertainty in docs/scenarios.md; `imuGrade("mems")`
+/// gives the former default, EuRoC's ADIS16448.
 struct ImuOptions {
   SensorTiming timing{250.0, 0.0, 0.0};
-  double gyroscope_noise_density = 1.6968e-4;      ///< rad/s/sqrt(Hz)
-  double gyroscope_random_walk = 1.9393e-5;        ///< rad/s^2/sqrt(Hz)
-  double accelerometer_noise_density = 2.0e-3;     ///< m/s^2/sqrt(Hz)
-  double accelerometer_random_walk = 3.0e-3;       ///< m/s^3/sqrt(Hz)
-  double gyroscope_turn_on_bias_radps = 5e-4;      ///< standard deviation per axis
-  double accelerometer_turn_on_bias_mps2 = 0.02;   ///< standard deviation per axis
-  double scale_factor_ppm = 300.0;                 ///< standard deviation per axis
-  double misalignment_rad = 5e-4;                  ///< standard deviation per off-diagonal term
+  double gyroscope_noise_density = 8.7e-5;         ///< rad/s/sqrt(Hz): ARW 0.3 deg/sqrt(h) (0.1-0.5)
+  double gyroscope_random_walk = 2.0e-6;           ///< rad/s^2/sqrt(Hz): ~4 deg/h in-run over ~100 s (1.5-6.5)
+  double accelerometer_noise_density = 1.0e-3;     ///< m/s^2/sqrt(Hz): VRW ~0.06 m/s/sqrt(h)
+  double accelerometer_random_walk = 1.0e-4;       ///< m/s^3/sqrt(Hz)
+  double gyroscope_turn_on_bias_radps = 3.6e-4;    ///< per axis: 75 deg/h turn-on repeatability (50-100)
+  double accelerometer_turn_on_bias_mps2 = 7.4e-3; ///< per axis: 0.75 mg (0.5-1)
+  double scale_factor_ppm = 500.0;                 ///< standard deviation per axis
+  double misalignment_rad = 2e-4;                  ///< standard deviation per off-diagonal term
   Mounting mounting{Eigen::Vector3d(0.3, 0.0, 0.2), Eigen::Vector3d::Zero()};  ///< T_body_imu
   bool legacy_log = false;               ///< also emit the paper's sample-and-hold log
   double legacy_log_rate_hz = 1.0 / 0.0075;  ///< the recorder's timer (nominally "150 Hz")
@@ -47,6 +49,11 @@ struct ImuOptions {
   double resonator_hz = 14000.0;         ///< assumption: no public figure
   void validate() const;
 };
+
+/// The noise figures of an IMU grade: "siimu02" (the default ImuOptions) or "mems" (EuRoC's
+/// ADIS16448: 5e-4 rad/s, about 100 deg/h, turn-on bias). Timing, mounting and the SiIMU02
+/// housekeeping are left at their defaults. Throws std::invalid_argument for another name.
+ImuOptions imuGrade(const std::string& grade);
 
 /// The IMU: truth at its mounting, noise, the SiIMU02 message, and the decoded sample.
 class ImuModel {

@@ -72,6 +72,9 @@ class Simulator {
 
   const Scenario& scenario() const { return scenario_; }
   const WaveField& waves() const { return *waves_; }
+  /// The tidal stream and the wind the boat sails in (zero fields in still water and calm air).
+  const TidalStream& current() const { return *current_; }
+  const Wind& wind() const { return *wind_; }
   const LocalTangentPlane& plane() const { return plane_; }
   const PinholeRadtan& intrinsics() const { return scenario_.camera.intrinsics; }
   Eigen::Isometry3d T_body_cam() const { return scenario_.camera.T_body_cam(); }
@@ -87,6 +90,8 @@ class Simulator {
   Scenario scenario_;
   LocalTangentPlane plane_;
   std::unique_ptr<WaveField> waves_;
+  std::unique_ptr<TidalStream> current_;
+  std::unique_ptr<Wind> wind_;
   std::unique_ptr<Boat> boat_;
   std::unique_ptr<ImuModel> imu_;
   std::unique_ptr<GpsModel> gps_;
