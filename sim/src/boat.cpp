@@ -205,6 +205,7 @@ Boat::Boat(const BoatOptions& boat, const RouteOptions& route, const WaveField& 
   state_.v_body_in_world_mps = v0;
   state_.p_com_in_body_m = p_com_body;
   state_.f_com_world_mps2 = Eigen::Vector3d(0, 0, kG);
+  state_.held = hold;
   fillWorld(state_, 0.0);
 }
 

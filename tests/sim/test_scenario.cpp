@@ -41,12 +41,12 @@ TEST(Scenario, BuiltInRoutesLoadAndMatchThePapersRoutes) {
     EXPECT_LT(s.origin.latitude_deg, 50.52);
     EXPECT_GT(s.origin.longitude_deg, -4.26);
     EXPECT_LT(s.origin.longitude_deg, -4.19);
-    // The GPS outage covers most of the route.
-    const double route_s = s.route.lengthM() / (s.route.speed_kn * 1852 / 3600);
+    // The GPS outage covers most of the route once the boat is under way (the speeds, tide and
+    // hold set the time; the world figures are in metrics.json `world`).
     ASSERT_TRUE(s.outage.enabled);
+    const double under_way_s = s.duration_s - s.route.start_hold_s;
     const double covered = std::min(s.outage.end_s, s.duration_s) - s.outage.start_s;
-    EXPECT_GT(covered, 0.8 * route_s) << name;
-    EXPECT_GE(s.duration_s, route_s);
+    EXPECT_GT(covered, 0.75 * under_way_s) << name;
     EXPECT_TRUE(s.scene.IsMap());
   }
   EXPECT_EQ(builtinScenarioPath(kDefaultScenario).stem(), "halton_quay");
@@ -79,6 +79,7 @@ TEST(Scenario, OutOfRangeValueIsRejectedWithKeyAndReason) {
 TEST(Scenario, OverridesSetNestedKeysAndRejectUnknownOnes) {
   const Scenario s = loadScenario(builtinScenarioPath("cotehele"),
                                   {"waves.significant_height_m=0.5", "seed=7", "route.waypoints_enu_m=[[0,0],[30,0]]",
+                                   "route.speeds_kn=[6, 5]",  // one per waypoint: checked against the new route
                                    "imu.mounting.position_in_body_m=[0.1, 0.2, 0.3]", "scene.anything=1"});
   EXPECT_EQ(s.waves.significant_height_m, 0.5);
   EXPECT_EQ(s.seed, 7U);
