@@ -178,7 +178,8 @@ std::size_t dataRows(const fs::path& csv) {
   return n;
 }
 
-const std::vector<std::string> kScenario = {"--set", "duration_s=7", "--set", "outage.start_s=3.5", "--seed", "1"};
+const std::vector<std::string> kScenario = {"--set", "duration_s=7", "--set", "outage.start_s=3.5",
+                                            "--set", "route.start_hold_s=0", "--seed", "1"};
 
 TEST(HilEndToEnd, EmittedSensorsThroughRealInterfacesMatchTheOfflineRunAndReplayIdentically) {
   const auto wall0 = Clock::now();

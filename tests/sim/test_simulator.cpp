@@ -15,7 +15,8 @@ namespace {
 Scenario shortScenario(std::vector<std::string> extra = {}) {
   std::vector<std::string> o{"duration_s=6", "outage.start_s=3"};
   o.insert(o.end(), extra.begin(), extra.end());
-  return loadScenario(builtinScenarioPath("halton_quay"), o);
+  // Still water at one speed: the sensor mechanics against a known speed over ground.
+  return loadScenario(builtinScenarioPath("halton_quay_still"), o);
 }
 
 // Serialises everything an event carries, bit for bit.

@@ -65,6 +65,22 @@ TEST(MonteCarlo, SummaryStatisticsAndBestShare) {
   EXPECT_DOUBLE_EQ(s["best_share"]["truth.final_m"]["peer"].get<double>(), 0.0);
   // paper.max_m: peer wins runs 0 and 2, paper run 1.
   EXPECT_NEAR(s["best_share"]["paper.max_m"]["peer"].get<double>(), 2.0 / 3.0, 1e-12);
+  EXPECT_FALSE(s.contains("beats_deadreckoning_share"));  // no baseline in this study
+}
+
+TEST(MonteCarloSummary, ShareOfRunsBeatingDeadReckoning) {
+  // truth.final_m per run: paper 1, 2, 3; peer 3, nan, 0.5; deadreckoning 2, 2, 1.
+  std::vector<RunRow> rows = {row(0, "paper", 1.0, 0.0),         row(0, "peer", 3.0, 0.0),
+                              row(0, "deadreckoning", 2.0, 0.0), row(1, "paper", 2.0, 0.0),
+                              row(1, "peer", std::nan(""), 0.0), row(1, "deadreckoning", 2.0, 0.0),
+                              row(2, "paper", 3.0, 0.0),         row(2, "peer", 0.5, 0.0),
+                              row(2, "deadreckoning", 1.0, 0.0)};
+  const auto s = summarise(rows, {"truth.final_m", "paper.max_m"});
+  const auto& b = s["beats_deadreckoning_share"]["truth.final_m"];
+  EXPECT_NEAR(b["paper"].get<double>(), 1.0 / 3.0, 1e-12);  // run 0 only (a tie does not beat it)
+  EXPECT_NEAR(b["peer"].get<double>(), 1.0 / 3.0, 1e-12);   // run 2 (its NaN counts against it)
+  EXPECT_FALSE(b.contains("deadreckoning"));
+  EXPECT_FALSE(s["beats_deadreckoning_share"].contains("paper.max_m"));  // truth metrics only
 }
 
 TEST(MonteCarlo, RowJsonRoundTripIsExact) {

@@ -17,7 +17,7 @@ namespace {
 namespace fs = std::filesystem;
 
 const char* kStudy =
-    "montecarlo halton_quay --runs 4 --seed-base 11 --set duration_s=4.5 --set outage.start_s=2.5 "
+    "montecarlo halton_quay --runs 4 --seed-base 11 --set duration_s=4.5 --set outage.start_s=2.5 --set route.start_hold_s=0 "
     "--vary waves.significant_height_m=0.05:0.3 --estimators paper,opengv2pt";
 
 TEST(MonteCarloStudy, TwoRanksGiveTheSameRunsCsvAsOneProcess) {

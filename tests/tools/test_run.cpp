@@ -12,7 +12,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const char* kShort = "halton_quay --set duration_s=7 --set outage.start_s=3.5 --no-plots";
+// The tidal world, under way from the start (no hold at the quay) so that 7 s hold an outage.
+const char* kShort = "halton_quay --set duration_s=7 --set outage.start_s=3.5 --set route.start_hold_s=0 --no-plots";
 
 fs::path tempDir(const std::string& name) {
   const auto d = fs::temp_directory_path() / ("tamar_test_run_" + name + "_" + std::to_string(getpid()));
@@ -24,7 +25,8 @@ TEST(ScenarioRun, ShortRunWritesFilesFiniteMetricsAndIsDeterministic) {
   const auto a = tempDir("a"), b = tempDir("b");
   const auto ra = tamar::test::runTamar(std::string("run ") + kShort + " --out " + a.string());
   ASSERT_EQ(ra.exit_code, 0) << ra.output;
-  for (const char* f : {"metrics.json", "truth.tum", "gps.tum", "paper.tum", "essential5pt.tum", "opengv2pt.tum"})
+  for (const char* f : {"metrics.json", "truth.tum", "gps.tum", "paper.tum", "essential5pt.tum", "opengv2pt.tum",
+                        "deadreckoning.tum", "truth_world.csv"})
     EXPECT_TRUE(fs::exists(a / f)) << f;
   // The sensor log, EuRoC layout with the gps0 extension, and the raw streams.
   for (const char* f : {"log/mav0/imu0/data.csv", "log/mav0/gps0/data.csv", "log/raw/siimu02.bin", "log/raw/nmea.txt",
@@ -49,12 +51,27 @@ TEST(ScenarioRun, ShortRunWritesFilesFiniteMetricsAndIsDeterministic) {
     for (const char* k : {"max_m", "mean_m", "rmse_m"})
       EXPECT_TRUE(e["paper"][k].is_number() && std::isfinite(e["paper"][k].get<double>())) << est << " paper." << k;
     EXPECT_TRUE(e["timing"]["median_ms"].is_number()) << est;
+    // What the images earn over dead reckoning, which runs by default beside them.
+    ASSERT_TRUE(e.contains("vision_gain")) << est << ": " << e.dump();
+    EXPECT_TRUE(e["vision_gain"]["final"].is_number()) << est;
+    EXPECT_NEAR(e["vision_gain"]["rmse"].get<double>(),
+                m["estimators"]["deadreckoning"]["truth"]["rmse_m"].get<double>() / e["truth"]["rmse_m"].get<double>(), 1e-9);
   }
+  ASSERT_TRUE(m["estimators"].contains("deadreckoning")) << m["estimators"].dump();
+  EXPECT_TRUE(m["estimators"]["deadreckoning"]["truth"]["final_m"].is_number());
+  EXPECT_FALSE(m["estimators"]["deadreckoning"].contains("vision_gain"));
+  // The world over the outage, from the truth: the ebb at the boat, the wind, speed and crab.
+  const auto& w = m["world"];
+  EXPECT_GT(w["current_mean_mps"].get<double>(), 0.3) << w.dump();
+  EXPECT_GT(w["wind_mean_mps"].get<double>(), 2.0) << w.dump();
+  EXPECT_GT(w["sog_max_mps"].get<double>(), 2.0) << w.dump();
+  EXPECT_LE(w["sog_min_mps"].get<double>(), w["sog_max_mps"].get<double>());
+  EXPECT_TRUE(w["crab_deg_min"].is_number() && w["crab_deg_max"].is_number()) << w.dump();
 
   const auto rb = tamar::test::runTamar(std::string("run ") + kShort + " --out " + b.string());
   ASSERT_EQ(rb.exit_code, 0) << rb.output;
-  for (const char* f : {"truth.tum", "gps.tum", "paper.tum", "essential5pt.tum", "opengv2pt.tum",
-                        "log/mav0/imu0/data.csv", "log/mav0/gps0/data.csv", "log/raw/siimu02.bin"})
+  for (const char* f : {"truth.tum", "gps.tum", "paper.tum", "essential5pt.tum", "opengv2pt.tum", "deadreckoning.tum",
+                        "truth_world.csv", "log/mav0/imu0/data.csv", "log/mav0/gps0/data.csv", "log/raw/siimu02.bin"})
     EXPECT_EQ(tamar::test::readFile((a / f).string()), tamar::test::readFile((b / f).string())) << f;
   auto mb = nlohmann::json::parse(tamar::test::readFile((b / "metrics.json").string()));
   for (const char* est : {"paper", "essential5pt", "opengv2pt"}) {
