@@ -4,6 +4,8 @@
 #include <map>
 #include <stdexcept>
 
+#include "tamar/sim/key_suggestion.hpp"
+
 namespace tamar::tools {
 namespace {
 
@@ -36,9 +38,10 @@ class Section {
       const std::string key = kv.first.as<std::string>();
       const auto it = setters_.find(key);
       if (it == setters_.end()) {
-        std::string known;
-        for (const auto& s : setters_) known += (known.empty() ? "" : ", ") + s.first;
-        throw std::invalid_argument(at(kv.first) + "unknown key '" + path_ + "." + key + "' (known: " + known + ")");
+        std::vector<std::string> known;
+        for (const auto& s : setters_) known.push_back(s.first);
+        throw std::invalid_argument(at(kv.first) + "unknown key '" + path_ + "." + key + "'" +
+                                    sim::unknownKeyHint(key, known, path_));
       }
       try {
         it->second(kv.second);
@@ -174,14 +177,17 @@ EstimatorConfig loadEstimatorConfig(const YAML::Node& node, const std::string& w
 }
 
 EstimatorConfig estimatorConfigFor(const sim::Scenario& scenario, const sim::Simulator& simulator) {
-  EstimatorConfig c = loadEstimatorConfig(scenario.estimator, scenario.source);
-  const Eigen::Isometry3d T_body_cam = simulator.T_body_cam();
-  const Eigen::Isometry3d T_body_imu = simulator.T_body_imu();
+  return withCalibration(loadEstimatorConfig(scenario.estimator, scenario.source), simulator.intrinsics(),
+                         simulator.T_body_cam(), simulator.T_body_imu());
+}
+
+EstimatorConfig withCalibration(EstimatorConfig c, const PinholeRadtan& camera, const Eigen::Isometry3d& T_body_cam,
+                                const Eigen::Isometry3d& T_body_imu) {
   const Eigen::Matrix3d R_cam_imu = T_body_cam.linear().transpose() * T_body_imu.linear();
-  c.paper.camera = simulator.intrinsics();
+  c.paper.camera = camera;
   c.paper.orientation.R_cam_imu = R_cam_imu;
   c.paper.R_body_imu = T_body_imu.linear();
-  c.peers.camera = simulator.intrinsics();
+  c.peers.camera = camera;
   c.peers.orientation.R_cam_imu = R_cam_imu;
   c.peers.R_body_imu = T_body_imu.linear();
   c.peers.essential.focal_px = c.peers.camera.fx_px;
