@@ -159,15 +159,21 @@ void NmeaStreamReader::finish(std::vector<GpsFix>& out) {
   sentences_.clear();
   parser_.finish(sentences_);
   assemble(out);
+  const std::size_t first = out.size();
+  assembler_.flush(out);
+  deliver(out, first);
 }
 
 void NmeaStreamReader::assemble(std::vector<GpsFix>& out) {
-  for (const auto& s : sentences_) {
-    if (auto f = assembler_.add(s)) {
-      f->t_ns = map_.toTamar(f->t_ns);
-      out.push_back(*f);
-      ++delivered_;
-    }
+  const std::size_t first = out.size();
+  for (const auto& s : sentences_) assembler_.add(s, out);
+  deliver(out, first);
+}
+
+void NmeaStreamReader::deliver(std::vector<GpsFix>& out, std::size_t first) {
+  for (std::size_t i = first; i < out.size(); ++i) {
+    out[i].t_ns = map_.toTamar(out[i].t_ns);
+    ++delivered_;
   }
 }
 
@@ -175,10 +181,15 @@ SourceCounters NmeaStreamReader::counters() const {
   const auto& st = parser_.stats();
   SourceCounters c;
   c.delivered = delivered_;
-  c.corrupt = st.bad_checksum + st.malformed + st.too_long;
+  c.corrupt = st.bad_checksum + st.malformed + st.too_long + st.out_of_range;
   c.garbage_bytes = st.garbage_bytes;
+  const auto& ep = assembler_.stats();
   c.detail = "sentences " + std::to_string(st.sentences) + ", bad checksum " + std::to_string(st.bad_checksum) +
-             ", malformed " + std::to_string(st.malformed) + ", too long " + std::to_string(st.too_long);
+             ", malformed " + std::to_string(st.malformed) + ", too long " + std::to_string(st.too_long) +
+             ", out of range " + std::to_string(st.out_of_range) + "; epochs " + std::to_string(ep.epochs) +
+             " (GGA after RMC " + std::to_string(ep.merged_after_rmc) + ", without GGA " +
+             std::to_string(ep.without_gga) + "), epochs without RMC " + std::to_string(ep.without_rmc);
+  for (const auto& [why, n] : st.rejected_by_reason) c.detail += "; " + std::to_string(n) + "x " + why;
   return c;
 }
 

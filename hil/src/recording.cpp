@@ -1,6 +1,9 @@
 #include "tamar/hil/recording.hpp"
 
+#include <algorithm>
+#include <charconv>
 #include <cinttypes>
+#include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -41,6 +44,50 @@ void RawStreamWriter::write(const std::uint8_t* data, std::size_t n, TimeNs arri
   ++chunks_;
   data_.flush();
   index_.flush();
+}
+
+namespace {
+/// A whole-token signed decimal integer (no sign tricks: "-5" stays negative, "1e3" or "5x" fail).
+bool parseInt64(const std::string& token, std::int64_t& out) {
+  const char* end = token.data() + token.size();
+  const auto r = std::from_chars(token.data(), end, out);
+  return r.ec == std::errc() && r.ptr == end;
+}
+}  // namespace
+
+std::vector<RawChunk> readRawStreamIndex(const fs::path& idx_path, std::uint64_t data_bytes) {
+  std::ifstream in(idx_path);
+  if (!in) throw std::runtime_error(idx_path.string() + ": cannot open the index");
+  std::vector<RawChunk> chunks;
+  std::string line;
+  int line_no = 0;
+  std::int64_t end_prev = 0, arrival_prev = 0;
+  const auto size = static_cast<std::int64_t>(std::min<std::uint64_t>(data_bytes, INT64_MAX));
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty() || line[0] == '#') continue;
+    auto bad = [&](const std::string& why) {
+      return std::runtime_error(idx_path.string() + ":" + std::to_string(line_no) + ": " + why);
+    };
+    std::istringstream ls(line);
+    std::string tok[3], extra;
+    if (!(ls >> tok[0] >> tok[1] >> tok[2]) || (ls >> extra)) throw bad("expected 'arrival_ns offset length'");
+    std::int64_t v[3];
+    for (int k = 0; k < 3; ++k)
+      if (!parseInt64(tok[k], v[k])) throw bad("'" + tok[k] + "' is not an integer");
+    const std::int64_t arrival = v[0], offset = v[1], length = v[2];
+    if (arrival < 0) throw bad("arrival_ns " + tok[0] + " is negative");
+    if (offset < 0 || length < 0) throw bad("offset and length must be >= 0");
+    if (offset > size || length > size - offset)  // no overflow: both terms are in [0, size]
+      throw bad("bytes [" + tok[1] + ", +" + tok[2] + ") are outside the " + std::to_string(size) + "-byte data file");
+    if (offset < end_prev) throw bad("offset " + tok[1] + " overlaps or precedes the previous chunk (ends at " +
+                                     std::to_string(end_prev) + ")");
+    if (arrival < arrival_prev) throw bad("arrival_ns " + tok[0] + " goes back in time");
+    end_prev = offset + length;
+    arrival_prev = arrival;
+    chunks.push_back({arrival, static_cast<std::size_t>(offset), static_cast<std::size_t>(length)});
+  }
+  return chunks;
 }
 
 Recorder::Recorder(const fs::path& dir) : dir_(dir) {
@@ -215,11 +262,35 @@ void readCsv(const fs::path& p, std::size_t min_cols, RowFn fn) {
     const auto cols = splitCsv(line);
     try {
       if (cols.size() < min_cols) throw std::invalid_argument("expected " + std::to_string(min_cols) + " columns");
-      fn(cols);
+      fn(cols, line_no);
     } catch (const std::exception& e) {
       throw std::runtime_error(p.string() + ":" + std::to_string(line_no) + ": " + e.what());
     }
   }
+}
+
+// Whole-field numbers (std::stod would take "5x" as 5). NaN and inf parse: the caller decides.
+double number(const std::string& s) {
+  double v = 0.0;
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (s.empty() || r.ec != std::errc() || r.ptr != s.data() + s.size())
+    throw std::invalid_argument("'" + s + "' is not a number");
+  return v;
+}
+std::int64_t integer(const std::string& s) {
+  std::int64_t v = 0;
+  if (!parseInt64(s, v)) throw std::invalid_argument("'" + s + "' is not an integer");
+  return v;
+}
+
+/// Skips (and counts) a row whose values are not finite or whose stamp does not increase.
+bool keepRow(EurocLog::Rejected& rej, const fs::path& p, int line_no, bool finite, TimeNs t_ns,
+             std::optional<TimeNs> previous) {
+  const char* why = !finite ? "a value is not finite" : (previous && t_ns <= *previous) ? "timestamp does not increase" : nullptr;
+  if (!why) return true;
+  ++(finite ? rej.out_of_order : rej.non_finite);
+  if (rej.first.empty()) rej.first = p.filename().string() + ":" + std::to_string(line_no) + ": " + why;
+  return false;
 }
 }  // namespace
 
@@ -229,40 +300,59 @@ EurocLog loadEurocLog(const fs::path& dir) {
   const fs::path mav = dir / "mav0";
   if (!fs::is_directory(mav)) throw std::runtime_error("log '" + dir.string() + "': no mav0/ folder (EuRoC layout expected)");
   std::uint32_t seq = 0;
-  readCsv(mav / "imu0/data.csv", 7, [&](const std::vector<std::string>& c) {
+  const fs::path imu_csv = mav / "imu0/data.csv", gps_csv = mav / "gps0/data.csv", cam_csv = mav / "cam0/data.csv";
+  readCsv(imu_csv, 7, [&](const std::vector<std::string>& c, int line_no) {
     ImuSample s;
-    s.t_ns = std::stoll(c[0]);
-    s.gyro_radps = {std::stod(c[1]), std::stod(c[2]), std::stod(c[3])};
-    s.accel_mps2 = {std::stod(c[4]), std::stod(c[5]), std::stod(c[6])};
+    s.t_ns = integer(c[0]);
+    s.gyro_radps = {number(c[1]), number(c[2]), number(c[3])};
+    s.accel_mps2 = {number(c[4]), number(c[5]), number(c[6])};
+    const bool finite = s.gyro_radps.allFinite() && s.accel_mps2.allFinite();
+    if (!keepRow(log.imu_rejected, imu_csv, line_no, finite, s.t_ns,
+                 log.imu.empty() ? std::nullopt : std::optional(log.imu.back().t_ns)))
+      return;
     s.sequence = seq++;
     log.imu.push_back(s);
   });
-  readCsv(mav / "gps0/data.csv", 10, [&](const std::vector<std::string>& c) {
+  readCsv(gps_csv, 10, [&](const std::vector<std::string>& c, int line_no) {
     GpsFix f;
-    f.t_ns = std::stoll(c[0]);
-    f.fix_valid = std::stoi(c[1]) != 0;
-    f.quality = static_cast<GpsQuality>(std::stoi(c[2]));
-    f.latitude_deg = std::stod(c[3]);
-    f.longitude_deg = std::stod(c[4]);
-    f.altitude_m = std::stod(c[5]);
-    f.speed_over_ground_mps = std::stod(c[6]);
-    f.course_over_ground_deg = std::stod(c[7]);
-    f.hdop = std::stod(c[8]);
-    f.satellites = std::stoi(c[9]);
+    f.t_ns = integer(c[0]);
+    f.fix_valid = integer(c[1]) != 0;
+    const auto quality = integer(c[2]);
+    if (quality < 0 || quality > 9) throw std::invalid_argument("quality " + c[2] + " is not 0-9");
+    f.quality = static_cast<GpsQuality>(quality);
+    f.latitude_deg = number(c[3]);
+    f.longitude_deg = number(c[4]);
+    f.altitude_m = number(c[5]);
+    f.speed_over_ground_mps = number(c[6]);
+    f.course_over_ground_deg = number(c[7]);
+    f.hdop = number(c[8]);
+    const auto sats = integer(c[9]);
+    if (sats < 0 || sats > 99) throw std::invalid_argument("satellites " + c[9] + " is not 0-99");
+    f.satellites = static_cast<int>(sats);
+    const bool finite = std::isfinite(f.latitude_deg) && std::isfinite(f.longitude_deg) && std::isfinite(f.altitude_m) &&
+                        std::isfinite(f.speed_over_ground_mps) && std::isfinite(f.course_over_ground_deg) &&
+                        std::isfinite(f.hdop);
+    if (!keepRow(log.gps_rejected, gps_csv, line_no, finite, f.t_ns,
+                 log.gps.empty() ? std::nullopt : std::optional(log.gps.back().t_ns)))
+      return;
     log.gps.push_back(f);
   });
-  readCsv(mav / "cam0/data.csv", 2, [&](const std::vector<std::string>& c) {
-    log.frames.push_back({std::stoll(c[0]), mav / "cam0/data" / c[1]});
+  readCsv(cam_csv, 2, [&](const std::vector<std::string>& c, int line_no) {
+    const TimeNs t = integer(c[0]);
+    if (!keepRow(log.frames_rejected, cam_csv, line_no, true, t,
+                 log.frames.empty() ? std::nullopt : std::optional(log.frames.back().t_ns)))
+      return;
+    log.frames.push_back({t, mav / "cam0/data" / c[1]});
   });
   log.has_groundtruth = fs::exists(mav / "state_groundtruth_estimate0/data.csv");
-  readCsv(dir / "arrival.csv", 2, [&](const std::vector<std::string>& c) {
+  readCsv(dir / "arrival.csv", 2, [&](const std::vector<std::string>& c, int) {
     ArrivalRow r;
     if (c[0] == "imu") r.stream = StreamKind::kImu;
     else if (c[0] == "gps") r.stream = StreamKind::kGps;
     else if (c[0] == "cam") r.stream = StreamKind::kCamera;
     else throw std::invalid_argument("stream '" + c[0] + "' (expected imu, gps or cam)");
-    r.t_ns = std::stoll(c[1]);
-    if (c.size() > 2 && !c[2].empty()) r.arrival_ns = std::stoll(c[2]);
+    r.t_ns = integer(c[1]);
+    if (c.size() > 2 && !c[2].empty()) r.arrival_ns = integer(c[2]);
     log.arrival.push_back(r);
   });
   if (std::ifstream jf(dir / "recording.json"); jf) {
@@ -289,9 +379,19 @@ ReadStatus LogImuSource::next(ImuSample& out, int) {
   out = log_->imu[i_++];
   return ReadStatus::kOk;
 }
+namespace {
+void addRejected(SourceCounters& c, const EurocLog::Rejected& r) {
+  c.corrupt = r.non_finite + r.out_of_order;
+  if (c.corrupt == 0) return;
+  c.detail = "rows skipped: " + std::to_string(r.non_finite) + " not finite, " + std::to_string(r.out_of_order) +
+             " not increasing in time (first " + r.first + ")";
+}
+}  // namespace
+
 SourceCounters LogImuSource::counters() const {
   SourceCounters c;
   c.delivered = i_;
+  addRejected(c, log_->imu_rejected);
   return c;
 }
 ReadStatus LogGpsSource::next(GpsFix& out, int) {
@@ -302,6 +402,7 @@ ReadStatus LogGpsSource::next(GpsFix& out, int) {
 SourceCounters LogGpsSource::counters() const {
   SourceCounters c;
   c.delivered = i_;
+  addRejected(c, log_->gps_rejected);
   return c;
 }
 ReadStatus LogCameraSource::next(CameraFrame& out, int) {
@@ -319,6 +420,7 @@ ReadStatus LogCameraSource::next(CameraFrame& out, int) {
 SourceCounters LogCameraSource::counters() const {
   SourceCounters c;
   c.delivered = i_;
+  addRejected(c, log_->frames_rejected);
   return c;
 }
 

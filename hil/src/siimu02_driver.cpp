@@ -1,7 +1,10 @@
 #include "tamar/hil/siimu02_driver.hpp"
 
+#include "tamar/hil/recording.hpp"
+
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <sstream>
@@ -122,12 +125,13 @@ SourceCounters Siimu02StreamReader::counters() const {
   const auto& st = decoder_.stats();
   SourceCounters c;
   c.delivered = delivered_;
-  c.corrupt = st.bad_checksum;
+  c.corrupt = st.bad_checksum + st.non_finite;
   // The count says which messages are missing; those seen with a bad checksum are among them.
   c.dropped = st.missing_messages > st.bad_checksum ? st.missing_messages - st.bad_checksum : 0;
   c.garbage_bytes = st.garbage_bytes;
   std::ostringstream d;
-  d << "count gaps " << st.count_gaps << ", stamps clamped to keep increasing " << clamped_
+  d << "count gaps " << st.count_gaps << ", bad checksum " << st.bad_checksum << ", non-finite values "
+    << st.non_finite << ", stamps clamped to keep increasing " << clamped_
     << ", status not 0xC000: " << status_not_healthy_
     << ", last status " << decodeSiimu02Status(last_status_).toString();
   if (clock_.fitted()) d << ", host offset " << clock_.offsetNs() << " ns";
@@ -179,21 +183,7 @@ Siimu02FileSource::Siimu02FileSource(const std::string& path, const Siimu02Reade
   std::ifstream f(path, std::ios::binary);
   if (!f) throw std::runtime_error("SiIMU02 raw file '" + path + "': cannot open");
   bytes_.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-  std::ifstream idx(path + ".idx");
-  if (idx) {
-    std::string line;
-    int line_no = 0;
-    while (std::getline(idx, line)) {
-      ++line_no;
-      if (line.empty() || line[0] == '#') continue;
-      std::istringstream ls(line);
-      Chunk c{};
-      if (!(ls >> c.arrival_ns >> c.offset >> c.length) || c.offset + c.length > bytes_.size())
-        throw std::runtime_error(path + ".idx:" + std::to_string(line_no) +
-                                 ": expected 'arrival_ns offset length' inside the raw file");
-      chunks_.push_back(c);
-    }
-  }
+  if (std::filesystem::exists(path + ".idx")) chunks_ = readRawStreamIndex(path + ".idx", bytes_.size());
   if (chunks_.empty()) {
     // No host times: one chunk per 4 KiB, stamped from the count only.
     reader_ = Siimu02StreamReader([&] {
@@ -211,7 +201,7 @@ std::string Siimu02FileSource::describe() const { return "file:" + path_ + " (Si
 ReadStatus Siimu02FileSource::next(ImuSample& out, int /*timeout_ms*/) {
   while (queue_.empty()) {
     if (next_chunk_ >= chunks_.size()) return ReadStatus::kEnd;
-    const Chunk& c = chunks_[next_chunk_++];
+    const RawChunk& c = chunks_[next_chunk_++];
     scratch_.clear();
     reader_.push(bytes_.data() + c.offset, c.length, c.arrival_ns, scratch_);
     queue_.insert(queue_.end(), scratch_.begin(), scratch_.end());

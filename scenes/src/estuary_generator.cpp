@@ -376,6 +376,14 @@ Estuary EstuaryGenerator::generate(const std::vector<Eigen::Vector2d>& route, st
   for (const auto& p : route)
     if ((p - r.back()).norm() > 1e-3) r.push_back(p);
   if (r.size() < 2) throw std::invalid_argument("EstuaryGenerator: the route has no length");
+  {
+    double length_m = 2.0 * options_.route_margin_m;
+    for (std::size_t i = 1; i < r.size(); ++i) length_m += (r[i] - r[i - 1]).norm();
+    if (!(length_m <= kMaxChannelLengthM))
+      throw std::invalid_argument("EstuaryGenerator: the channel (route plus 2 x route_margin_m) is " +
+                                  std::to_string(length_m / 1000.0) + " km long; at most " +
+                                  std::to_string(kMaxChannelLengthM / 1000.0) + " km is built");
+  }
 
   const SceneOptions& o = options_;
   Estuary out;

@@ -37,6 +37,7 @@ void SceneOptions::validate() const {
   if (starboard_bank_max_m > 3000.0) bad("starboard_bank_max_m", "must be <= 3000");
   if (!(bank_wavelength_m >= 20.0) || !std::isfinite(bank_wavelength_m)) bad("bank_wavelength_m", "must be >= 20");
   non_neg(route_margin_m, "route_margin_m");
+  if (route_margin_m > 10'000.0) bad("route_margin_m", "must be <= 10000 (the channel is built in full)");
   non_neg(mud_flat_max_m, "mud_flat_max_m");
   fraction(quay_fraction, "quay_fraction");
   non_neg(boats_per_km, "boats_per_km");

@@ -1,6 +1,7 @@
 // libFuzzer: the NMEA parser on arbitrary bytes. Invariants: the result does not depend on how
 // the bytes were split, every accepted sentence parses again to the same fields, and every
 // rejected line carries a reason.
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <string_view>
@@ -34,6 +35,28 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (const auto& e : ea)
     if (e.reason.empty()) std::abort();
   const auto& s = whole.stats();
-  if (s.sentences != a.size() || s.bad_checksum + s.malformed + s.too_long != ea.size()) std::abort();
+  if (s.sentences != a.size() || s.bad_checksum + s.malformed + s.too_long + s.out_of_range != ea.size()) std::abort();
+  std::uint64_t by_reason = 0;
+  for (const auto& [why, n] : s.rejected_by_reason) by_reason += n;
+  if (by_reason != ea.size()) std::abort();
+  // Every fix the epoch assembler hands out is physically sane (finite, in range), and the
+  // split does not change them.
+  tamar::sim::NmeaFixAssembler fa, fb;
+  std::vector<tamar::GpsFix> xa, xb;
+  for (const auto& x : a) fa.add(x, xa);
+  fa.flush(xa);
+  for (const auto& x : b) fb.add(x, xb);
+  fb.flush(xb);
+  if (xa.size() != xb.size()) std::abort();
+  for (std::size_t i = 0; i < xa.size(); ++i) {
+    const auto& f = xa[i];
+    if (f.t_ns != xb[i].t_ns || f.latitude_deg != xb[i].latitude_deg || f.altitude_m != xb[i].altitude_m) std::abort();
+    if (!std::isfinite(f.latitude_deg) || std::fabs(f.latitude_deg) > 90 || !std::isfinite(f.longitude_deg) ||
+        std::fabs(f.longitude_deg) > 180 || !std::isfinite(f.altitude_m) || std::fabs(f.altitude_m) > 20000 ||
+        !(f.speed_over_ground_mps >= 0 && f.speed_over_ground_mps <= 1000.001 * tamar::sim::kMetresPerSecondPerKnot) ||
+        !(f.course_over_ground_deg >= 0 && f.course_over_ground_deg < 360) || !(f.hdop >= 0 && f.hdop <= 99.99) ||
+        f.satellites < 0 || f.satellites > 99)
+      std::abort();
+  }
   return 0;
 }

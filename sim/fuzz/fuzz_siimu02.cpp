@@ -1,6 +1,7 @@
 // libFuzzer: the SiIMU02 stream decoder on arbitrary bytes. Besides "no crash, no leak, no UB"
 // it checks invariants: the result does not depend on how the bytes were split into reads, every
 // decoded message re-encodes to a valid message, and the decoder never holds a full message.
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <vector>
@@ -20,16 +21,25 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     split.push(data + i, std::min(chunk, size - i), b);
     if (split.pendingBytes() >= tamar::sim::kSiimu02MessageBytes) std::abort();
   }
-  if (!(a == b)) std::abort();
+  // Compare the messages as their encoded bytes: a float compare would call NaN != NaN (the
+  // decoder rejects non-finite values, but the invariant must not depend on that to be sound).
+  if (a.size() != b.size()) std::abort();
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (tamar::sim::encodeSiimu02(a[i]) != tamar::sim::encodeSiimu02(b[i])) std::abort();
   const auto& sa = whole.stats();
   const auto& sb = split.stats();
   if (sa.good != sb.good || sa.bad_checksum != sb.bad_checksum || sa.garbage_bytes != sb.garbage_bytes ||
-      sa.count_gaps != sb.count_gaps || sa.missing_messages != sb.missing_messages)
+      sa.count_gaps != sb.count_gaps || sa.missing_messages != sb.missing_messages || sa.non_finite != sb.non_finite)
     std::abort();
   if (sa.good != a.size()) std::abort();
-  // Every byte is accounted for: in a good message, discarded as garbage, or still pending.
-  if (sa.good * tamar::sim::kSiimu02MessageBytes + sa.garbage_bytes + whole.pendingBytes() != size - 1) std::abort();
+  // Every byte is accounted for: in a good message, in a rejected (non-finite) one, discarded
+  // as garbage, or still pending.
+  if ((sa.good + sa.non_finite) * tamar::sim::kSiimu02MessageBytes + sa.garbage_bytes + whole.pendingBytes() != size - 1)
+    std::abort();
   for (const auto& m : a) {
+    for (const auto* triad : {&m.rate_dps, &m.quadrature_dps, &m.resonator_hz, &m.accel_g, &m.temperature_c})
+      for (float v : *triad)
+        if (!std::isfinite(v)) std::abort();  // no NaN/inf ever leaves the decoder
     const auto bytes = tamar::sim::encodeSiimu02(m);
     if (!tamar::sim::decodeSiimu02(bytes.data())) std::abort();
   }

@@ -59,7 +59,13 @@ double BoatOptions::designDraftM() const {
 }
 
 void RouteOptions::validate() const {
-  require(waypoints_enu_m.size() >= 2, "RouteOptions.waypoints_enu_m", "needs at least 2 waypoints");
+  require(waypoints_enu_m.size() >= 2 && waypoints_enu_m.size() <= kMaxWaypoints, "RouteOptions.waypoints_enu_m",
+          "needs 2 to 10000 waypoints");
+  // The world is built along the whole route: bound it (finite, near the origin, not too long).
+  for (const auto& p : waypoints_enu_m)
+    require(p.allFinite() && p.cwiseAbs().maxCoeff() <= kMaxWaypointDistanceM, "RouteOptions.waypoints_enu_m",
+            "every waypoint must be finite and within 50 km of the origin (east and north)");
+  require(lengthM() <= kMaxLengthM, "RouteOptions.waypoints_enu_m", "the route must be at most 100 km long");
   for (std::size_t i = 1; i < waypoints_enu_m.size(); ++i)
     require((waypoints_enu_m[i] - waypoints_enu_m[i - 1]).norm() > 1.0, "RouteOptions.waypoints_enu_m",
             "consecutive waypoints must be more than 1 m apart");

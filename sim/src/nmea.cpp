@@ -70,6 +70,12 @@ std::string fixed(double v, int decimals) {
   return buf;
 }
 
+std::string shortNumber(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
 std::string finishSentence(const std::string& body) {
   char tail[8];
   std::snprintf(tail, sizeof tail, "*%02X\r\n", nmeaChecksum(body));
@@ -123,9 +129,15 @@ bool parseDate(std::string_view s, NmeaUtc& utc) {
   int d = 0, mo = 0, y = 0;
   if (!parseInt(s.substr(0, 2), d) || !parseInt(s.substr(2, 2), mo) || !parseInt(s.substr(4, 2), y)) return false;
   if (d < 1 || d > 31 || mo < 1 || mo > 12 || y < 0) return false;
+  const int year = y < 80 ? 2000 + y : 1900 + y;  // the two-digit year pivot gpsd and most readers use
+  // The day must exist in its month (no 31 February silently becoming 3 March).
+  if (!std::chrono::year_month_day{std::chrono::year{year}, std::chrono::month{static_cast<unsigned>(mo)},
+                                   std::chrono::day{static_cast<unsigned>(d)}}
+           .ok())
+    return false;
   utc.day = d;
   utc.month = mo;
-  utc.year = y < 80 ? 2000 + y : 1900 + y;  // the two-digit year pivot gpsd and most readers use
+  utc.year = year;
   utc.has_date = true;
   return true;
 }
@@ -162,6 +174,19 @@ bool optionalDouble(const Fields& f, std::size_t i, const char* what, std::optio
   double v = 0;
   if (!parseDouble(s, v)) {
     if (why) *why = fieldName(i, what) + " '" + s + "' is not a number";
+    return false;
+  }
+  out = v;
+  return true;
+}
+
+// A number that must lie in [lo, hi]: "not a number" and "out of range" are different reasons.
+bool rangedDouble(const Fields& f, std::size_t i, const char* what, double lo, double hi, std::optional<double>& out,
+                  std::string* why) {
+  std::optional<double> v;
+  if (!optionalDouble(f, i, what, v, why)) return false;
+  if (v && !(*v >= lo && *v <= hi)) {
+    if (why) *why = fieldName(i, what) + " '" + field(f, i) + "' is out of range [" + shortNumber(lo) + ", " + shortNumber(hi) + "]";
     return false;
   }
   out = v;
@@ -213,8 +238,11 @@ bool decodeGga(const Fields& f, NmeaGga& g, std::string* why) {
     if (why) *why = fieldName(7, "satellites") + " '" + field(f, 7) + "' is not 0-99";
     return false;
   }
-  return optionalDouble(f, 8, "HDOP", g.hdop, why) && optionalDouble(f, 9, "altitude", g.altitude_msl_m, why) &&
-         optionalDouble(f, 11, "geoid separation", g.geoid_separation_m, why);
+  using L = NmeaLimits;
+  return rangedDouble(f, 8, "HDOP", 0.0, L::kMaxDop, g.hdop, why) &&
+         rangedDouble(f, 9, "altitude", L::kMinAltitudeM, L::kMaxAltitudeM, g.altitude_msl_m, why) &&
+         rangedDouble(f, 11, "geoid separation", -L::kMaxGeoidSeparationM, L::kMaxGeoidSeparationM,
+                      g.geoid_separation_m, why);
 }
 
 bool decodeRmc(const Fields& f, NmeaRmc& r, std::string* why) {
@@ -230,10 +258,11 @@ bool decodeRmc(const Fields& f, NmeaRmc& r, std::string* why) {
   }
   r.status_valid = st == "A";
   if (!position(f, 3, r.has_position, r.latitude_deg, r.longitude_deg, why)) return false;
-  if (!optionalDouble(f, 7, "speed knots", r.speed_kn, why) || !optionalDouble(f, 8, "course", r.course_deg, why))
+  if (!rangedDouble(f, 7, "speed knots", 0.0, NmeaLimits::kMaxSpeedKn, r.speed_kn, why) ||
+      !rangedDouble(f, 8, "course", 0.0, 360.0, r.course_deg, why))
     return false;
   if (!field(f, 9).empty() && !parseDate(field(f, 9), r.utc)) {
-    if (why) *why = fieldName(9, "date") + " '" + field(f, 9) + "' is not ddmmyy";
+    if (why) *why = fieldName(9, "date") + " '" + field(f, 9) + "' is out of range: not a ddmmyy date that exists";
     return false;
   }
   if (field(f, 12).size() == 1) r.mode = field(f, 12)[0];
@@ -242,15 +271,17 @@ bool decodeRmc(const Fields& f, NmeaRmc& r, std::string* why) {
 
 bool decodeVtg(const Fields& f, NmeaVtg& v, std::string* why) {
   if (f.size() >= 9 && field(f, 2) == "T") {  // NMEA 2.x: course,T,mag,M,kn,N,kph,K[,mode]
-    if (!optionalDouble(f, 1, "course true", v.course_true_deg, why) ||
-        !optionalDouble(f, 5, "speed knots", v.speed_kn, why) || !optionalDouble(f, 7, "speed km/h", v.speed_kph, why))
+    if (!rangedDouble(f, 1, "course true", 0.0, 360.0, v.course_true_deg, why) ||
+        !rangedDouble(f, 5, "speed knots", 0.0, NmeaLimits::kMaxSpeedKn, v.speed_kn, why) ||
+        !rangedDouble(f, 7, "speed km/h", 0.0, NmeaLimits::kMaxSpeedKph, v.speed_kph, why))
       return false;
     if (field(f, 9).size() == 1) v.mode = field(f, 9)[0];
     return true;
   }
   if (f.size() == 5) {  // NMEA 1.x: course true, course magnetic, kn, km/h
-    return optionalDouble(f, 1, "course true", v.course_true_deg, why) &&
-           optionalDouble(f, 3, "speed knots", v.speed_kn, why) && optionalDouble(f, 4, "speed km/h", v.speed_kph, why);
+    return rangedDouble(f, 1, "course true", 0.0, 360.0, v.course_true_deg, why) &&
+           rangedDouble(f, 3, "speed knots", 0.0, NmeaLimits::kMaxSpeedKn, v.speed_kn, why) &&
+           rangedDouble(f, 4, "speed km/h", 0.0, NmeaLimits::kMaxSpeedKph, v.speed_kph, why);
   }
   if (why) *why = "VTG layout not recognised (" + std::to_string(f.size() - 1) + " fields)";
   return false;
@@ -264,6 +295,34 @@ bool decodeGll(const Fields& f, NmeaGll& g, std::string* why) {
   if (!position(f, 1, g.has_position, g.latitude_deg, g.longitude_deg, why) || !timeOf(f, 5, g.utc, why)) return false;
   g.status_valid = field(f, 6) == "A";
   return true;
+}
+
+// $--GSA,mode1,mode2,sv1..sv12,PDOP,HDOP,VDOP[,system id]
+bool decodeGsa(const Fields& f, NmeaGsa& g, std::string* why) {
+  if (f.size() < 18) {
+    if (why) *why = "GSA has " + std::to_string(f.size() - 1) + " fields, needs at least 17";
+    return false;
+  }
+  if (!field(f, 2).empty() && (!parseInt(field(f, 2), g.fix_mode) || g.fix_mode < 1 || g.fix_mode > 3)) {
+    if (why) *why = fieldName(2, "fix mode") + " '" + field(f, 2) + "' is out of range [1, 3]";
+    return false;
+  }
+  return rangedDouble(f, 15, "PDOP", 0.0, NmeaLimits::kMaxDop, g.pdop, why) &&
+         rangedDouble(f, 16, "HDOP", 0.0, NmeaLimits::kMaxDop, g.hdop, why) &&
+         rangedDouble(f, 17, "VDOP", 0.0, NmeaLimits::kMaxDop, g.vdop, why);
+}
+
+// The reason without the offending value (the text between the first " '" and its closing "'"),
+// so that rejections can be counted by reason.
+std::string reasonKey(const std::string& why) {
+  if (why.rfind("checksum mismatch", 0) == 0) return "checksum mismatch";
+  if (why.find("character 0x") != std::string::npos) return "character not allowed in a sentence";
+  const auto a = why.find(" '");
+  if (a == std::string::npos) return why;
+  auto b = why.find("' ", a + 2);
+  if (b == std::string::npos) b = why.rfind('\'');
+  if (b == std::string::npos || b <= a + 1) return why;
+  return why.substr(0, a) + why.substr(b + 1);
 }
 
 int hexValue(char c) {
@@ -420,6 +479,10 @@ std::optional<NmeaSentence> NmeaParser::parseLine(std::string_view line, std::st
     NmeaGll g;
     if (!decodeGll(s.fields, g, &reason)) return fail("GLL: " + reason);
     s.gll = g;
+  } else if (s.type == "GSA") {
+    NmeaGsa g;
+    if (!decodeGsa(s.fields, g, &reason)) return fail("GSA: " + reason);
+    s.gsa = g;
   }
   return s;
 }
@@ -432,20 +495,24 @@ void NmeaParser::endLine(std::vector<NmeaSentence>& out, std::vector<NmeaError>*
     ++stats_.sentences;
     out.push_back(std::move(*s));
   } else {
-    if (why.rfind("checksum mismatch", 0) == 0) ++stats_.bad_checksum;
-    else ++stats_.malformed;
-    if (errors) errors->push_back({line_, why});
+    reject(errors, line_, why);
   }
   line_.clear();
+}
+
+void NmeaParser::reject(std::vector<NmeaError>* errors, std::string line, std::string why) {
+  if (why.rfind("checksum mismatch", 0) == 0) ++stats_.bad_checksum;
+  else if (why.find("out of range") != std::string::npos) ++stats_.out_of_range;
+  else if (why.rfind("longer than", 0) == 0) ++stats_.too_long;
+  else ++stats_.malformed;
+  ++stats_.rejected_by_reason[reasonKey(why)];
+  if (errors) errors->push_back({std::move(line), std::move(why)});
 }
 
 void NmeaParser::feed(std::string_view bytes, std::vector<NmeaSentence>& out, std::vector<NmeaError>* errors) {
   for (char c : bytes) {
     if (c == '$' || c == '!') {
-      if (in_sentence_) {
-        ++stats_.malformed;
-        if (errors) errors->push_back({line_, "truncated: a new sentence started before the line ended"});
-      }
+      if (in_sentence_) reject(errors, line_, "truncated: a new sentence started before the line ended");
       line_.assign(1, c);
       in_sentence_ = true;
     } else if (c == '\r' || c == '\n') {
@@ -453,8 +520,7 @@ void NmeaParser::feed(std::string_view bytes, std::vector<NmeaSentence>& out, st
     } else if (in_sentence_) {
       line_.push_back(c);
       if (line_.size() > kMaxLine) {
-        ++stats_.too_long;
-        if (errors) errors->push_back({line_, "longer than " + std::to_string(kMaxLine) + " characters"});
+        reject(errors, line_, "longer than " + std::to_string(kMaxLine) + " characters");
         line_.clear();
         in_sentence_ = false;
       }
@@ -468,29 +534,78 @@ void NmeaParser::finish(std::vector<NmeaSentence>& out, std::vector<NmeaError>* 
   if (in_sentence_) endLine(out, errors);
 }
 
-std::optional<GpsFix> NmeaFixAssembler::add(const NmeaSentence& s) {
-  if (s.gga) {
-    last_gga_ = s.gga;
-    return std::nullopt;
+namespace {
+std::optional<std::int64_t> epochTime(const NmeaSentence& s) {
+  // An empty time field leaves 00:00:00; only a sentence whose time field is filled opens an epoch.
+  if (s.gga && s.fields.size() > 1 && !s.fields[1].empty()) return s.gga->utc.timeOfDayNs();
+  if (s.rmc && s.fields.size() > 1 && !s.fields[1].empty()) return s.rmc->utc.timeOfDayNs();
+  if (s.gll && s.fields.size() > 5 && !s.fields[5].empty()) return s.gll->utc.timeOfDayNs();
+  return std::nullopt;
+}
+}  // namespace
+
+void NmeaFixAssembler::add(const NmeaSentence& s, std::vector<GpsFix>& out) {
+  const auto t = epochTime(s);
+  if (t && epoch_ && std::llabs(*t - epoch_->time_of_day_ns) >= 1'000'000) close(out);  // the next epoch began
+  if (t && !epoch_) {
+    epoch_.emplace();
+    epoch_->time_of_day_ns = *t;
   }
-  if (!s.rmc) return std::nullopt;
-  const NmeaRmc& r = *s.rmc;
+  if (!epoch_) return;  // nothing timed yet: untimed sentences have no epoch to join
+  Epoch& e = *epoch_;
+  if (s.rmc) {
+    e.rmc = s.rmc;
+    e.rmc_before_gga = !e.gga;
+  }
+  if (s.gga) e.gga = s.gga;
+  if (s.vtg) e.vtg = s.vtg;
+  if (s.gsa) e.gsa = s.gsa;
+  e.last_type = s.type;
+  if (!e.handed_out && e.rmc && (e.gga || (!cycle_ender_.empty() && s.type == cycle_ender_))) handOut(e, out);
+}
+
+void NmeaFixAssembler::flush(std::vector<GpsFix>& out) { close(out); }
+
+void NmeaFixAssembler::close(std::vector<GpsFix>& out) {
+  if (!epoch_) return;
+  if (epoch_->rmc) cycle_ender_ = epoch_->last_type;
+  if (!epoch_->handed_out) {
+    if (epoch_->rmc) handOut(*epoch_, out);
+    else ++stats_.without_rmc;
+  }
+  epoch_.reset();
+}
+
+void NmeaFixAssembler::handOut(Epoch& e, std::vector<GpsFix>& out) {
+  const NmeaRmc& r = *e.rmc;
   GpsFix fix;
   fix.t_ns = r.utc.unixNs();
   fix.fix_valid = r.status_valid && r.has_position;
   fix.latitude_deg = r.latitude_deg;
   fix.longitude_deg = r.longitude_deg;
-  fix.speed_over_ground_mps = r.speed_kn.value_or(0.0) * kMetresPerSecondPerKnot;
-  fix.course_over_ground_deg = wrapCourse(r.course_deg.value_or(0.0));
+  std::optional<double> speed_kn = r.speed_kn, course_deg = r.course_deg;
+  if (e.vtg && !speed_kn) {
+    if (e.vtg->speed_kn) speed_kn = e.vtg->speed_kn;
+    else if (e.vtg->speed_kph) speed_kn = *e.vtg->speed_kph / 1.852;
+  }
+  if (e.vtg && !course_deg) course_deg = e.vtg->course_true_deg;
+  fix.speed_over_ground_mps = speed_kn.value_or(0.0) * kMetresPerSecondPerKnot;
+  fix.course_over_ground_deg = wrapCourse(course_deg.value_or(0.0));
   fix.quality = fix.fix_valid ? GpsQuality::kGps : GpsQuality::kNoFix;
-  if (last_gga_ && std::llabs(last_gga_->utc.timeOfDayNs() - r.utc.timeOfDayNs()) < 1'000'000) {
-    const NmeaGga& g = *last_gga_;
+  if (e.gga) {
+    const NmeaGga& g = *e.gga;
     if (fix.fix_valid && g.quality > 0) fix.quality = static_cast<GpsQuality>(g.quality);
     fix.satellites = g.satellites;
     if (g.hdop) fix.hdop = *g.hdop;
     if (g.altitude_msl_m) fix.altitude_m = *g.altitude_msl_m + g.geoid_separation_m.value_or(0.0);
+    if (e.rmc_before_gga) ++stats_.merged_after_rmc;
+  } else {
+    ++stats_.without_gga;
   }
-  return fix;
+  if ((!e.gga || !e.gga->hdop) && e.gsa && e.gsa->hdop) fix.hdop = *e.gsa->hdop;
+  e.handed_out = true;
+  ++stats_.epochs;
+  out.push_back(fix);
 }
 
 }  // namespace tamar::sim

@@ -139,6 +139,21 @@ void checked(const Reader& r, const std::string& section, F&& validate) {
 
 }  // namespace
 
+// ---- world bounds: what scales memory and time beyond each key's own range -----------------
+// Each key has its range; together they can still ask for more than a machine has: a day at
+// 10 kHz is 8.6e8 messages. Every stream is bounded by its message count over the run.
+void checkMessageBudget(const Scenario& s) {
+  const std::pair<const char*, double> streams[] = {{"truth_rate_hz", s.truth_rate_hz},
+                                                    {"imu.rate_hz", s.imu.timing.rate_hz},
+                                                    {"gps.rate_hz", s.gps.timing.rate_hz},
+                                                    {"camera.rate_hz", s.camera.timing.rate_hz}};
+  for (const auto& [key, rate_hz] : streams)
+    if (!(s.duration_s * rate_hz <= kMaxMessagesPerStream))
+      throw std::invalid_argument(std::string("duration_s: ") + key + " x duration_s is " +
+                                  std::to_string(static_cast<long long>(s.duration_s * rate_hz)) +
+                                  " messages; at most 5e7 per stream (shorten the run or lower the rate)");
+}
+
 void Scenario::validate() const {
   if (name.empty()) throw std::invalid_argument("name: must not be empty");
   if (!(duration_s > 0 && duration_s <= 86400)) throw std::invalid_argument("duration_s: must be in (0, 86400]");
@@ -153,6 +168,7 @@ void Scenario::validate() const {
   gps.validate();
   outage.validate();
   camera.validate();
+  checkMessageBudget(*this);
 }
 
 Scenario parseScenario(const YAML::Node& root, const std::string& source) {
@@ -327,6 +343,11 @@ Scenario parseScenario(const YAML::Node& root, const std::string& source) {
   s.scene = YAML::Clone(r.child("scene"));
   s.estimator = YAML::Clone(r.child("estimator"));
   r.finish();
+  try {
+    checkMessageBudget(s);
+  } catch (const std::invalid_argument& e) {
+    r.fail(root["duration_s"] ? root["duration_s"] : root, "duration_s", std::string(e.what()).substr(12));
+  }
   return s;
 }
 

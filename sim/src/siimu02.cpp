@@ -65,6 +65,19 @@ std::array<std::uint8_t, kSiimu02MessageBytes> encodeSiimu02(const Siimu02Messag
   return out;
 }
 
+namespace {
+bool isFinite(const Siimu02Message& m) {
+  for (const auto* triad : {&m.rate_dps, &m.quadrature_dps, &m.resonator_hz, &m.accel_g, &m.temperature_c})
+    for (float v : *triad)
+      if (!std::isfinite(v)) return false;
+  return true;
+}
+
+bool checksumValid(const std::uint8_t* bytes68) {
+  return siimu02Checksum(bytes68) == getU16(bytes68 + kChecksumOffset);
+}
+}  // namespace
+
 std::optional<Siimu02Message> decodeSiimu02(const std::uint8_t* bytes68, std::string* why) {
   if (!isHeader(bytes68)) {
     if (why) *why = "header is not 0x55AA";
@@ -87,6 +100,10 @@ std::optional<Siimu02Message> decodeSiimu02(const std::uint8_t* bytes68, std::st
     msg.temperature_c[axis] = getF32(p + 16);
   }
   msg.status = getU16(bytes68 + kStatusOffset);
+  if (!isFinite(msg)) {
+    if (why) *why = "a float field is not finite";
+    return std::nullopt;
+  }
   return msg;
 }
 
@@ -102,6 +119,15 @@ void Siimu02Decoder::push(const std::uint8_t* data, std::size_t n, std::vector<S
     }
     if (size - pos < kSiimu02MessageBytes) break;  // wait for the rest of the message
     auto msg = decodeSiimu02(&buffer_[pos]);
+    if (!msg && checksumValid(&buffer_[pos])) {
+      // Framed and checksum-valid, but a value is NaN/inf: the whole message is rejected and
+      // counted; its count still advances the sequence (it arrived: nothing was lost in transit).
+      ++stats_.non_finite;
+      const std::uint16_t count = getU16(&buffer_[pos + 2]);
+      advanceCount(count);
+      pos += kSiimu02MessageBytes;
+      continue;
+    }
     if (!msg) {
       // A bad candidate: drop its first byte only, since a real header may start inside it.
       ++stats_.bad_checksum;
@@ -109,19 +135,7 @@ void Siimu02Decoder::push(const std::uint8_t* data, std::size_t n, std::vector<S
       ++pos;
       continue;
     }
-    if (have_count_) {
-      const auto step = static_cast<std::uint16_t>(msg->count - last_count_);
-      if (step != 1) {
-        ++stats_.count_gaps;
-        // A jump: the messages in between (mod 65536) were lost. Step 0 is a repeat: nothing lost.
-        if (step != 0) stats_.missing_messages += static_cast<std::uint16_t>(step - 1);
-      }
-      sequence_ += step;
-    } else {
-      sequence_ = msg->count;
-    }
-    have_count_ = true;
-    last_count_ = msg->count;
+    advanceCount(msg->count);
     ++stats_.good;
     out.push_back(*msg);
     pos += kSiimu02MessageBytes;
@@ -132,6 +146,22 @@ void Siimu02Decoder::push(const std::uint8_t* data, std::size_t n, std::vector<S
     ++pos;
   }
   buffer_.erase(buffer_.begin(), buffer_.begin() + static_cast<std::ptrdiff_t>(pos));
+}
+
+void Siimu02Decoder::advanceCount(std::uint16_t count) {
+  if (have_count_) {
+    const auto step = static_cast<std::uint16_t>(count - last_count_);
+    if (step != 1) {
+      ++stats_.count_gaps;
+      // A jump: the messages in between (mod 65536) were lost. Step 0 is a repeat: nothing lost.
+      if (step != 0) stats_.missing_messages += static_cast<std::uint16_t>(step - 1);
+    }
+    sequence_ += step;
+  } else {
+    sequence_ = count;
+  }
+  have_count_ = true;
+  last_count_ = count;
 }
 
 Eigen::Matrix3d siimu02AxisMap() {

@@ -191,5 +191,36 @@ TEST_F(EvalIo, BadFilesNameFileAndLine) {
   EXPECT_THROW(trajectoryFormatFromString("csv"), std::invalid_argument);
 }
 
+TEST_F(EvalIo, NonFiniteAndFarOffValuesAreRejectedInEveryReader) {
+  // Hostile values the readers must refuse by name and line: NaN/inf in any column, and
+  // positions so far off (1e300 m) that squared distances overflow downstream.
+  const auto good_tum = "1.0 0 0 0 0 0 0 1\n";
+  for (const auto& [bad, fragment] : std::vector<std::pair<std::string, std::string>>{
+           {"2.0 inf 0 0 0 0 0 1", "not finite"}, {"2.0 0 0 -inf 0 0 0 1", "not finite"},
+           {"2.0 1e300 0 0 0 0 0 1", "out of range"}, {"2.0 0 0 0 nan 0 0 1", "not finite"},
+           {"nan 0 0 0 0 0 0 1", "not finite"}, {"1e300 0 0 0 0 0 0 1", "out of range"}}) {
+    const auto p = write("h.tum", std::string(good_tum) + bad + "\n");
+    expectFileError([&] { readTum(p); }, p, 2, fragment);
+  }
+  const auto id = "1 0 0 0 0 1 0 0 0 0 1 0\n";
+  for (const auto& [bad, fragment] : std::vector<std::pair<std::string, std::string>>{
+           {"1 0 0 nan 0 1 0 0 0 0 1 0", "not finite"}, {"1 0 0 2e9 0 1 0 0 0 0 1 0", "out of range"},
+           {"nan 0 0 0 0 1 0 0 0 0 1 0", "not finite"}}) {
+    const auto p = write("h.kitti", std::string(id) + bad + "\n");
+    expectFileError([&] { readKitti(p); }, p, 2, fragment);
+  }
+  {
+    const auto poses = write("t.kitti", std::string(id) + id);
+    const auto times = write("t_times.txt", "0.0\nnan\n");
+    expectFileError([&] { readKitti(poses, times); }, times, 2, "not finite");
+  }
+  for (const auto& [bad, fragment] : std::vector<std::pair<std::string, std::string>>{
+           {"200,nan,2,3,1,0,0,0", "not finite"}, {"200,1,2,1e300,1,0,0,0", "out of range"},
+           {"200,1,2,3,1,0,0,0,inf", "not finite"}, {"-9223372036854775809,1,2,3,1,0,0,0", "not an integer"}}) {
+    const auto p = write("h.csv", "100,1,2,3,1,0,0,0\n" + bad + "\n");
+    expectFileError([&] { readEurocGroundTruth(p); }, p, 2, fragment);
+  }
+}
+
 }  // namespace
 }  // namespace tamar::eval

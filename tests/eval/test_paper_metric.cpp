@@ -125,6 +125,32 @@ TEST(EvalCatmullRom, RepeatedPointsAreDroppedAndCounted) {
   EXPECT_THROW(bad.validate(), std::invalid_argument);
 }
 
+TEST(EvalCatmullRom, FarOffFixIsIntegratedToRelativePrecisionWithBoundedWork) {
+  // Hostile input: a UTM-like track (~5e6 m coordinates) with one "null island" fix at (0, 0),
+  // so two segments are ~5000 km long. An absolute tolerance below their round-off could never
+  // be met (2^30 splits); the relative one finishes and still gets the straight parts exact.
+  std::vector<Eigen::Vector2d> pts;
+  for (int k = 0; k < 20; ++k) pts.emplace_back(430000.0 + 5.0 * k, 5.8e6 + 2.0 * k);
+  pts.insert(pts.begin() + 10, Eigen::Vector2d(0.0, 0.0));
+  CatmullRomOptions o;
+  o.alpha = 1.0;
+  const CatmullRomSpline s(pts, o);
+  const double chord = pts[9].norm() + pts[11].norm();
+  EXPECT_GT(s.length(), chord);  // the curve bends through the far point: longer than the chords
+  EXPECT_LT(s.length(), 1.01 * chord);
+  const double t = s.parameterAtArcLength(0.5 * s.length());
+  EXPECT_NEAR(s.arcLength(t), 0.5 * s.length(), 1e-8 * s.length());
+  // A far-away estimate through the whole paper metric: it finishes, and reports the far point.
+  const auto r = evaluatePaperMetric(pts, pts);
+  EXPECT_LT(r.stats.max, 1e-6 * s.length());
+  CatmullRomOptions bad;
+  bad.quadrature_relative_tolerance = 0.0;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad = {};
+  bad.max_quadrature_panels = 1;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
 TEST(EvalPaperMetric, FitAffineRecoversKnownMapAndRejectsCollinear) {
   std::mt19937_64 rng(11);
   std::normal_distribution<double> nd(0.0, 100.0);

@@ -170,6 +170,46 @@ TEST(HilRecording, RawSiimuFileReplaysWithItsArrivalTimes) {
   fs::remove_all(dir);
 }
 
+TEST(HilRecording, HostileRawIndexIsRejectedNamingTheLineNeverReadOutside) {
+  // The .idx of a raw stream is untrusted input: a negative offset used to wrap the unsigned
+  // bounds check and read memory before the buffer.
+  const fs::path dir = tempDir("idx");
+  std::vector<sim::Siimu02Message> msgs(4);
+  {
+    RawStreamWriter w(dir / "imu.bin");
+    const auto chunks = siimu02Schedule(msgs, 0, {});
+    for (std::size_t i = 0; i < chunks.size(); ++i)
+      w.write(chunks[i].bytes.data(), chunks[i].bytes.size(), 1000 + static_cast<TimeNs>(i));
+  }
+  const auto size = fs::file_size(dir / "imu.bin");
+  EXPECT_EQ(readRawStreamIndex(dir / "imu.bin.idx", size).size(), 4U);  // the recorder's own index is fine
+  const std::string big = std::to_string(size);
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"1 -68 68\n", "must be >= 0"},
+      {"1 0 -1\n", "must be >= 0"},
+      {"1 0 " + big + "1\n", "outside"},
+      {"1 9223372036854775807 9223372036854775807\n", "outside"},
+      {"1 18446744073709551548 68\n", "is not an integer"},  // would be -68 as uint64
+      {"1 0 68\n2 10 20\n", "overlaps"},
+      {"5 0 68\n4 68 68\n", "back in time"},
+      {"-1 0 68\n", "negative"},
+      {"1 0x10 4\n", "is not an integer"},
+      {"1 0 68 9\n", "expected 'arrival_ns offset length'"},
+      {"1 0\n", "expected 'arrival_ns offset length'"},
+  };
+  for (const auto& [text, why] : cases) {
+    { std::ofstream(dir / "imu.bin.idx") << "# header\n" << text; }
+    try {
+      makeImuSource("file:" + (dir / "imu.bin").string());
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("imu.bin.idx:"), std::string::npos) << e.what();
+    }
+  }
+  fs::remove_all(dir);
+}
+
 TEST(HilSourceSpec, BadSpecsAreClearErrors) {
   EXPECT_THROW(parseSourceSpec("ttyUSB0", "imu"), std::invalid_argument);
   try {

@@ -3,7 +3,9 @@
 // with gpsd's own decoding of them (the .chk files: position, speed, course, time).
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <map>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -70,9 +72,12 @@ TEST(NmeaEncoder, SentencesParseBackWithTheirValues) {
   EXPECT_NEAR(*s[2].vtg->speed_kph / 3.6, f.speed_over_ground_mps, 0.003);
   // The assembler turns GGA + RMC into a fix again.
   NmeaFixAssembler a;
-  EXPECT_FALSE(a.add(s[0]));
-  const auto fix = a.add(s[1]);
-  ASSERT_TRUE(fix);
+  std::vector<GpsFix> fixes;
+  a.add(s[0], fixes);
+  EXPECT_TRUE(fixes.empty());
+  a.add(s[1], fixes);
+  ASSERT_EQ(fixes.size(), 1U);
+  const GpsFix* fix = &fixes[0];
   EXPECT_TRUE(fix->fix_valid);
   EXPECT_EQ(fix->satellites, 9);
   EXPECT_NEAR(fix->hdop, 0.9, 1e-12);
@@ -119,10 +124,11 @@ TEST(NmeaEncoder, DropoutGivesStatusVAndNoPosition) {
   EXPECT_NE(s[1].raw.find("RMC,"), std::string::npos);
   EXPECT_EQ(s[1].raw.substr(17, 2), "V,");  // "$GPRMC,hhmmss.ss,V,"
   NmeaFixAssembler a;
-  a.add(s[0]);
-  const auto fix = a.add(s[1]);
-  ASSERT_TRUE(fix);
-  EXPECT_FALSE(fix->fix_valid);
+  std::vector<GpsFix> fixes;
+  a.add(s[0], fixes);
+  a.add(s[1], fixes);
+  ASSERT_EQ(fixes.size(), 1U);
+  EXPECT_FALSE(fixes[0].fix_valid);
 }
 
 TEST(NmeaParser, RejectsMalformedSentencesWithAReasonAndCountsThem) {
@@ -149,6 +155,88 @@ TEST(NmeaParser, RejectsMalformedSentencesWithAReasonAndCountsThem) {
   EXPECT_EQ(p.stats().bad_checksum, 1U);
   EXPECT_EQ(p.stats().malformed, 3U);
   EXPECT_EQ(p.stats().garbage_bytes, 9U);
+}
+
+std::string withChecksum(const std::string& dollar_body) {
+  char b[8];
+  std::snprintf(b, sizeof b, "*%02X\r\n", nmeaChecksum(dollar_body.substr(1)));
+  return dollar_body + b;
+}
+
+TEST(NmeaParser, OutOfRangeFieldsAndImpossibleDatesAreRejectedAndCountedByReason) {
+  // Hostile but well-formed sentences: none may become a fix.
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"$GPRMC,123519,A,4807.038,N,01131.000,E,1e308,084.4,230394,,,A", "field 7 (speed knots) is out of range"},
+      {"$GPRMC,123519,A,4807.038,N,01131.000,E,-5,084.4,230394,,,A", "field 7 (speed knots) is out of range"},
+      {"$GPRMC,123519,A,4807.038,N,01131.000,E,1001,084.4,230394,,,A", "field 7 (speed knots) is out of range"},
+      {"$GPRMC,123519,A,4807.038,N,01131.000,E,5.0,400.0,230394,,,A", "field 8 (course) is out of range"},
+      {"$GPRMC,123519,A,4807.038,N,01131.000,E,5.0,84.4,310294,,,A", "field 9 (date) is out of range"},
+      {"$GPRMC,123519,A,4807.038,N,01131.000,E,5.0,84.4,290221,,,A", "field 9 (date) is out of range"},
+      {"$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,1e308,M,46.9,M,,", "field 9 (altitude) is out of range"},
+      {"$GPGGA,123519,4807.038,N,01131.000,E,1,08,150,545.4,M,46.9,M,,", "field 8 (HDOP) is out of range"},
+      {"$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,4690,M,,", "field 11 (geoid separation) is out of range"},
+      {"$GPVTG,054.7,T,034.4,M,-5.5,N,010.2,K,A", "field 5 (speed knots) is out of range"},
+      {"$GPVTG,054.7,T,034.4,M,5.5,N,1e9,K,A", "field 7 (speed km/h) is out of range"},
+      {"$GPGSA,A,4,04,05,,09,12,,,24,,,,,2.5,1.3,2.1", "field 2 (fix mode) is out of range"},
+      {"$GPGSA,A,3,04,05,,09,12,,,24,,,,,2.5,1e5,2.1", "field 16 (HDOP) is out of range"},
+  };
+  NmeaParser p;
+  std::vector<NmeaError> errors;
+  std::string text;
+  for (const auto& c : cases) text += withChecksum(c.first);
+  text += withChecksum("$GPRMC,123519,A,4807.038,N,01131.000,E,5.0,84.4,290224,,,A");  // 29 Feb 2024 exists
+  const auto s = parseAll(text, p, &errors);
+  ASSERT_EQ(s.size(), 1U);
+  EXPECT_EQ(s[0].rmc->utc.day, 29);
+  ASSERT_EQ(errors.size(), cases.size());
+  for (std::size_t i = 0; i < cases.size(); ++i)
+    EXPECT_NE(errors[i].reason.find("out of range"), std::string::npos) << errors[i].reason;
+  EXPECT_EQ(p.stats().out_of_range, cases.size());
+  EXPECT_EQ(p.stats().malformed, 0U);
+  const auto& by = p.stats().rejected_by_reason;
+  EXPECT_EQ(by.at("RMC: field 7 (speed knots) is out of range [0, 1000]"), 3U);
+  EXPECT_EQ(by.at("RMC: field 9 (date) is out of range: not a ddmmyy date that exists"), 2U);
+  EXPECT_EQ(by.at("GGA: field 9 (altitude) is out of range [-1000, 18000]"), 1U);
+  std::uint64_t total = 0;
+  for (const auto& [why, n] : by) total += n;
+  EXPECT_EQ(total, cases.size());
+}
+
+TEST(NmeaFixAssembler, MergesTheEpochWhateverTheSentenceOrder) {
+  // u-blox order: RMC, VTG, GGA, GSA. The fix must keep GGA's altitude, HDOP and satellites.
+  const std::string ublox =
+      "$GNRMC,091232.000,A,4813.0535,N,00824.8697,E,0.00,0.00,101015,,,A,V*06\r\n"
+      "$GNVTG,0.00,T,,M,0.00,N,0.0,K,A*13\r\n"
+      "$GNGGA,091232.000,4813.0535,N,00824.8697,E,1,12,0.7,765.8,M,47.4,M,,0000*45\r\n"
+      "$GNGSA,A,3,18,21,26,27,16,20,22,29,,,,,1.3,0.7,1.1,1*31\r\n";
+  NmeaParser p;
+  const auto s = parseAll(ublox, p);
+  ASSERT_EQ(s.size(), 4U);
+  NmeaFixAssembler a;
+  std::vector<GpsFix> fixes;
+  for (const auto& x : s) a.add(x, fixes);
+  ASSERT_EQ(fixes.size(), 1U);  // handed out as soon as the epoch has its GGA
+  EXPECT_NEAR(fixes[0].altitude_m, 765.8 + 47.4, 1e-9);
+  EXPECT_EQ(fixes[0].satellites, 12);
+  EXPECT_NEAR(fixes[0].hdop, 0.7, 1e-12);
+  EXPECT_EQ(a.stats().merged_after_rmc, 1U);
+  a.flush(fixes);
+  EXPECT_EQ(fixes.size(), 1U);  // nothing twice
+  // A receiver without GGA: RMC + VTG per epoch. The first epoch closes when the next begins; from
+  // then on its learnt last sentence (VTG) hands each fix out at once, with VTG's speed.
+  GpsFix f = sampleFix();
+  NmeaFixAssembler b;
+  std::vector<GpsFix> got;
+  for (int k = 0; k < 3; ++k) {
+    f.t_ns = sampleFix().t_ns + k * 1'000'000'000LL;
+    NmeaParser q;
+    for (const auto& x : parseAll(encodeRmc(f) + encodeVtg(f), q)) b.add(x, got);
+    EXPECT_EQ(got.size(), static_cast<std::size_t>(k)) << "epoch " << k;
+  }
+  b.flush(got);
+  ASSERT_EQ(got.size(), 3U);
+  for (const auto& g : got) EXPECT_NEAR(g.speed_over_ground_mps, f.speed_over_ground_mps, 0.003);
+  EXPECT_EQ(b.stats().without_gga, 3U);
 }
 
 TEST(NmeaParser, RandomBytesNeverCrashAndOverlongLinesAreCut) {
@@ -330,6 +418,78 @@ TEST_P(NmeaRealLogs, AgreesWithGpsdOnPositionSpeedCourseAndTime) {
   EXPECT_EQ(r.time_mismatch, 0) << r.first_mismatch;
   std::cout << GetParam() << ": " << r.tpv << " gpsd TPV reports; compared " << r.positions << " positions, "
             << r.speeds << " speeds, " << r.courses << " courses, " << r.times << " times\n";
+}
+
+// Our epoch-assembled fixes against gpsd's: for each valid fix, gpsd's last report of that epoch
+// (after it merged every sentence) must have the same position, altitude (HAE), speed and track.
+struct FixAgreement {
+  int fixes = 0, with_reference = 0, identical = 0, altitude_kept = 0, reference_epochs = 0;
+  std::string first_mismatch;
+};
+
+FixAgreement compareFixesWithGpsd(const std::filesystem::path& log) {
+  std::map<std::string, nlohmann::json> last_tpv;  // ISO time -> gpsd's last TPV with a fix
+  {
+    std::ifstream chk(log.string() + ".chk");
+    std::string line;
+    while (std::getline(chk, line)) {
+      if (line.empty() || line[0] != '{') continue;
+      const auto j = nlohmann::json::parse(line);
+      if (j.value("class", "") == "TPV" && j.value("mode", 0) >= 2 && j.contains("time") && j.contains("lat"))
+        last_tpv[j["time"].get<std::string>()] = j;
+    }
+  }
+  std::ifstream in(log, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  NmeaParser p;
+  NmeaFixAssembler a;
+  std::vector<GpsFix> fixes;
+  for (const auto& s : parseAll(ss.str(), p)) a.add(s, fixes);
+  a.flush(fixes);
+  FixAgreement r;
+  r.reference_epochs = static_cast<int>(last_tpv.size());
+  for (const auto& f : fixes) {
+    if (!f.fix_valid) continue;
+    ++r.fixes;
+    NmeaUtc u;
+    const std::int64_t days = f.t_ns / (86'400LL * 1'000'000'000LL);
+    const std::chrono::year_month_day ymd{std::chrono::sys_days{std::chrono::days{days}}};
+    u.year = static_cast<int>(ymd.year());
+    u.month = static_cast<int>(static_cast<unsigned>(ymd.month()));
+    u.day = static_cast<int>(static_cast<unsigned>(ymd.day()));
+    const std::int64_t tod = f.t_ns - days * 86'400LL * 1'000'000'000LL;
+    u.hour = static_cast<int>(tod / 3'600'000'000'000LL);
+    u.minute = static_cast<int>(tod / 60'000'000'000LL % 60);
+    u.second = static_cast<double>(tod % 60'000'000'000LL) * 1e-9;
+    const auto it = last_tpv.find(isoTime(u));
+    if (it == last_tpv.end()) continue;
+    ++r.with_reference;
+    const auto& j = it->second;
+    const bool pos = std::fabs(f.latitude_deg - j["lat"].get<double>()) < 1e-8 &&
+                     std::fabs(f.longitude_deg - j["lon"].get<double>()) < 1e-8;
+    const bool alt = j.contains("altHAE") && std::fabs(f.altitude_m - j["altHAE"].get<double>()) < 1e-3;
+    const bool spd = !j.contains("speed") || std::fabs(f.speed_over_ground_mps - j["speed"].get<double>()) < 6e-4;
+    const bool trk = !j.contains("track") || std::fabs(f.course_over_ground_deg - j["track"].get<double>()) < 1e-4;
+    r.altitude_kept += alt ? 1 : 0;
+    if (pos && alt && spd && trk) ++r.identical;
+    else if (r.first_mismatch.empty())
+      r.first_mismatch = isoTime(u) + ": ours " + std::to_string(f.latitude_deg) + "," + std::to_string(f.longitude_deg) +
+                         " alt " + std::to_string(f.altitude_m) + " speed " + std::to_string(f.speed_over_ground_mps) +
+                         " track " + std::to_string(f.course_over_ground_deg) + " vs gpsd " + j.dump();
+  }
+  return r;
+}
+
+TEST_P(NmeaRealLogs, EpochFixesAreIdenticalToGpsdAndKeepTheirAltitude) {
+  TAMAR_REQUIRE_DATA(log, std::string("nmea/") + GetParam());
+  const FixAgreement r = compareFixesWithGpsd(log);
+  std::cout << GetParam() << ": " << r.fixes << " valid fixes, " << r.with_reference << " with a gpsd fix of the same "
+            << "time (of " << r.reference_epochs << " gpsd epochs), " << r.identical << " identical, " << r.altitude_kept
+            << " with gpsd's altitude\n";
+  EXPECT_GT(r.fixes, 5);
+  EXPECT_EQ(r.identical, r.with_reference) << r.first_mismatch;
+  EXPECT_EQ(r.altitude_kept, r.with_reference) << r.first_mismatch;
 }
 
 INSTANTIATE_TEST_SUITE_P(Receivers, NmeaRealLogs,

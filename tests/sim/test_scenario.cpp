@@ -113,6 +113,30 @@ TEST(Scenario, WaypointsInDegreesBecomeEnuThroughTheOrigin) {
   EXPECT_NEAR(s.route.waypoints_enu_m[1].x(), 0.0, 1e-6);
 }
 
+TEST(Scenario, RangesBoundTheWorld) {
+  // Hostile routes and rates: a far waypoint (it used to crash the estuary generator), a route
+  // too long to build, a waypoint that is not finite, and a run that asks for more messages
+  // than a machine holds. Each is an error naming the key, never a hang.
+  auto err = [](const std::vector<std::string>& o) {
+    return errorOf([&] { loadScenario(builtinScenarioPath("calstock"), o); });
+  };
+  for (const char* far : {"route.waypoints_enu_m=[[0,0],[1e15,0]]", "route.waypoints_enu_m=[[0,0],[0,-60000]]",
+                          "route.waypoints_enu_m=[[0,0],[.inf,0]]", "route.waypoints_enu_m=[[0,0],[.nan,0]]"}) {
+    const std::string e = err({far, "duration_s=2"});
+    EXPECT_NE(e.find("route.waypoints_enu_m"), std::string::npos) << far << ": " << e;
+    EXPECT_NE(e.find("50 km"), std::string::npos) << far << ": " << e;
+  }
+  const auto null_island = writeTemp("null_island", "name: x\nroute:\n  waypoints_deg: [[50.4975, -4.2096], [0, 0]]\n");
+  EXPECT_NE(errorOf([&] { loadScenario(null_island); }).find("50 km"), std::string::npos);
+  // 4 legs of 40 km each: every waypoint near the origin, but 160 km of channel.
+  const std::string e = err({"route.waypoints_enu_m=[[0,0],[40000,0],[0,0],[40000,0],[0,0]]"});
+  EXPECT_NE(e.find("at most 100 km"), std::string::npos) << e;
+  const std::string b = err({"duration_s=86400", "imu.rate_hz=1000"});
+  EXPECT_NE(b.find("key 'duration_s'"), std::string::npos) << b;
+  EXPECT_NE(b.find("imu.rate_hz x duration_s is 86400000 messages"), std::string::npos) << b;
+  EXPECT_EQ(err({"duration_s=86400"}), "");  // a day at the default rates is fine
+}
+
 TEST(Geodesy, EnuAndWgs84RoundTrip) {
   const LocalTangentPlane plane({50.4870, -4.2330, 55.0});
   for (const Eigen::Vector3d& p : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(318.1, -89.5, 1.2),

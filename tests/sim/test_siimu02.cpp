@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "tamar/sim/siimu02.hpp"
@@ -237,6 +238,37 @@ TEST(Siimu02Decoder, SingleMessageDecodeExplainsRejection) {
   b[0] = 0;
   EXPECT_FALSE(decodeSiimu02(b.data(), &why).has_value());
   EXPECT_EQ(why, "header is not 0x55AA");
+}
+
+TEST(Siimu02Decoder, ChecksumValidNonFiniteValuesAreRejectedAndCounted) {
+  // Hostile input: messages whose checksum is right but which carry NaN or inf. None may reach
+  // the estimator; each is counted, and the count sequence goes on without a false gap.
+  std::mt19937_64 rng(19);
+  Siimu02Decoder dec;
+  std::vector<Siimu02Message> got;
+  const float bad[] = {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity(),
+                       -std::numeric_limits<float>::infinity()};
+  for (std::uint16_t k = 0; k < 30; ++k) {
+    Siimu02Message m = randomMessage(rng, k);
+    if (k % 3 == 1) {
+      std::array<float, 3>* triads[] = {&m.rate_dps, &m.quadrature_dps, &m.resonator_hz, &m.accel_g, &m.temperature_c};
+      (*triads[k % 5])[k % 3] = bad[k % 3];
+    }
+    const auto b = encodeSiimu02(m);
+    std::string why;
+    EXPECT_EQ(decodeSiimu02(b.data(), &why).has_value(), k % 3 != 1);
+    if (k % 3 == 1) EXPECT_EQ(why, "a float field is not finite");
+    dec.push(b.data(), b.size(), got);
+  }
+  EXPECT_EQ(got.size(), 20U);
+  EXPECT_EQ(dec.stats().good, 20U);
+  EXPECT_EQ(dec.stats().non_finite, 10U);
+  EXPECT_EQ(dec.stats().bad_checksum, 0U);
+  EXPECT_EQ(dec.stats().garbage_bytes, 0U);
+  EXPECT_EQ(dec.stats().count_gaps, 0U);
+  EXPECT_EQ(dec.lastSequence(), 29U);
+  for (const auto& m : got)
+    for (float v : m.rate_dps) EXPECT_TRUE(std::isfinite(v));
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <memory>
 #include <string>
 
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "tamar/hil/source_spec.hpp"
 
@@ -62,7 +63,9 @@ Command dumpCommand() {
                     "imu: serial:/dev/..., file:RAW, log:DIR; gps: gpsd:HOST:PORT, nmea:/dev/...[@BAUD], file:NMEA, log:DIR")
         ->required();
     sub->add_option("--max", a->max_messages, "Stop after this many messages (0 = all)");
-    sub->add_option("--idle-ms", a->idle_ms, "Live sources: stop after this long without a message")->capture_default_str();
+    sub->add_option("--idle-ms", a->idle_ms, "Live sources: stop after this long without a message")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 3'600'000));
     return sub;
   };
   c.run = [a]() { return runDump(*a); };

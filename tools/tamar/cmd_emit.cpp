@@ -15,6 +15,7 @@
 #include <variant>
 #include <thread>
 
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "scenario_setup.hpp"
 #include "tamar/hil/aravis_camera.hpp"
@@ -149,6 +150,7 @@ int runEmitAll(const EmitArgs& a) {
 }
 
 int runEmit(EmitArgs a) {
+  a.faults.validate();
   if (a.sensor == "all") return runEmitAll(a);
   if (a.seed >= 0 && hil::parseSourceSpec(a.from, a.sensor).kind != "sim") a.faults.seed = static_cast<std::uint64_t>(a.seed);
   if (a.start_delay_s < 0) a.start_delay_s = 1.0;
@@ -229,16 +231,20 @@ Command emitCommand() {
     sub->add_option("--camera-address", a->camera_address, "all: local address the GigE camera listens on")
         ->capture_default_str();
     sub->add_option("--linger", a->linger_s, "all: seconds to keep the interfaces open after the last message")
-        ->capture_default_str();
+        ->capture_default_str()
+        ->check(nonNegativeFinite());
     sub->add_option("--to", a->to, "Serial port to write (else a new pty, printed on stdout)");
     sub->add_flag("--pty", a->pty, "Write to a new pseudo-terminal");
     sub->add_flag("--gpsd", a->gpsd, "gps: start a private gpsd on the pty (port printed on stdout)");
-    sub->add_option("--rate-hz", a->rate_hz, "imu: message rate; gps file: lines per second")->capture_default_str();
-    sub->add_option("--start-delay", a->start_delay_s, "Seconds before the first write (default 1; all: 3, to a whole UTC second)");
-    sub->add_option("--garbage", a->faults.garbage_probability, "imu: probability of garbage before a message");
-    sub->add_option("--corrupt", a->faults.corrupt_probability, "imu: probability of a corrupted message");
-    sub->add_option("--drop", a->faults.drop_probability, "imu: probability of a dropped message");
-    sub->add_option("--split", a->faults.split_probability, "imu: probability of a split write");
+    sub->add_option("--rate-hz", a->rate_hz, "imu: message rate; gps file: lines per second")
+        ->capture_default_str()
+        ->check(positiveFinite());
+    sub->add_option("--start-delay", a->start_delay_s, "Seconds before the first write (default 1; all: 3, to a whole UTC second)")
+        ->check(nonNegativeFinite());
+    sub->add_option("--garbage", a->faults.garbage_probability, "imu: probability of garbage before a message")->check(probability());
+    sub->add_option("--corrupt", a->faults.corrupt_probability, "imu: probability of a corrupted message")->check(probability());
+    sub->add_option("--drop", a->faults.drop_probability, "imu: probability of a dropped message")->check(probability());
+    sub->add_option("--split", a->faults.split_probability, "imu: probability of a split write")->check(probability());
     sub->add_option("--seed", a->seed, "sim: the scenario's seed; otherwise the fault seed (default 1)");
     return sub;
   };

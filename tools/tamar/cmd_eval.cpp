@@ -8,6 +8,7 @@
 #include <sstream>
 #include <string>
 
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "tamar/eval/io.hpp"
 #include "tamar/eval/metrics.hpp"
@@ -228,15 +229,18 @@ Command evalCommand() {
     sub->add_option("--align", args->align, "Alignment for ATE and RPE")->check(CLI::IsMember({"none", "se3", "sim3"}));
     sub->add_option("--window", args->window, "Time window T0:T1 (s, on the files' clock), e.g. the GPS outage");
     sub->add_option("--max-diff", args->max_diff_s, "Largest time difference of an associated pair (s)")
-        ->check(CLI::NonNegativeNumber);
-    sub->add_option("--offset", args->offset_s, "Added to the estimate's timestamps before association (s)");
+        ->check(nonNegativeFinite());
+    sub->add_option("--offset", args->offset_s, "Added to the estimate's timestamps before association (s)")
+        ->check(finiteNumber());
     sub->add_option("--samples", args->samples, "Uniform samples n of the paper metric (eq. 19)")->check(CLI::Range(3, 10000000));
     sub->add_option("--min-spacing", args->min_spacing_m,
                     "Paper metric: drop points closer than this to the previous one (m), against jitter at standstills")
-        ->check(CLI::PositiveNumber);
+        ->check(positiveFinite());
     sub->add_option("--rpe-lengths", args->rpe_lengths_m, "RPE sub-trajectory lengths (m); default 10..50 % of the length")
-        ->delimiter(',');
-    sub->add_option("--plots", args->plots_dir, "Write the plots (PNG) and their CSV input into this folder");
+        ->delimiter(',')
+        ->check(positiveFinite());
+    sub->add_option("--plots", args->plots_dir, "Write the plots (PNG) and their CSV input into this folder")
+        ->check(nonEmpty());
     sub->add_option("--title", args->title, "Plot title");
     return sub;
   };

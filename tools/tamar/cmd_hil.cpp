@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "scenario_setup.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
@@ -163,26 +164,32 @@ Command hilCommand() {
     sub->add_option("--camera", a->camera, "aravis:ID, log:DIR or sim:SCENARIO");
     sub->add_option("--imu", a->imu, "serial:/dev/ttyUSB0 (SiIMU02), file:RAW, log:DIR or sim:SCENARIO");
     sub->add_option("--gps", a->gps, "gpsd:127.0.0.1:2947, nmea:/dev/ttyACM0[@BAUD], file:NMEA, log:DIR or sim:SCENARIO");
-    sub->add_option("--out", a->out, "Recording folder (EuRoC layout + gps0 + raw/ + arrival.csv)")->required();
+    sub->add_option("--out", a->out, "Recording folder (EuRoC layout + gps0 + raw/ + arrival.csv)")->required()->check(nonEmpty());
     sub->add_option("--calib", a->calib,
                     "sim:SCENARIO (the options and world origin tamar run uses; the default with sim: sources) or a "
                     "EuRoC-style folder whose mav0/*/sensor.yaml give intrinsics and extrinsics");
     sub->add_option("--seed", a->seed, "sim: and --calib sim: the scenario's seed");
     sub->add_option("--set", a->overrides, "sim: and --calib sim: override a scenario key: dotted.key=value (repeatable)");
-    sub->add_option("--duration", a->duration_s, "Stop after this many seconds (0 = until the sources end or Ctrl-C)");
-    sub->add_option("--idle-ms", a->idle_ms, "A source silent this long is reported and stops")->capture_default_str();
+    sub->add_option("--duration", a->duration_s, "Stop after this many seconds (0 = until the sources end or Ctrl-C)")
+        ->check(nonNegativeFinite());
+    sub->add_option("--idle-ms", a->idle_ms, "A source silent this long is reported and stops")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 3'600'000));
     sub->add_option("--aravis-interfaces", a->aravis_interfaces, "Aravis interfaces to enumerate (USB3Vision,GigEVision,Fake)")
         ->capture_default_str();
     sub->add_option("--camera-rate-hz", a->camera_rate_hz, "aravis: frame rate to set (0 = leave the camera's)")
-        ->capture_default_str();
+        ->capture_default_str()
+        ->check(nonNegativeFinite());
     sub->add_option("--camera-trigger", a->camera_trigger,
                     "aravis: trigger source (Line0 for a wired trigger; Software for tamar emit all's GigE camera, "
                     "which the emitter triggers); default free running");
     sub->add_option("--sim-start-delay", a->sim_start_delay_s, "sim: seconds between the end of rendering and T0")
-        ->capture_default_str();
+        ->capture_default_str()
+        ->check(nonNegativeFinite());
     sub->add_option("--gps-latency-ms", a->gps_latency_ms,
                     "The GPS receiver's epoch-to-output latency, to order fixes among frames (default: from "
-                    "--calib sim:, else fixes go by arrival)");
+                    "--calib sim:, else fixes go by arrival)")
+        ->check(nonNegativeFinite());
     sub->add_flag("--quiet", a->quiet, "No live status line");
     return sub;
   };

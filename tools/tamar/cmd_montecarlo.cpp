@@ -11,6 +11,7 @@
 #include <random>
 #include <sstream>
 
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "montecarlo.hpp"
 #include "scenario_runner.hpp"
@@ -63,7 +64,7 @@ Command monteCarloCommand() {
     auto* sub = app.add_subcommand("montecarlo", "Monte-Carlo study: N seeded runs, shared across MPI ranks");
     sub->add_option("scenario", a->scenario, "Built-in scenario name or YAML file")->capture_default_str();
     sub->add_option("--runs", a->runs, "Number of runs")->check(CLI::Range(1, 100000))->capture_default_str();
-    sub->add_option("--out", a->out, "Study folder")->required();
+    sub->add_option("--out", a->out, "Study folder")->required()->check(nonEmpty());
     sub->add_option("--seed-base", a->seed_base, "Base seed; run i uses runSeed(base, i)")->capture_default_str();
     sub->add_option("--set", a->sets, "Override a scenario key for every run: dotted.key=value");
     sub->add_option("--vary", a->varies, "Draw a key uniformly per run: dotted.key=lo:hi (from the run's seed)");
@@ -183,6 +184,17 @@ Command monteCarloCommand() {
     // slow each other down, which only a single-process run of the same study shows
     // (tools/bench-mpi).
     summary["load_balance"] = run_wall_sum / (wall * world.size());
+    // Runs that failed as a whole (the scenario did not run): counted, listed, and the exit code.
+    nlohmann::json failed_runs = nlohmann::json::array();
+    for (const auto& run : all)
+      for (const auto& row : run.rows)
+        if (row.status.rfind("failed: ", 0) == 0) {
+          failed_runs.push_back({{"run", run.run}, {"seed", run.seed}, {"reason", row.status.substr(8)}});
+          break;
+        }
+    summary["runs_ok"] = a->runs - static_cast<int>(failed_runs.size());
+    summary["runs_failed"] = failed_runs.size();
+    summary["failed_runs"] = failed_runs;
     {
       std::ofstream f(a->out / "summary.json");
       f << summary.dump(2) << "\n";
@@ -227,6 +239,11 @@ Command monteCarloCommand() {
                   100.0 * summary["best_share"]["truth.final_m"].value(est, 0.0));
     }
     std::printf("wrote %s\n", (a->out / "runs.csv").string().c_str());
+    if (!failed_runs.empty()) {
+      spdlog::error("{} of {} runs failed (summary.json \"failed_runs\"); first: run {}: {}", failed_runs.size(), a->runs,
+                    failed_runs[0]["run"].get<int>(), failed_runs[0]["reason"].get<std::string>());
+      return 3;
+    }
     return 0;
   };
   return c;

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "scenario_runner.hpp"
 #include "tamar/scenes/estuary.hpp"
@@ -131,14 +132,14 @@ Command renderCommand() {
   c.add = [req](CLI::App& app) {
     auto* sub = app.add_subcommand("render", "Render one camera frame of a scenario (image, depth, stats)");
     sub->add_option("scenario", req->scenario, "Scenario file or built-in name")->capture_default_str();
-    auto* t = sub->add_option("--time", req->time_s, "Time into the scenario (s)");
+    auto* t = sub->add_option("--time", req->time_s, "Time into the scenario (s)")->check(nonNegativeFinite());
     auto* n = sub->add_option("--frame", req->frame, "Camera frame number (time = N / camera rate)")
                   ->check(CLI::NonNegativeNumber);
     t->excludes(n);
     n->excludes(t);
     sub->add_option("--seed", req->seed, "Seed of the estuary and waves (default: the scenario's)")
         ->check(CLI::NonNegativeNumber);
-    sub->add_option("--out", req->out_dir, "Output folder")->required();
+    sub->add_option("--out", req->out_dir, "Output folder")->required()->check(nonEmpty());
     sub->add_flag("--map", req->map, "Also write the top-down map (map.png, map.json)");
     return sub;
   };

@@ -12,6 +12,7 @@
 #include <sstream>
 #include <string>
 
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "scenario_setup.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
@@ -179,7 +180,7 @@ Command replayCommand() {
   c.add = [a](CLI::App& app) {
     auto* sub = app.add_subcommand("replay", "Run the estimator on a recorded log (ours or a EuRoC folder)");
     sub->add_option("dir", a->dir, "Log folder (holding mav0/)")->required()->check(CLI::ExistingDirectory);
-    sub->add_option("--out", a->out, "Write trajectory.tum and metrics.json here");
+    sub->add_option("--out", a->out, "Write trajectory.tum and metrics.json here")->check(nonEmpty());
     sub->add_option("--calib", a->calib, "sim:SCENARIO or a EuRoC folder (default: what the recording says, else DIR)");
     sub->add_option("--order", a->order, "auto (arrival.csv when present), arrival, or timestamp")->capture_default_str();
     return sub;

@@ -2,6 +2,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "scenario_runner.hpp"
 
@@ -41,7 +42,7 @@ Command runCommand() {
   c.add = [=](CLI::App& app) {
     auto* sub = app.add_subcommand("run", "Run a scenario: simulate, render, estimate, evaluate, report");
     sub->add_option("scenario", req->scenario, "Built-in scenario name or YAML file")->capture_default_str();
-    sub->add_option("--out", req->out_dir, "Run folder to write")->required();
+    sub->add_option("--out", req->out_dir, "Run folder to write")->required()->check(nonEmpty());
     sub->add_option("--seed", *seed, "Seed (replaces the scenario's)");
     sub->add_option("--estimators", *estimators, "Comma-separated: paper, essential5pt, opengv2pt")
         ->capture_default_str();

@@ -1,5 +1,6 @@
 // The `tamar` command line: the only place that wires estimator, sim, scenes and hil together.
 #include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
@@ -9,6 +10,9 @@
 #include "tamar/estimator/version.hpp"
 
 int main(int argc, char** argv) {
+  // Logs (errors, warnings, progress) go to stderr: stdout carries data only (`tamar dump ... >
+  // out.csv` must not get an error message in its CSV). spdlog's default sink is stdout.
+  spdlog::set_default_logger(spdlog::stderr_color_mt("tamar"));
   CLI::App app{"Tamar: HIL simulator and structure-less monocular VO for a boat in an estuary"};
   app.require_subcommand(0, 1);
   bool show_version = false;

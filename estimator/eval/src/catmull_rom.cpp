@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -14,6 +15,9 @@ constexpr std::array<double, 5> kGlNodes = {0.0, -0.5384693101056831, 0.53846931
 constexpr std::array<double, 5> kGlWeights = {0.5688888888888889, 0.4786286704993665, 0.4786286704993665,
                                               0.2369268850561891, 0.2369268850561891};
 constexpr int kMaxDepth = 30;
+constexpr double kMaxCoordinateM = 1e12;  // beyond it, squared distances lose all precision
+// A relative tolerance below a few hundred ulps cannot be met by a sum of 10 terms: clamp to it.
+constexpr double kToleranceFloor = 256.0 * std::numeric_limits<double>::epsilon();
 
 }  // namespace
 
@@ -21,8 +25,9 @@ void CatmullRomOptions::validate() const {
   if (!(alpha >= 0.0 && alpha <= 1.0)) throw std::invalid_argument("CatmullRomOptions.alpha must be in [0, 1]");
   if (!(min_point_spacing_m > 0.0) || !std::isfinite(min_point_spacing_m))
     throw std::invalid_argument("CatmullRomOptions.min_point_spacing_m must be finite and > 0");
-  if (!(quadrature_tolerance_m > 0.0) || !std::isfinite(quadrature_tolerance_m))
-    throw std::invalid_argument("CatmullRomOptions.quadrature_tolerance_m must be finite and > 0");
+  if (!(quadrature_relative_tolerance > 0.0 && quadrature_relative_tolerance < 1.0))
+    throw std::invalid_argument("CatmullRomOptions.quadrature_relative_tolerance must be in (0, 1)");
+  if (max_quadrature_panels < 2) throw std::invalid_argument("CatmullRomOptions.max_quadrature_panels must be >= 2");
 }
 
 CatmullRomSpline::CatmullRomSpline(const std::vector<Eigen::Vector2d>& points, const CatmullRomOptions& options)
@@ -30,6 +35,8 @@ CatmullRomSpline::CatmullRomSpline(const std::vector<Eigen::Vector2d>& points, c
   options_.validate();
   for (const auto& p : points) {
     if (!p.allFinite()) throw std::invalid_argument("CatmullRomSpline: a point is not finite");
+    if (p.cwiseAbs().maxCoeff() > kMaxCoordinateM)
+      throw std::invalid_argument("CatmullRomSpline: a point is beyond 1e12 m of the origin (no place on Earth)");
     if (!points_.empty() && (p - points_.back()).norm() < options_.min_point_spacing_m) {
       ++dropped_;
       continue;
@@ -81,21 +88,32 @@ Eigen::Vector2d CatmullRomSpline::segmentDerivative(std::size_t i, double tau) c
 
 double CatmullRomSpline::segmentArcLength(std::size_t i, double tau0, double tau1) const {
   // Adaptive Gauss-Legendre on the speed |p'(tau)|: split until the two halves agree with the
-  // whole to the tolerance. The speed is smooth (sqrt of a quartic), so this converges fast.
+  // whole to the tolerance. The speed is smooth (sqrt of a quartic) away from cusps, so this
+  // converges fast; the tolerance is relative to the integral (never below round-off) and the
+  // number of panels is capped, so the work is bounded whatever the coordinates.
   auto gl = [&](double a, double b) {
     const double h = 0.5 * (b - a), m = 0.5 * (a + b);
     double sum = 0.0;
     for (std::size_t k = 0; k < kGlNodes.size(); ++k) sum += kGlWeights[k] * segmentDerivative(i, m + h * kGlNodes[k]).norm();
     return sum * h;
   };
+  std::size_t panels = 1;
   auto adapt = [&](auto&& self, double a, double b, double whole, double tol, int depth) -> double {
     const double m = 0.5 * (a + b);
     const double left = gl(a, m), right = gl(m, b);
-    if (depth >= kMaxDepth || std::abs(left + right - whole) <= tol) return left + right;
+    panels += 1;
+    if (depth >= kMaxDepth || panels >= options_.max_quadrature_panels || std::abs(left + right - whole) <= tol)
+      return left + right;
     return self(self, a, m, left, 0.5 * tol, depth + 1) + self(self, m, b, right, 0.5 * tol, depth + 1);
   };
-  if (tau1 <= tau0) return 0.0;
-  return adapt(adapt, tau0, tau1, gl(tau0, tau1), options_.quadrature_tolerance_m, 0);
+  if (!(tau1 > tau0)) return 0.0;
+  const double whole = gl(tau0, tau1);
+  const double rel = std::max(options_.quadrature_relative_tolerance, kToleranceFloor);
+  // The reference magnitude for the tolerance: the integral itself, or the chord when the
+  // estimate is degenerate (a cusp can make the 5-point estimate far too small).
+  const double scale = std::max(whole, (segmentPosition(i, tau1) - segmentPosition(i, tau0)).norm());
+  if (!(scale > 0.0)) return 0.0;
+  return adapt(adapt, tau0, tau1, whole, rel * scale, 0);
 }
 
 namespace {
@@ -135,7 +153,7 @@ double CatmullRomSpline::parameterAtArcLength(double s_m) const {
   // Newton on f(tau) = s_i(tau) - target with f'(tau) = |p'(tau)|, safeguarded by bisection on
   // the bracket [lo, hi] (f is increasing), so it cannot leave the segment or stall.
   double lo = 0.0, hi = 1.0, tau = std::clamp(target / seg_len, 0.0, 1.0);
-  const double tol = 10.0 * options_.quadrature_tolerance_m;
+  const double tol = 10.0 * std::max(options_.quadrature_relative_tolerance, kToleranceFloor) * seg_len;
   for (int iter = 0; iter < 100; ++iter) {
     const double f = segmentArcLength(i, 0.0, tau) - target;
     if (std::abs(f) <= tol) break;

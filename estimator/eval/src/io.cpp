@@ -14,6 +14,8 @@
 namespace tamar::eval {
 namespace {
 
+constexpr double kMaxCoordinateM = 1e9;
+
 std::string describe(const std::filesystem::path& file, std::size_t line, const std::string& reason) {
   return file.string() + ":" + std::to_string(line) + ": " + reason;
 }
@@ -74,6 +76,14 @@ class LineReader {
     if (field.empty() || r.ec != std::errc() || r.ptr != field.data() + field.size())
       fail(std::string(what) + ": '" + std::string(field) + "' is not a number");
     if (!std::isfinite(v)) fail(std::string(what) + " is not finite");
+    return v;
+  }
+  /// A position coordinate: finite and within kMaxCoordinateM (beyond it is no place on or near
+  /// the Earth, and squares of it would overflow the metrics).
+  double coordinate(std::string_view field, const char* what) const {
+    const double v = number(field, what);
+    if (std::abs(v) > kMaxCoordinateM)
+      fail(std::string(what) + " " + std::string(field) + " m is out of range (|value| <= 1e9 m)");
     return v;
   }
   std::int64_t integer(std::string_view field, const char* what) const {
@@ -213,7 +223,7 @@ Trajectory readTum(const std::filesystem::path& file) {
     if (f.size() != 8) r.fail("expected 8 fields 't x y z qx qy qz qw', found " + std::to_string(f.size()));
     StampedPose p;
     p.t_ns = r.seconds(f[0], "timestamp");
-    p.p_body_in_world_m = {r.number(f[1], "x"), r.number(f[2], "y"), r.number(f[3], "z")};
+    p.p_body_in_world_m = {r.coordinate(f[1], "x"), r.coordinate(f[2], "y"), r.coordinate(f[3], "z")};
     p.q_world_body = checkedQuaternion(r, r.number(f[7], "qw"), r.number(f[4], "qx"), r.number(f[5], "qy"),
                                        r.number(f[6], "qz"));
     checkIncreasing(r, traj, p.t_ns);
@@ -250,7 +260,7 @@ Trajectory readKitti(const std::filesystem::path& poses_file, const std::optiona
     Eigen::Vector3d p;
     for (int row = 0; row < 3; ++row) {
       for (int col = 0; col < 3; ++col) R(row, col) = r.number(f[static_cast<std::size_t>(row * 4 + col)], "rotation entry");
-      p(row) = r.number(f[static_cast<std::size_t>(row * 4 + 3)], "translation entry");
+      p(row) = r.coordinate(f[static_cast<std::size_t>(row * 4 + 3)], "translation entry");
     }
     const double ortho = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
     if (ortho > 1e-2 || R.determinant() < 0.0)
@@ -315,7 +325,7 @@ Trajectory readEurocGroundTruth(const std::filesystem::path& file) {
              std::to_string(f.size()));
     StampedPose p;
     p.t_ns = r.integer(f[0], "timestamp (ns)");
-    p.p_body_in_world_m = {r.number(f[1], "p_x"), r.number(f[2], "p_y"), r.number(f[3], "p_z")};
+    p.p_body_in_world_m = {r.coordinate(f[1], "p_x"), r.coordinate(f[2], "p_y"), r.coordinate(f[3], "p_z")};
     p.q_world_body = checkedQuaternion(r, r.number(f[4], "q_w"), r.number(f[5], "q_x"), r.number(f[6], "q_y"),
                                        r.number(f[7], "q_z"));
     for (std::size_t k = 8; k < f.size(); ++k) (void)r.number(f[k], ("column " + std::to_string(k + 1)).c_str());

@@ -69,6 +69,7 @@ class NmeaStreamReader {
 
  private:
   void assemble(std::vector<GpsFix>& out);
+  void deliver(std::vector<GpsFix>& out, std::size_t first);  ///< maps out[first..] onto the Tamar clock
   GpsTimeMap map_;
   sim::NmeaParser parser_;
   sim::NmeaFixAssembler assembler_;

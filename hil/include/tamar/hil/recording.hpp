@@ -54,6 +54,18 @@ class RawStreamWriter {
   std::uint64_t offset_ = 0, chunks_ = 0;
 };
 
+/// One row of a raw stream's index: `length` bytes at `offset` of the data file, read at `arrival_ns`.
+struct RawChunk {
+  TimeNs arrival_ns = 0;
+  std::size_t offset = 0, length = 0;
+};
+
+/// Reads `idx_path` (as RawStreamWriter writes it) as untrusted input: every row must be three
+/// signed decimal integers, offset and length >= 0, inside a data file of `data_bytes`, chunks in
+/// file order without overlap, arrival times >= 0 and non-decreasing. Throws std::runtime_error
+/// naming the file, the line and what is wrong; never reads outside the data.
+std::vector<RawChunk> readRawStreamIndex(const std::filesystem::path& idx_path, std::uint64_t data_bytes);
+
 class Recorder {
  public:
   /// Creates the folder layout under `dir` (existing files are overwritten). Throws
@@ -120,6 +132,13 @@ struct EurocLog {
   std::optional<sim::GeodeticPoint> world_origin;  ///< recording.json "world_origin", when recorded
   std::string calibration_source;                  ///< recording.json "calibration" (empty when absent)
   std::vector<std::string> calibration_overrides;
+  /// Rows skipped, per channel: a value that is not finite (NaN, inf), or a timestamp that does
+  /// not increase. Counted (the log sources report them as corrupt), never passed on.
+  struct Rejected {
+    std::uint64_t non_finite = 0, out_of_order = 0;
+    std::string first;  ///< "data.csv:LINE: why" of the first one
+  };
+  Rejected imu_rejected, gps_rejected, frames_rejected;
 };
 EurocLog loadEurocLog(const std::filesystem::path& dir);
 

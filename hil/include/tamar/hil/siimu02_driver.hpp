@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "tamar/hil/recording.hpp"
 #include "tamar/hil/serial_port.hpp"
 #include "tamar/hil/sources.hpp"
 #include "tamar/sim/siimu02.hpp"
@@ -135,8 +136,7 @@ class Siimu02FileSource : public ImuSource {
  private:
   std::string path_;
   std::vector<std::uint8_t> bytes_;
-  struct Chunk { TimeNs arrival_ns; std::size_t offset, length; };
-  std::vector<Chunk> chunks_;
+  std::vector<RawChunk> chunks_;
   std::size_t next_chunk_ = 0;
   Siimu02StreamReader reader_;
   std::deque<ImuSample> queue_;

@@ -57,7 +57,12 @@ struct Estuary {
 /// give identical meshes. The route needs >= 2 waypoints with >= 10 m between first and last.
 class EstuaryGenerator {
  public:
+  /// The longest channel (route plus both margins) it builds: memory and time grow linearly with
+  /// it (about 12 MB and 0.1 s per km, docs/scenes.md), so a far waypoint is an error, not a hang.
+  static constexpr double kMaxChannelLengthM = 120'000.0;
   explicit EstuaryGenerator(SceneOptions options);  ///< validates; throws std::invalid_argument
+  /// Throws std::invalid_argument when the route is too short, not finite or longer than
+  /// kMaxChannelLengthM with its margins.
   Estuary generate(const std::vector<Eigen::Vector2d>& route_m, std::uint64_t seed) const;
 
  private:

@@ -52,6 +52,11 @@ struct RouteOptions {
   double heading_kd = 400.0;         ///< yaw torque per rad/s of yaw rate (N m s / rad)
   double speed_kp = 150.0;           ///< thrust per m/s of speed error (N s / m)
   double speed_ki = 20.0;            ///< (N / m)
+  /// Bounds of the world a route spans (the estuary is built along all of it, so memory and
+  /// time grow with its length): waypoints within 50 km of the origin, at most 100 km long.
+  static constexpr double kMaxWaypointDistanceM = 50'000.0;
+  static constexpr double kMaxLengthM = 100'000.0;
+  static constexpr std::size_t kMaxWaypoints = 10'000;
   void validate() const;
   double lengthM() const;
 };

@@ -10,6 +10,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -82,6 +83,12 @@ struct NmeaVtg {
   char mode = 0;
 };
 
+/// GSA: the receiver's fix mode and dilutions of precision (no time: it belongs to its epoch).
+struct NmeaGsa {
+  int fix_mode = 0;  ///< 1 no fix, 2 2D, 3 3D (0 when absent)
+  std::optional<double> pdop, hdop, vdop;
+};
+
 struct NmeaGll {
   NmeaUtc utc;
   bool has_position = false;
@@ -99,6 +106,18 @@ struct NmeaSentence {
   std::optional<NmeaRmc> rmc;
   std::optional<NmeaVtg> vtg;
   std::optional<NmeaGll> gll;
+  std::optional<NmeaGsa> gsa;
+};
+
+/// Physical ranges a decoded field must lie in, or the sentence is rejected ("out of range").
+/// Speed: the 1000 kn (515 m/s) limit receivers are built to. Altitude (MSL): the Dead Sea shore to
+/// the 18 km receivers may report. DOPs: 99.99 is the largest NMEA can write.
+struct NmeaLimits {
+  static constexpr double kMaxSpeedKn = 1000.0;
+  static constexpr double kMaxSpeedKph = kMaxSpeedKn * 1.852;
+  static constexpr double kMinAltitudeM = -1000.0, kMaxAltitudeM = 18000.0;
+  static constexpr double kMaxGeoidSeparationM = 200.0;
+  static constexpr double kMaxDop = 99.99;
 };
 
 /// A rejected line and why.
@@ -108,8 +127,10 @@ struct NmeaError {
 };
 
 /// Splits a byte stream into sentences (either line ending, reads split anywhere), verifies
-/// each checksum and decodes GGA, RMC, VTG and GLL; other sentences pass through with their fields.
-/// A sentence must carry its checksum: one without is rejected as malformed.
+/// each checksum and decodes GGA, RMC, VTG, GLL and GSA; other sentences pass through with their
+/// fields. A sentence must carry its checksum: one without is rejected as malformed. Every decoded
+/// field is range-checked (NmeaLimits; calendar dates must exist: no 31 February): a value outside
+/// rejects the whole sentence as "out of range". Every rejection is counted, and by reason.
 class NmeaParser {
  public:
   struct Stats {
@@ -118,6 +139,10 @@ class NmeaParser {
     std::uint64_t malformed = 0;     ///< no checksum, bad characters, bad field syntax
     std::uint64_t too_long = 0;      ///< more than kMaxLine characters without a line end
     std::uint64_t garbage_bytes = 0; ///< bytes outside any '$' ... line end
+    std::uint64_t out_of_range = 0;  ///< well formed, but a value outside NmeaLimits or a date that does not exist
+    /// Every rejection by its reason with the offending value left out ("RMC: field 7 (speed
+    /// knots) is out of range [0, 1000]"): what a receiver gets wrong, and how often.
+    std::map<std::string, std::uint64_t> rejected_by_reason;
   };
   static constexpr std::size_t kMaxLine = 120;  ///< NMEA allows 82; proprietary ones run longer
 
@@ -131,21 +156,50 @@ class NmeaParser {
 
  private:
   void endLine(std::vector<NmeaSentence>& out, std::vector<NmeaError>* errors);
+  void reject(std::vector<NmeaError>* errors, std::string line, std::string why);
   std::string line_;
   bool in_sentence_ = false;
   Stats stats_;
 };
 
-/// Assembles GpsFix values from parsed sentences: one fix per RMC (the epoch's last word on
-/// most receivers), taking quality, satellites, HDOP and altitude from the GGA of the same time of
-/// day when one came before it. t_ns is UTC ns since 1970 (map it onto the Tamar clock outside).
+/// Assembles GpsFix values from parsed sentences by epoch, as gpsd does: GGA, RMC, GLL carry the
+/// epoch's UTC time of day, and VTG and GSA (no time) belong to the epoch they follow. A fix needs
+/// the epoch's RMC (status, date, speed); its GGA (quality, satellites, HDOP, altitude), VTG
+/// (speed and course when RMC lacks them) and GSA (HDOP when GGA lacks it) are merged in whatever
+/// order the receiver sends them (u-blox sends RMC before GGA). A fix is handed out as soon as
+/// its epoch has both RMC and GGA, or at the sentence type that ended the previous complete epoch
+/// (learnt, for receivers without GGA), or when the next epoch's time arrives, or at flush().
+/// t_ns is UTC ns since 1970 (map it onto the Tamar clock outside).
 class NmeaFixAssembler {
  public:
-  /// Returns a fix when `sentence` completes one.
-  std::optional<GpsFix> add(const NmeaSentence& sentence);
+  struct Stats {
+    std::uint64_t epochs = 0;            ///< epochs with an RMC, each handed out as one fix
+    std::uint64_t merged_after_rmc = 0;  ///< fixes whose GGA came after their RMC
+    std::uint64_t without_gga = 0;       ///< fixes handed out with no GGA in their epoch
+    std::uint64_t without_rmc = 0;       ///< epochs dropped because they had no RMC
+  };
+  /// Appends the fixes that `sentence` completes (usually none or one) to `out`.
+  void add(const NmeaSentence& sentence, std::vector<GpsFix>& out);
+  /// The end of the stream: hands out the pending epoch's fix, if any.
+  void flush(std::vector<GpsFix>& out);
+  const Stats& stats() const { return stats_; }
 
  private:
-  std::optional<NmeaGga> last_gga_;
+  struct Epoch {
+    std::int64_t time_of_day_ns = 0;
+    std::optional<NmeaRmc> rmc;
+    std::optional<NmeaGga> gga;
+    std::optional<NmeaVtg> vtg;
+    std::optional<NmeaGsa> gsa;
+    std::string last_type;
+    bool handed_out = false;
+    bool rmc_before_gga = false;
+  };
+  void handOut(Epoch& e, std::vector<GpsFix>& out);
+  void close(std::vector<GpsFix>& out);
+  std::optional<Epoch> epoch_;
+  std::string cycle_ender_;  ///< last sentence type of the previous epoch that had an RMC
+  Stats stats_;
 };
 
 }  // namespace tamar::sim

@@ -38,6 +38,11 @@ struct Scenario {
   void validate() const;  ///< every part; throws std::invalid_argument naming the key
 };
 
+/// Most messages one stream (truth, IMU, GPS, camera) may carry over a run: rate x duration.
+constexpr double kMaxMessagesPerStream = 5e7;
+/// Throws std::invalid_argument ("duration_s: ...") when a stream would exceed it.
+void checkMessageBudget(const Scenario& s);
+
 /// Error in a scenario file: what() reads "<file>:<line>: key '<dotted.key>': <reason>".
 class ScenarioError : public std::runtime_error {
  public:

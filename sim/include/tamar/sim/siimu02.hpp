@@ -51,7 +51,8 @@ std::array<std::uint8_t, kSiimu02MessageBytes> encodeSiimu02(const Siimu02Messag
 /// The checksum word of bytes [0, 66): two's complement of the 16-bit sum of words 0-32.
 std::uint16_t siimu02Checksum(const std::uint8_t* bytes66);
 
-/// Decodes exactly one 68-byte message; nullopt (and `why`) when the header or checksum is wrong.
+/// Decodes exactly one 68-byte message; nullopt (and `why`) when the header or checksum is wrong,
+/// or when a float field is not finite (NaN or inf: a checksum does not make a value sane).
 std::optional<Siimu02Message> decodeSiimu02(const std::uint8_t* bytes68, std::string* why = nullptr);
 
 /// Finds messages in a byte stream: searches the header byte by byte, verifies the checksum,
@@ -65,6 +66,7 @@ class Siimu02Decoder {
     std::uint64_t garbage_bytes = 0;     ///< bytes discarded that were not part of a good message
     std::uint64_t count_gaps = 0;        ///< times the count did not follow the previous one
     std::uint64_t missing_messages = 0;  ///< messages skipped over by those gaps (from the count)
+    std::uint64_t non_finite = 0;        ///< checksum-valid messages rejected for a NaN/inf field
   };
 
   /// Appends every complete, valid message found in `data[0, n)` (with bytes kept from earlier
@@ -77,6 +79,7 @@ class Siimu02Decoder {
   std::uint64_t lastSequence() const { return sequence_; }
 
  private:
+  void advanceCount(std::uint16_t count);
   std::vector<std::uint8_t> buffer_;
   Stats stats_;
   bool have_count_ = false;

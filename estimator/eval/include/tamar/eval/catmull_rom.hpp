@@ -23,7 +23,13 @@ namespace tamar::eval {
 struct CatmullRomOptions {
   double alpha = 0.5;                  ///< knot exponent in [0, 1]
   double min_point_spacing_m = 1e-6;   ///< points closer than this to the previous kept one are dropped
-  double quadrature_tolerance_m = 1e-10;  ///< absolute arc-length tolerance per segment (m)
+  /// Arc-length tolerance per segment, relative to that segment's length. Relative, so that a
+  /// 1000 km segment (a far-off fix) is integrated to the same digits as a 1 m one: an absolute
+  /// tolerance below the round-off of a long segment can never be met.
+  double quadrature_relative_tolerance = 1e-10;
+  /// Most Gauss-Legendre panels one arc-length integral may use; past it the best estimate is
+  /// kept. Bounds the work on hostile input (cusps, huge coordinates) whatever the tolerance.
+  std::size_t max_quadrature_panels = 4096;
 
   void validate() const;
 };
@@ -47,7 +53,8 @@ class CatmullRomSpline {
   double length() const { return cumulative_.back(); }
   /// Arc length from t = 0 to t (eq. 17/18: s(t) = integral of |c'(tau)| dtau).
   double arcLength(double t) const;
-  /// The t with arcLength(t) = s (s clamped to [0, length()]), to within the quadrature tolerance.
+  /// The t with arcLength(t) = s (s clamped to [0, length()]), to within the quadrature tolerance
+  /// (relative to the segment's length).
   double parameterAtArcLength(double s_m) const;
   /// The point at fraction u in [0, 1] of the arc length: c(t(u)) with s(t(u)) = u * length().
   Eigen::Vector2d positionAtFraction(double u) const;
