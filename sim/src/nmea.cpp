@@ -544,7 +544,17 @@ std::optional<std::int64_t> epochTime(const NmeaSentence& s) {
 }
 }  // namespace
 
+// The sentences of a GNSS receiver's epoch. Others (a chartplotter's depth, heading, wind, from
+// other talkers) are interleaved at their own rates and neither join nor end an epoch.
+bool isEpochSentence(const std::string& type) {
+  static const char* const kTypes[] = {"GGA", "RMC", "GLL", "GSA", "GSV", "VTG", "ZDA", "GNS", "GST", "GBS"};
+  for (const char* t : kTypes)
+    if (type == t) return true;
+  return false;
+}
+
 void NmeaFixAssembler::add(const NmeaSentence& s, std::vector<GpsFix>& out) {
+  if (!isEpochSentence(s.type)) return;
   const auto t = epochTime(s);
   if (t && epoch_ && std::llabs(*t - epoch_->time_of_day_ns) >= 1'000'000) close(out);  // the next epoch began
   if (t && !epoch_) {
@@ -560,8 +570,13 @@ void NmeaFixAssembler::add(const NmeaSentence& s, std::vector<GpsFix>& out) {
   if (s.gga) e.gga = s.gga;
   if (s.vtg) e.vtg = s.vtg;
   if (s.gsa) e.gsa = s.gsa;
+  // The position: the last valid one of the epoch, as gpsd reports it (some receivers repeat the
+  // previous epoch's position in RMC and give the new one in GGA and GLL).
+  if (s.rmc && s.rmc->status_valid && s.rmc->has_position) e.position = {s.rmc->latitude_deg, s.rmc->longitude_deg};
+  if (s.gga && s.gga->quality > 0 && s.gga->has_position) e.position = {s.gga->latitude_deg, s.gga->longitude_deg};
+  if (s.gll && s.gll->status_valid && s.gll->has_position) e.position = {s.gll->latitude_deg, s.gll->longitude_deg};
   e.last_type = s.type;
-  if (!e.handed_out && e.rmc && (e.gga || (!cycle_ender_.empty() && s.type == cycle_ender_))) handOut(e, out);
+  if (!e.handed_out && e.rmc && !cycle_ender_.empty() && s.type == cycle_ender_) handOut(e, out);
 }
 
 void NmeaFixAssembler::flush(std::vector<GpsFix>& out) { close(out); }
@@ -570,8 +585,12 @@ void NmeaFixAssembler::close(std::vector<GpsFix>& out) {
   if (!epoch_) return;
   if (epoch_->rmc) cycle_ender_ = epoch_->last_type;
   if (!epoch_->handed_out) {
-    if (epoch_->rmc) handOut(*epoch_, out);
-    else ++stats_.without_rmc;
+    if (epoch_->rmc) {
+      handOut(*epoch_, out);
+      ++stats_.at_next_epoch;
+    } else {
+      ++stats_.without_rmc;
+    }
   }
   epoch_.reset();
 }
@@ -580,9 +599,11 @@ void NmeaFixAssembler::handOut(Epoch& e, std::vector<GpsFix>& out) {
   const NmeaRmc& r = *e.rmc;
   GpsFix fix;
   fix.t_ns = r.utc.unixNs();
-  fix.fix_valid = r.status_valid && r.has_position;
-  fix.latitude_deg = r.latitude_deg;
-  fix.longitude_deg = r.longitude_deg;
+  fix.fix_valid = r.status_valid && r.has_position && e.position.has_value();
+  if (e.position) {
+    fix.latitude_deg = e.position->first;
+    fix.longitude_deg = e.position->second;
+  }
   std::optional<double> speed_kn = r.speed_kn, course_deg = r.course_deg;
   if (e.vtg && !speed_kn) {
     if (e.vtg->speed_kn) speed_kn = e.vtg->speed_kn;

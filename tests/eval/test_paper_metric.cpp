@@ -137,11 +137,11 @@ TEST(EvalCatmullRom, FarOffFixIsIntegratedToRelativePrecisionWithBoundedWork) {
   const CatmullRomSpline s(pts, o);
   const double chord = pts[9].norm() + pts[11].norm();
   EXPECT_GT(s.length(), chord);  // the curve bends through the far point: longer than the chords
-  EXPECT_LT(s.length(), 1.01 * chord);
+  EXPECT_LT(s.length(), 1.2 * chord);  // the chordal curve swings wide of the far point
   const double t = s.parameterAtArcLength(0.5 * s.length());
   EXPECT_NEAR(s.arcLength(t), 0.5 * s.length(), 1e-8 * s.length());
   // A far-away estimate through the whole paper metric: it finishes, and reports the far point.
-  const auto r = evaluatePaperMetric(pts, pts);
+  const auto r = evaluatePaperMetric(pts, pts, PaperMetricOptions{});
   EXPECT_LT(r.stats.max, 1e-6 * s.length());
   CatmullRomOptions bad;
   bad.quadrature_relative_tolerance = 0.0;

@@ -257,7 +257,9 @@ TEST(Siimu02Decoder, ChecksumValidNonFiniteValuesAreRejectedAndCounted) {
     const auto b = encodeSiimu02(m);
     std::string why;
     EXPECT_EQ(decodeSiimu02(b.data(), &why).has_value(), k % 3 != 1);
-    if (k % 3 == 1) EXPECT_EQ(why, "a float field is not finite");
+    if (k % 3 == 1) {
+      EXPECT_EQ(why, "a float field is not finite");
+    }
     dec.push(b.data(), b.size(), got);
   }
   EXPECT_EQ(got.size(), 20U);

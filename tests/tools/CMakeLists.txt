@@ -10,3 +10,7 @@ tamar_add_gtest(NAME test_tools_montecarlo_mpi SOURCES test_montecarlo_mpi.cpp L
   LABELS integration TIMEOUT 900 ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
 add_dependencies(test_tools_montecarlo_mpi tamar)
 tamar_add_gtest(NAME test_tools_estimator_config SOURCES test_estimator_config.cpp LIBS tamar_cli)
+# The hostile-input corpus (tests/hostile/) through the `tamar` command line.
+tamar_add_gtest(NAME test_tools_hostile SOURCES test_hostile.cpp LIBS nlohmann_json::nlohmann_json
+  LABELS integration TIMEOUT 300)
+add_dependencies(test_tools_hostile tamar)

@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <map>
+#include <utility>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -163,12 +164,14 @@ class NmeaParser {
 };
 
 /// Assembles GpsFix values from parsed sentences by epoch, as gpsd does: GGA, RMC, GLL carry the
-/// epoch's UTC time of day, and VTG and GSA (no time) belong to the epoch they follow. A fix needs
-/// the epoch's RMC (status, date, speed); its GGA (quality, satellites, HDOP, altitude), VTG
+/// epoch's UTC time of day, and VTG, GSA, GSV (no time) belong to the epoch they follow; sentences
+/// that are not a GNSS receiver's (a chartplotter's depth, heading, wind) are ignored. A fix
+/// needs the epoch's RMC (status, date, speed); GGA (quality, satellites, HDOP, altitude), VTG
 /// (speed and course when RMC lacks them) and GSA (HDOP when GGA lacks it) are merged in whatever
-/// order the receiver sends them (u-blox sends RMC before GGA). A fix is handed out as soon as
-/// its epoch has both RMC and GGA, or at the sentence type that ended the previous complete epoch
-/// (learnt, for receivers without GGA), or when the next epoch's time arrives, or at flush().
+/// order the receiver sends them (u-blox sends RMC before GGA), and the position is the epoch's
+/// last valid one (RMC, GGA or GLL), as gpsd reports it. A fix is handed out at the sentence type
+/// that ended the previous epoch (learnt: the receiver's cycle ender), else when the next epoch's
+/// time arrives (the first epoch, or one that lacks its usual last sentence), or at flush().
 /// t_ns is UTC ns since 1970 (map it onto the Tamar clock outside).
 class NmeaFixAssembler {
  public:
@@ -177,6 +180,7 @@ class NmeaFixAssembler {
     std::uint64_t merged_after_rmc = 0;  ///< fixes whose GGA came after their RMC
     std::uint64_t without_gga = 0;       ///< fixes handed out with no GGA in their epoch
     std::uint64_t without_rmc = 0;       ///< epochs dropped because they had no RMC
+    std::uint64_t at_next_epoch = 0;     ///< fixes handed out only when the next epoch began (up to 1 s late)
   };
   /// Appends the fixes that `sentence` completes (usually none or one) to `out`.
   void add(const NmeaSentence& sentence, std::vector<GpsFix>& out);
@@ -191,6 +195,7 @@ class NmeaFixAssembler {
     std::optional<NmeaGga> gga;
     std::optional<NmeaVtg> vtg;
     std::optional<NmeaGsa> gsa;
+    std::optional<std::pair<double, double>> position;  ///< latitude, longitude (deg)
     std::string last_type;
     bool handed_out = false;
     bool rmc_before_gga = false;
