@@ -28,7 +28,6 @@ endfunction()
 foreach(name siimu02 nmea)
   tamar_add_fuzzer(fuzz_sim_${name} SOURCES fuzz_${name}.cpp ../src/siimu02.cpp ../src/nmea.cpp)
 endforeach()
-target_sources(fuzz_sim_nmea PRIVATE ${CMAKE_SOURCE_DIR}/estimator/src/messages.cpp)
 
 tamar_add_fuzzer(fuzz_sim_scenario
   SOURCES fuzz_scenario.cpp ../src/scenario.cpp ../src/boat.cpp ../src/sensors.cpp ../src/clock.cpp ../src/geodesy.cpp

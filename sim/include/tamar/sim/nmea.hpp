@@ -163,6 +163,19 @@ class NmeaParser {
   Stats stats_;
 };
 
+/// One epoch's sentences, as NmeaFixAssembler gathers them.
+struct NmeaEpoch {
+  std::int64_t time_of_day_ns = 0;
+  std::optional<NmeaRmc> rmc;
+  std::optional<NmeaGga> gga;
+  std::optional<NmeaVtg> vtg;
+  std::optional<NmeaGsa> gsa;
+  std::optional<std::pair<double, double>> position;  ///< latitude, longitude (deg)
+  std::string last_type;
+  bool handed_out = false;
+  bool rmc_before_gga = false;
+};
+
 /// Assembles GpsFix values from parsed sentences by epoch, as gpsd does: GGA, RMC, GLL carry the
 /// epoch's UTC time of day, and VTG, GSA, GSV (no time) belong to the epoch they follow; sentences
 /// that are not a GNSS receiver's (a chartplotter's depth, heading, wind) are ignored. A fix
@@ -189,17 +202,7 @@ class NmeaFixAssembler {
   const Stats& stats() const { return stats_; }
 
  private:
-  struct Epoch {
-    std::int64_t time_of_day_ns = 0;
-    std::optional<NmeaRmc> rmc;
-    std::optional<NmeaGga> gga;
-    std::optional<NmeaVtg> vtg;
-    std::optional<NmeaGsa> gsa;
-    std::optional<std::pair<double, double>> position;  ///< latitude, longitude (deg)
-    std::string last_type;
-    bool handed_out = false;
-    bool rmc_before_gga = false;
-  };
+  using Epoch = NmeaEpoch;
   void handOut(Epoch& e, std::vector<GpsFix>& out);
   void close(std::vector<GpsFix>& out);
   std::optional<Epoch> epoch_;
