@@ -10,3 +10,4 @@ tamar_add_gtest(NAME test_hil_end_to_end SOURCES test_hil_end_to_end.cpp LIBS nl
   LABELS integration TIMEOUT 300)
 add_dependencies(test_hil_end_to_end tamar)
 tamar_add_gtest(NAME test_hil_order SOURCES test_hil_order.cpp LIBS tamar::hil LABELS unit TIMEOUT 60)
+tamar_add_gtest(NAME test_hil_watchdog SOURCES test_hil_watchdog.cpp LIBS tamar::hil LABELS integration TIMEOUT 60)
