@@ -12,6 +12,7 @@
 #include <sstream>
 #include <string>
 
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "estimator_config.hpp"
 #include "scenario_runner.hpp"
@@ -223,7 +224,7 @@ Command replayCommand() {
   c.add = [a](CLI::App& app) {
     auto* sub = app.add_subcommand("replay", "Run the estimator on a recorded log (ours or a EuRoC folder)");
     sub->add_option("dir", a->dir, "Log folder (holding mav0/)")->required()->check(CLI::ExistingDirectory);
-    sub->add_option("--out", a->out, "Write trajectory.tum and metrics.json here");
+    sub->add_option("--out", a->out, "Write trajectory.tum and metrics.json here")->check(nonEmpty());
     sub->add_option("--calib", a->calib,
                     "sim:SCENARIO or a EuRoC folder (default: what the recording says, else DIR's own sensor.yaml)");
     sub->add_option("--estimator", a->estimator, "Which estimator to run (as tamar run --estimators)")
