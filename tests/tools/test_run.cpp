@@ -64,9 +64,9 @@ TEST(ScenarioRun, ShortRunWritesFilesFiniteMetricsAndIsDeterministic) {
   const auto& w = m["world"];
   EXPECT_GT(w["current_mean_mps"].get<double>(), 0.3) << w.dump();
   EXPECT_GT(w["wind_mean_mps"].get<double>(), 2.0) << w.dump();
-  EXPECT_GT(w["sog_max_mps"].get<double>(), 2.0) << w.dump();
-  EXPECT_LE(w["sog_min_mps"].get<double>(), w["sog_max_mps"].get<double>());
-  EXPECT_TRUE(w["crab_deg_min"].is_number() && w["crab_deg_max"].is_number()) << w.dump();
+  // An outage shorter than one 5 s window has no speed or crab figures: null, never a made-up number.
+  for (const char* k : {"sog_min_mps", "sog_max_mps", "crab_deg_min", "crab_deg_max"})
+    EXPECT_TRUE(w[k].is_null()) << k << ": " << w.dump();
 
   const auto rb = tamar::test::runTamar(std::string("run ") + kShort + " --out " + b.string());
   ASSERT_EQ(rb.exit_code, 0) << rb.output;
