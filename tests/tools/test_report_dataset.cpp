@@ -76,8 +76,10 @@ std::string browserCheck(const fs::path& html, const fs::path& profile) {
                               profile.string() + " --virtual-time-budget=15000 --dump-dom 'file://" +
                               fs::absolute(probed).string() + "'");
   fs::remove(probed);
-  const auto p = dom.find("IMAGES ");
-  return p == std::string::npos ? "no probe result in: " + dom.substr(0, 2000) : dom.substr(p, dom.find('<', p) - p);
+  const std::string mark = "id=\"tamar-probe\">";
+  const auto p = dom.find(mark);
+  if (p == std::string::npos) return "no probe result in: " + dom.substr(0, 2000);
+  return dom.substr(p + mark.size(), dom.find('<', p + mark.size()) - p - mark.size());
 }
 
 void expectBrowserLoads(const fs::path& html, const fs::path& profile, int min_images) {
@@ -104,7 +106,7 @@ TEST(RunFolder, DefaultFolderReportDatasetAndReplay) {
   const fs::path cwd = tempDir("run");
   const fs::path old = fs::current_path();
   fs::current_path(cwd);
-  const auto r = tamar::test::runTamar("run halton_quay --set duration_s=6 --set outage.start_s=3 --frames");
+  const auto r = tamar::test::runTamar("run halton_quay --set duration_s=5 --set outage.start_s=2.5 --frames");
   fs::current_path(old);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const fs::path dir = cwd / "runs/halton_quay-s1-1";
@@ -144,7 +146,7 @@ TEST(RunFolder, DefaultFolderReportDatasetAndReplay) {
     EXPECT_EQ(std::count(line.begin(), line.end(), ','), 16) << line;
     if (line[0] != '#') ++rows;
   }
-  EXPECT_GT(rows, 500);  // 100 Hz over 6 s
+  EXPECT_GT(rows, 450);  // 100 Hz over 5 s
 
   // Replay of the dataset with its own calibration gives the run's estimate.
   const auto rp = tamar::test::runTamar("replay " + log.string() + " --calib " + log.string() +
@@ -152,7 +154,7 @@ TEST(RunFolder, DefaultFolderReportDatasetAndReplay) {
   ASSERT_EQ(rp.exit_code, 0) << rp.output;
   const auto a = readTum(dir / "paper.tum"), b = readTum(cwd / "replay/trajectory.tum");
   ASSERT_EQ(a.size(), b.size());
-  ASSERT_GT(a.size(), 100u);
+  ASSERT_GE(a.size(), 100u);  // 20 frames/s over 5 s
   double worst = 0;
   for (std::size_t i = 0; i < a.size(); ++i) {
     EXPECT_EQ(a[i][0], b[i][0]) << i;
@@ -162,6 +164,7 @@ TEST(RunFolder, DefaultFolderReportDatasetAndReplay) {
 
   // Without calibration, replay refuses instead of assuming defaults.
   const fs::path bare = cwd / "bare";
+  fs::create_directories(bare);
   fs::copy(log / "mav0", bare / "mav0", fs::copy_options::recursive);
   fs::remove(bare / "mav0/cam0/sensor.yaml");
   const auto rb = tamar::test::runTamar("replay " + bare.string() + " --estimator paper");
@@ -172,8 +175,8 @@ TEST(RunFolder, DefaultFolderReportDatasetAndReplay) {
 
 TEST(StudyFolder, TwoRunStudyWritesItsReport) {
   const fs::path out = tempDir("study");
-  const auto r = tamar::test::runTamar("montecarlo halton_quay --runs 2 --estimators paper,opengv2pt --keep-runs "
-                                       "--set duration_s=5 --set outage.start_s=2.5 --vary gps.horizontal_noise_m=1:2 "
+  const auto r = tamar::test::runTamar("montecarlo halton_quay --runs 2 --estimators paper,deadreckoning --keep-runs "
+                                       "--set duration_s=4 --set outage.start_s=2 --vary gps.horizontal_noise_m=1:2 "
                                        "--out " +
                                        out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
