@@ -49,7 +49,7 @@ TEST(EvalCli, KittiSim3AteMatchesEvo) {
   EXPECT_NEAR(j["ate"]["rmse_m"].get<double>(), 0.94, 0.01 * 0.94);
   EXPECT_EQ(j["reference"]["format"], "kitti");
   EXPECT_TRUE(j["association"]["by_index"].get<bool>());
-  EXPECT_FALSE(j.contains("paper"));
+  EXPECT_FALSE(j.contains("paper_metric"));
 }
 
 TEST(EvalCli, AllMethodsOnEuroc) {
@@ -58,7 +58,7 @@ TEST(EvalCli, AllMethodsOnEuroc) {
   const auto r = runTamar("eval --reference " + gt.string() + " --estimate " + est.string() + " --method all", false);
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
-  for (const char* m : {"paper", "ate", "rpe", "truth"}) expectStats(j, m);
+  for (const char* m : {"paper_metric", "ate", "rpe", "truth"}) expectStats(j, m);
   EXPECT_NEAR(j["ate"]["rmse_m"].get<double>(), 0.092, 0.01 * 0.092);
   EXPECT_EQ(j["estimate"]["format"], "tum");
   EXPECT_EQ(j["reference"]["format"], "euroc");

@@ -96,7 +96,9 @@ int runEval(const EvalArgs& a) {
   assoc.offset_s = a.offset_s;
   assoc.validate();
 
-  const bool all = a.method == "all";
+  // "paper" names the estimator; the paper's metric is "paper_metric" ("paper" still accepted).
+  const std::string method = a.method == "paper" ? "paper_metric" : a.method;
+  const bool all = method == "all";
   nlohmann::json out;
   out["reference"] = trajectoryJson(ref, ref_fmt);
   out["estimate"] = trajectoryJson(est, est_fmt);
@@ -108,7 +110,7 @@ int runEval(const EvalArgs& a) {
   // With --method all, a method that cannot run on these inputs (e.g. RPE without orientations)
   // reports why under its key instead of failing the others; a single method fails loudly.
   auto guarded = [&](const char* name, auto&& fn) {
-    if (!all && a.method != name) return;
+    if (!all && method != name) return;
     if (!all) {
       fn();
       return;
@@ -123,7 +125,7 @@ int runEval(const EvalArgs& a) {
   std::optional<eval::PaperMetricResult> paper;
   std::optional<eval::AteResult> ate;
   std::optional<eval::TruthResult> truth;
-  guarded("paper", [&] {
+  guarded("paper_metric", [&] {
     eval::PaperMetricOptions o;
     o.samples = a.samples;
     o.spline.min_point_spacing_m = a.min_spacing_m;
@@ -141,7 +143,7 @@ int runEval(const EvalArgs& a) {
                      {"scale_m", p.fit.scale},        {"ks_distance", p.fit.ks_distance},
                      {"rayleigh_sigma_m", p.fit.rayleigh_sigma}, {"rayleigh_ks_distance", p.fit.rayleigh_ks_distance}};
     if (!p.fit.valid) j["chi2_fit"]["reason"] = p.fit.reason;
-    out["paper"] = j;
+    out["paper_metric"] = j;
   });
   guarded("ate", [&] {
     eval::AteOptions o;
@@ -190,7 +192,7 @@ int runEval(const EvalArgs& a) {
     j["pairs_unmatched"] = truth->pairs_unmatched;
     out["truth"] = j;
   });
-  if (!all && !out.contains(a.method)) throw std::invalid_argument("unknown method '" + a.method + "'");
+  if (!all && !out.contains(method)) throw std::invalid_argument("unknown method '" + method + "'");
 
   if (!a.plots_dir.empty()) {
     eval::RunPlotInput in;
@@ -224,7 +226,7 @@ Command evalCommand() {
         ->check(CLI::ExistingFile);
     sub->add_option("--estimate-times", args->estimate_times, "KITTI times file (s) of the estimate")->check(CLI::ExistingFile);
     sub->add_option("--origin", args->origin, "ENU origin LAT_DEG,LON_DEG,ALT_M for GPS files (default: first fix)");
-    sub->add_option("--method", args->method, "Which evaluation")->check(CLI::IsMember({"paper", "ate", "rpe", "truth", "all"}));
+    sub->add_option("--method", args->method, "Which evaluation")->check(CLI::IsMember({"paper_metric", "paper", "ate", "rpe", "truth", "all"}));
     sub->add_option("--align", args->align, "Alignment for ATE and RPE")->check(CLI::IsMember({"none", "se3", "sim3"}));
     sub->add_option("--window", args->window, "Time window T0:T1 (s, on the files' clock), e.g. the GPS outage");
     sub->add_option("--max-diff", args->max_diff_s, "Largest time difference of an associated pair (s)")

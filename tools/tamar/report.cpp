@@ -60,8 +60,8 @@ std::string figureHtml(const ReportFigure& f, const char* cls) {
 
 const char* kStyle =
     "<style>body{font-family:sans-serif;max-width:1400px;margin:1.5em auto;padding:0 1em;color:#222;line-height:1.4}"
-    "table{border-collapse:collapse;margin:0.8em 0;font-size:95%}td,th{border:1px solid #bbb;padding:4px 8px;"
-    "text-align:right}th{background:#eef;vertical-align:bottom}td:first-child,th:first-child{text-align:left}"
+    "table{border-collapse:collapse;margin:0.8em 0;font-size:92%}td,th{border:1px solid #bbb;padding:3px 6px;"
+    "text-align:right}th{background:#eef;vertical-align:bottom;font-size:88%}td:first-child,th:first-child{text-align:left}"
     "figure{margin:0.5em 0}figure.wide img{width:100%;max-width:1150px}.scroll{overflow-x:auto}figure.half{width:49%;display:inline-block;"
     "vertical-align:top}figure.half img,figure.third img{width:100%}figure.third{width:32.5%;display:inline-block;"
     "vertical-align:top}img{border:1px solid #ccc}figcaption{font-size:90%;color:#444}.note{color:#555;font-size:92%}"
