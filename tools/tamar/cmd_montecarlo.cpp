@@ -45,7 +45,11 @@ const char* kDeterministicMetrics[][2] = {
     {"truth", "max_m"},  {"truth", "rmse_m"}, {"truth", "final_m"}, {"truth", "final_pct"},
     {"paper_metric", "max_m"},  {"paper_metric", "mean_m"}, {"paper_metric", "rmse_m"},
     {"paper_metric", "affine_scale"},
+    {"vision_gain", "final"}, {"vision_gain", "rmse"},
 };
+
+/// The world of the run (metrics.json `world`), the same for every estimator of the run.
+const char* kWorldMetrics[] = {"sog_ratio", "crab_range_deg", "current_mean_mps", "wind_mean_mps"};
 
 /// The study's figures and report.html (plot failures are named in the report, never fatal).
 void writeStudyPage(const std::filesystem::path& out, const nlohmann::json& summary, const std::vector<RunRow>& rows,
@@ -171,6 +175,10 @@ Command monteCarloCommand() {
             row.metrics[std::string(km[0]) + "." + km[1]] =
                 v.contains(km[1]) && v[km[1]].is_number() ? v[km[1]].get<double>() : std::nan("");
           }
+          for (const char* k : kWorldMetrics) {
+            const auto& w = outcome.metrics["world"];
+            row.metrics[std::string("world.") + k] = w.contains(k) && w[k].is_number() ? w[k].get<double>() : std::nan("");
+          }
           const auto& ms = e["timing"]["median_ms"];
           run.median_ms[est] = ms.is_number() ? ms.get<double>() : std::nan("");
         }
@@ -242,14 +250,17 @@ Command monteCarloCommand() {
     writeStudyPage(a->out, summary, rows, varies, a->keep_runs, a->scenario);
     std::printf("%d runs on %d rank(s): wall %.1f s, sum of run times %.1f s, load balance %.0f %%\n",
                 a->runs, world.size(), wall, run_wall_sum, 100.0 * run_wall_sum / (wall * world.size()));
-    std::printf("  %-14s %22s %21s %27s %22s\n", "estimator", "median final error [m]", "median final [% dist]",
-                "median paper_metric.max [m]", "best final error [%]");
+    std::printf("  %-14s %22s %21s %27s %22s %24s\n", "estimator", "median final error [m]", "median final [% dist]",
+                "median paper_metric.max [m]", "best final error [%]", "beats deadreckoning [%]");
+    const auto& beats = summary.contains("beats_deadreckoning_share") ? summary["beats_deadreckoning_share"] : nlohmann::json();
     for (const auto& est : orderedEstimators(summary["estimators"])) {
       const auto& mm = summary["estimators"][est]["metrics"];
       auto med = [&](const char* k) { return mm.contains(k) ? formatNumber(mm[k]["median"]) : std::string("-"); };
-      std::printf("  %-14s %22s %21s %27s %22.0f\n", est.c_str(), med("truth.final_m").c_str(),
+      const bool has_beat = beats.contains("truth.final_m") && beats["truth.final_m"].contains(est);
+      std::printf("  %-14s %22s %21s %27s %22.0f %24s\n", est.c_str(), med("truth.final_m").c_str(),
                   med("truth.final_pct").c_str(), med("paper_metric.max_m").c_str(),
-                  100.0 * summary["best_share"]["truth.final_m"].value(est, 0.0));
+                  100.0 * summary["best_share"]["truth.final_m"].value(est, 0.0),
+                  has_beat ? formatNumber(100.0 * beats["truth.final_m"][est].get<double>()).c_str() : "-");
     }
     std::printf("wrote %s and %s\n", (a->out / "runs.csv").string().c_str(), (a->out / "report.html").string().c_str());
     return 0;

@@ -7,8 +7,11 @@
 //       tracker: {max_features: 300}
 //       mlesac: {cutoff_deg: 5}
 //       refiner: {rotation_prior_sigma_rad: 3e-3}
-//     peers:                       # PeerOptions shared by essential5pt and opengv2pt
+//     peers:                       # PeerOptions shared by essential5pt and opengv2pt (docs/peers.md)
+//       scale: map                 # or sog
 //       tracker: {max_features: 300}
+//       vo: {keyframe_parallax_deg: 1.5, window_keyframes: 8, bundle_adjustment: {huber_px: 1.5}}
+//     (the peers take the paper's front end and water mask: exactly as informed as ours)
 //
 // Every key is checked: an unknown key or a wrong type is an error naming the file, the dotted
 // key and the known keys. `--set estimator.paper.motion_prior_sigma_m=0.2` overrides any of them.
