@@ -106,7 +106,8 @@ TEST(RunFolder, DefaultFolderReportDatasetAndReplay) {
   const fs::path cwd = tempDir("run");
   const fs::path old = fs::current_path();
   fs::current_path(cwd);
-  const auto r = tamar::test::runTamar("run halton_quay --set duration_s=5 --set outage.start_s=2.5 --frames");
+  const auto r = tamar::test::runTamar(
+      "run halton_quay --set duration_s=5 --set outage.start_s=2.5 --set route.start_hold_s=0 --frames");
   fs::current_path(old);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const fs::path dir = cwd / "runs/halton_quay-s1-1";
@@ -176,7 +177,7 @@ TEST(RunFolder, DefaultFolderReportDatasetAndReplay) {
 TEST(StudyFolder, TwoRunStudyWritesItsReport) {
   const fs::path out = tempDir("study");
   const auto r = tamar::test::runTamar("montecarlo halton_quay --runs 2 --estimators paper,deadreckoning --keep-runs "
-                                       "--set duration_s=4 --set outage.start_s=2 --vary gps.horizontal_noise_m=1:2 "
+                                       "--set duration_s=4 --set outage.start_s=2 --set route.start_hold_s=0 --vary gps.horizontal_noise_m=1:2 "
                                        "--out " +
                                        out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
