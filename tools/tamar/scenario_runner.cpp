@@ -92,6 +92,8 @@ std::unique_ptr<Odometry> makeEstimator(const std::string& name, const Estimator
   throw std::invalid_argument("unknown estimator '" + name + "' (known: " + knownEstimatorList() + ")");
 }
 
+namespace {
+
 /// The world at the boat, from the simulator's truth (100 Hz by default).
 struct WorldSample {
   TimeNs t_ns;
@@ -157,6 +159,7 @@ void writeWorldCsv(const std::vector<WorldSample>& w, const std::filesystem::pat
 }
 
 }  // namespace
+
 std::filesystem::path defaultRunDir(const std::filesystem::path& root, const std::string& scenario, std::uint64_t seed) {
   for (int n = 1;; ++n) {
     const auto d = root / (scenario + "-s" + std::to_string(seed) + "-" + std::to_string(n));
