@@ -236,7 +236,7 @@ void worldSection(std::ostringstream& h, const json& m) {
   }
   h << "<table><tr><th>figure</th><th>value</th></tr>\n";
   for (const auto& [k, v] : m["world"].items())
-    h << "<tr><td>" << esc(k) << "</td><td>" << (v.is_number() ? formatNumber(v, "%.3g") : esc(v.dump())) << "</td></tr>\n";
+    h << "<tr><td>" << esc(k) << "</td><td>" << (v.is_number() || v.is_null() ? formatNumber(v, "%.3g") : esc(v.dump())) << "</td></tr>\n";
   h << "</table>\n<p class=\"note\">Measured from the truth over the outage (docs/scenarios.md): speed over ground, "
        "crab angle (course minus heading), mean current and wind.</p>\n";
 }
