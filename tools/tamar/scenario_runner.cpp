@@ -159,6 +159,7 @@ void writeWorldCsv(const std::vector<WorldSample>& w, const std::filesystem::pat
 }
 
 }  // namespace
+
 std::filesystem::path defaultRunDir(const std::filesystem::path& root, const std::string& scenario, std::uint64_t seed) {
   for (int n = 1;; ++n) {
     const auto d = root / (scenario + "-s" + std::to_string(seed) + "-" + std::to_string(n));
