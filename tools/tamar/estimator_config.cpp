@@ -182,6 +182,7 @@ void applyPeers(const YAML::Node& n, const std::string& where, const std::string
   Section s(where, path);
   s.num("registration_window_s", o.registration_window_s);
   s.integer("registration_min_keyframes", o.registration_min_keyframes);
+  s.flag("register_to_velocity", o.register_to_velocity);
   s.num("registration_min_extent_m", o.registration_min_extent_m);
   s.sub("scale", [&](const YAML::Node& v, const std::string& p) {
     try {

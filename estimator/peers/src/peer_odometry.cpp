@@ -101,8 +101,15 @@ PoseEstimate PeerOdometry::addTracks(TimeNs t_ns, const std::vector<Track>& trac
   out.quality.tracks = vo.tracks;
   out.quality.inliers = vo.inliers;
   out.quality.parallax_deg = vo.parallax_deg;
+  if (p_gps) {
+    if (!gps_track_m_ || !prev_anchored_) {  // a new GPS segment: a new track, new pairs
+      gps_track_m_ = *p_gps;
+      if (options_.register_to_velocity) anchors_.clear();
+    }
+    else gps_track_m_ = *gps_track_m_ + front_end_.gpsVelocityWorld() * nsToSeconds(t_ns - prev_t_ns_);
+  }
   if (vo.keyframe && p_gps) {
-    anchors_.push_back({vo_.keyframes().size() - 1, t_ns, *p_gps});
+    anchors_.push_back({vo_.keyframes().size() - 1, t_ns, options_.register_to_velocity ? *gps_track_m_ : *p_gps});
     while (!anchors_.empty() && nsToSeconds(t_ns - anchors_.front().t_ns) > options_.registration_window_s)
       anchors_.erase(anchors_.begin());
     refitRegistration(t_ns);

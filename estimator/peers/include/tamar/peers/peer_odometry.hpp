@@ -39,6 +39,11 @@ struct PeerOptions {
   }();
   KeyframeVoOptions vo;
   PeerScale scale = PeerScale::kMap;
+  /// What the keyframes are registered to while GPS is valid: `velocity` (default), the GPS
+  /// track integrated from the receiver's velocity (speed and course over ground, as ours takes
+  /// its scale and direction), started at the first anchor; `positions`, the GPS anchors
+  /// themselves (1.5 m noise at 1 Hz: over the built-in routes' 8 s of GPS, a scale error of ~20 %).
+  bool register_to_velocity = true;
   double registration_window_s = 60.0;  ///< keyframes of the last this many seconds of GPS fit the similarity
   int registration_min_keyframes = 5;
   double registration_min_extent_m = 5.0;  ///< GPS anchors must span this much
@@ -90,6 +95,7 @@ class PeerOdometry : public Odometry {
     Eigen::Vector3d p_in_world_m;
   };
   std::vector<KeyframeAnchor> anchors_;
+  std::optional<Eigen::Vector3d> gps_track_m_;  ///< the velocity-integrated GPS track at the last frame
   std::optional<MapToWorld> registration_;
   std::size_t registrations_ = 0;
   bool in_outage_ = false;
