@@ -15,6 +15,7 @@
 #include <opengv/sac_problems/relative_pose/TranslationOnlySacProblem.hpp>
 
 #include "tamar/estimator/mlesac.hpp"
+#include "tamar/estimator/tamar_odometry.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
 #include "tamar/synthetic/correspondences.hpp"
 #include "tamar/synthetic/plane_sequence.hpp"
@@ -86,6 +87,56 @@ void BM_VoPerFrame(benchmark::State& state) {
   state.counters["frames"] = static_cast<double>(total.size());
 }
 BENCHMARK(BM_VoPerFrame)->Unit(benchmark::kMillisecond)->Iterations(2);
+
+// Ours ("tamar") over the same images in an ENU world (the filter needs world z up); GPS for the
+// first 2 s, then vision only. Per-frame figures over the vision-only frames.
+void BM_TamarPerFrame(benchmark::State& state) {
+  static const synthetic::PlaneSequence seq = [] {
+    synthetic::PlaneSequenceOptions o;
+    o.duration_s = 4.0;
+    o.seed = 11;
+    o.world_enu = true;
+    return synthetic::makePlaneSequence(o);
+  }();
+  std::vector<double> total;
+  for (auto _ : state) {
+    TamarOptions opt;
+    opt.camera = seq.camera;
+    opt.front_end.R_world_imu_initial = seq.R_world_cam.front();
+    opt.water_mask_below_horizon_deg = 0.0;
+    TamarOdometry vo(opt);
+    std::size_t i_imu = 0, i_gps = 0;
+    for (const auto& frame : seq.frames) {
+      while (i_imu < seq.imu.size() && seq.imu[i_imu].t_ns <= frame.t_ns) vo.addImu(seq.imu[i_imu++]);
+      while (i_gps < seq.gps_t_ns.size() && seq.gps_t_ns[i_gps] <= frame.t_ns) {
+        GpsFix fix;
+        fix.t_ns = seq.gps_t_ns[i_gps];
+        fix.fix_valid = nsToSeconds(fix.t_ns) < 2.0;
+        fix.quality = fix.fix_valid ? GpsQuality::kGps : GpsQuality::kNoFix;
+        fix.speed_over_ground_mps = seq.gps_speed_mps[i_gps];
+        fix.course_over_ground_deg = seq.gps_course_deg[i_gps];
+        fix.hdop = 1.0;
+        fix.satellites = 9;
+        vo.addGps(fix, seq.gps_p_in_world[i_gps]);
+        ++i_gps;
+      }
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto pose = vo.addFrame(frame);
+      const auto t1 = std::chrono::steady_clock::now();
+      benchmark::DoNotOptimize(pose);
+      if (pose.status != TrackingStatus::kTracking) continue;
+      total.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    }
+  }
+  if (total.empty()) {
+    state.SkipWithError("no tracking frames");
+    return;
+  }
+  state.counters["frame_median_ms"] = percentile(total, 0.5);
+  state.counters["frame_p99_ms"] = percentile(total, 0.99);
+  state.counters["frames"] = static_cast<double>(total.size());
+}
+BENCHMARK(BM_TamarPerFrame)->Unit(benchmark::kMillisecond)->Iterations(2);
 
 // KLT alone: pyramids + forward calcOpticalFlowPyrLK of 300 corners between consecutive frames.
 void BM_KltAlone(benchmark::State& state) {

@@ -22,16 +22,9 @@ void TamarOptions::validate() const {
     throw std::invalid_argument("TamarOptions." + f + " " + why);
   };
   camera.validate();
-  orientation.validate();
+  front_end.validate();
   tracker.validate();
-  if (R_world_imu_initial && std::abs(R_world_imu_initial->determinant() - 1.0) > 1e-6)
-    bad("R_world_imu_initial", "must be a rotation (det +1)");
-  if (std::abs(R_body_imu.determinant() - 1.0) > 1e-6) bad("R_body_imu", "must be a rotation (det +1)");
   if (!(water_mask_below_horizon_deg <= 45.0)) bad("water_mask_below_horizon_deg", "must be <= 45 (<= 0: off)");
-  if (!(min_heading_speed_mps >= 0.0)) bad("min_heading_speed_mps", "must be >= 0");
-  if (!(gps_timeout_s > 0.0)) bad("gps_timeout_s", "must be > 0");
-  if (gps_smoothing_fixes < 1 || gps_smoothing_fixes > 30) bad("gps_smoothing_fixes", "must be in [1, 30]");
-  if (!(gps_smoothing_window_s >= 0.0)) bad("gps_smoothing_window_s", "must be >= 0");
   const std::pair<const char*, double> positive[] = {
       {"bearing_sigma_rad", bearing_sigma_rad},
       {"gps_velocity_sigma_mps", gps_velocity_sigma_mps},
@@ -54,71 +47,19 @@ void TamarOptions::validate() const {
 }
 
 TamarOdometry::TamarOdometry(TamarOptions options)
-    : options_((options.validate(), options)), integrator_(options_.orientation), tracker_(options_.camera, options_.tracker) {}
+    : options_((options.validate(), options)), front_(options_.front_end), tracker_(options_.camera, options_.tracker) {}
 
-void TamarOdometry::initialiseAttitude(const ImuSample& s) {
-  Eigen::Matrix3d R0;
-  if (options_.R_world_imu_initial) {
-    R0 = *options_.R_world_imu_initial;
-    heading_aligned_ = true;
-  } else {
-    // Roll and pitch from gravity: the specific force of a static IMU points up (world +z).
-    const Eigen::Vector3d a = s.accel_mps2.norm() > 1.0 ? s.accel_mps2.normalized() : Eigen::Vector3d::UnitZ();
-    R0 = Eigen::Quaterniond::FromTwoVectors(a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  }
-  integrator_.setInitialOrientation(R0);
-  attitude_set_ = true;
-}
-
-void TamarOdometry::addImu(const ImuSample& s) {
-  if (s.frame != ImuFrame::kImuBody)
-    throw std::invalid_argument("TamarOdometry::addImu: sample in the raw SiIMU02 frame; apply M upstream");
-  if (!s.valid()) {
-    ++stats_.invalid_imu;
-    return;
-  }
-  if (s.t_ns <= last_imu_t_) {
-    ++stats_.out_of_order;
-    return;
-  }
-  last_imu_t_ = s.t_ns;
-  if (!attitude_set_) initialiseAttitude(s);
-  integrator_.integrate(s);
-}
-
-void TamarOdometry::alignHeading(const GpsFix& fix) {
-  if (heading_aligned_ || !attitude_set_ || fix.speed_over_ground_mps < options_.min_heading_speed_mps) return;
-  const auto R = integrator_.orientationAt(integrator_.lastTime());
-  if (!R) return;
-  const Eigen::Vector3d x_body = *R * options_.R_body_imu.transpose() * Eigen::Vector3d::UnitX();
-  if (std::hypot(x_body.x(), x_body.y()) < 0.3) return;  // body x near vertical: no heading
-  const double heading = std::atan2(x_body.y(), x_body.x());
-  const double wanted = (90.0 - fix.course_over_ground_deg) * kDeg;
-  integrator_.rotateWorld(rotZ(wanted - heading));
-  heading_aligned_ = true;
-  views_.clear();
-  depth_.clear();
-  tracker_.reset();
-  prev_R_gyro_.reset();
-}
+void TamarOdometry::addImu(const ImuSample& s) { front_.addImu(s); }
 
 void TamarOdometry::addGps(const GpsFix& fix, const Eigen::Vector3d& p) {
-  if (fix.t_ns < last_gps_t_) {
-    ++stats_.out_of_order;
-    return;
+  const GpsUpdate u = front_.addGps(fix, p);
+  if (u.heading_aligned) {  // orientations stored before the alignment are in the old world
+    views_.clear();
+    depth_.clear();
+    tracker_.reset();
+    prev_R_gyro_.reset();
   }
-  last_gps_t_ = fix.t_ns;
-  if (!fix.fix_valid || !fix.valid() || !p.allFinite()) {
-    ++stats_.gps_invalid;
-    gps_valid_ = false;
-    return;
-  }
-  alignHeading(fix);
-  fixes_.push_back({fix.t_ns, p});
-  while (fixes_.size() > static_cast<std::size_t>(options_.gps_smoothing_fixes)) fixes_.pop_front();
-  gps_valid_ = true;
-  gps_velocity_world_ = gpsVelocityWorld(fix, 0.0);
-  pending_gps_velocity_ = gps_velocity_world_;
+  if (u.valid) pending_gps_velocity_ = front_.gpsVelocityWorld();
 }
 
 PoseEstimate TamarOdometry::emit(TimeNs t, const Eigen::Matrix3d& R, const Eigen::Vector3d& p, TrackingStatus st,
@@ -380,8 +321,8 @@ PoseEstimate TamarOdometry::addFrame(const CameraFrame& frame) {
   cv::Mat grey;
   if (frame.image.channels() == 3) cv::cvtColor(frame.image, grey, cv::COLOR_BGR2GRAY);
   else grey = frame.image;
-  const auto R_opt = integrator_.cameraOrientationAt(t);
-  if (!R_opt || !heading_aligned_) {
+  const auto R_opt = front_.cameraOrientationAt(t);
+  if (!R_opt || !front_.ready()) {
     tracker_.reset();
     views_.clear();
     prev_R_gyro_.reset();
@@ -397,14 +338,12 @@ PoseEstimate TamarOdometry::addFrame(const CameraFrame& frame) {
   const auto& tracks = tracker_.track(grey, R_cur_prev, mask);
   q.tracks = static_cast<int>(tracks.size());
 
-  std::optional<Eigen::Vector3d> gps_p;
-  if (gps_valid_)
-    gps_p = gpsAnchorPosition(fixes_, gps_velocity_world_, t, options_.gps_timeout_s, options_.gps_smoothing_window_s);
+  const std::optional<Eigen::Vector3d> gps_p = front_.anchor(t);
   if (!filter_started_) {
     if (!gps_p) return emit(t, R_gyro, p_last, TrackingStatus::kInitialising, q);
     x_.setZero();
     x_.segment<3>(kP) = *gps_p;
-    x_.segment<3>(kV) = gps_velocity_world_;
+    x_.segment<3>(kV) = front_.gpsVelocityWorld();
     P_.setZero();
     P_.diagonal() << 0.25, 0.25, 0.25, 0.09, 0.09, 0.01, std::pow(options_.heading_sigma_rad, 2),
         options_.estimate_yaw_bias ? std::pow(options_.yaw_bias_sigma_radps, 2) : 1e-18;

@@ -23,7 +23,7 @@ struct TamarRun {
 /// Feeds the sequence in time order; GPS valid for t < gps_off_s and t >= gps_back_s.
 TamarRun runTamar(const synthetic::PlaneSequence& seq, double gps_off_s, double gps_back_s, TamarOptions opt = {}) {
   opt.camera = seq.camera;
-  opt.R_world_imu_initial = seq.R_world_cam.front();  // R_cam_imu = I in the generator
+  opt.front_end.R_world_imu_initial = seq.R_world_cam.front();  // R_cam_imu = I in the generator
   opt.water_mask_below_horizon_deg = 0.0;              // the planes stand below the horizon too
   if (std::getenv("TAMAR_TEST_NOBIAS")) {
     opt.estimate_yaw_bias = false;

@@ -15,6 +15,8 @@
 
 #include "commands.hpp"
 #include "scenario_setup.hpp"
+#include "estimator_config.hpp"
+#include "tamar/estimator/tamar_odometry.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
 #include "tamar/hil/gps_sources.hpp"
 #include "tamar/hil/paced_sources.hpp"
@@ -35,6 +37,7 @@ extern "C" void onSigint(int) { g_stop = true; }
 
 struct HilArgs {
   std::string camera, imu, gps, out, calib, aravis_interfaces = "USB3Vision", camera_trigger;
+  std::string estimator = "tamar";
   double duration_s = 0, camera_rate_hz = 15.0, sim_start_delay_s = 1.0, gps_latency_ms = -1.0;
   int idle_ms = 5000;
   bool quiet = false;
@@ -129,7 +132,19 @@ int runHil(const HilArgs& a) {
     s->setRawTap([&rec](const std::uint8_t* d, std::size_t n, TimeNs t) { rec.writeRawImu(d, n, t); });
   if (auto* s = dynamic_cast<hil::NmeaSerialSource*>(gps.get()))
     s->setRawTap([&rec](const std::uint8_t* d, std::size_t n, TimeNs t) { rec.writeRawNmea(d, n, t); });
-  VisualOdometry vo(vo_options);
+  // Ours by default; "paper" for the method as published. Both take the calibration's front end.
+  std::unique_ptr<Odometry> estimator;
+  if (a.estimator == "tamar") {
+    TamarOptions t;
+    t.camera = vo_options.camera;
+    t.front_end = frontEndOptionsOf(vo_options);
+    estimator = std::make_unique<TamarOdometry>(t);
+  } else if (a.estimator == "paper") {
+    estimator = std::make_unique<VisualOdometry>(vo_options);
+  } else {
+    throw std::invalid_argument("tamar hil: --estimator must be tamar or paper, not '" + a.estimator + "'");
+  }
+  Odometry& vo = *estimator;
   hil::SessionOptions so;
   so.duration_s = a.duration_s;
   so.idle_timeout_ms = a.idle_ms;
@@ -183,6 +198,7 @@ Command hilCommand() {
     sub->add_option("--gps-latency-ms", a->gps_latency_ms,
                     "The GPS receiver's epoch-to-output latency, to order fixes among frames (default: from "
                     "--calib sim:, else fixes go by arrival)");
+    sub->add_option("--estimator", a->estimator, "tamar (ours) or paper (the method as published)")->capture_default_str();
     sub->add_flag("--quiet", a->quiet, "No live status line");
     return sub;
   };

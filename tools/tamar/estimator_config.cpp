@@ -136,6 +136,29 @@ void applyPeers(const YAML::Node& n, const std::string& where, const std::string
   s.apply(n);
 }
 
+void applyTamar(const YAML::Node& n, const std::string& where, const std::string& path, TamarOptions& o) {
+  Section s(where, path);
+  s.num("water_mask_below_horizon_deg", o.water_mask_below_horizon_deg);
+  s.num("bearing_sigma_rad", o.bearing_sigma_rad);
+  s.num("gps_velocity_sigma_mps", o.gps_velocity_sigma_mps);
+  s.num("gps_position_sigma_m", o.gps_position_sigma_m);
+  s.num("accel_sigma_mps2", o.accel_sigma_mps2);
+  s.num("vertical_accel_sigma_mps2", o.vertical_accel_sigma_mps2);
+  s.num("height_sigma_m", o.height_sigma_m);
+  s.num("heading_sigma_rad", o.heading_sigma_rad);
+  s.num("heading_random_walk_rad_rts", o.heading_random_walk_rad_rts);
+  s.num("yaw_bias_sigma_radps", o.yaw_bias_sigma_radps);
+  s.num("yaw_bias_random_walk_radps_rts", o.yaw_bias_random_walk_radps_rts);
+  s.flag("estimate_yaw_bias", o.estimate_yaw_bias);
+  s.num("min_triangulation_baseline_m", o.min_triangulation_baseline_m);
+  s.num("freeze_baseline_m", o.freeze_baseline_m);
+  s.num("gate_sigma", o.gate_sigma);
+  s.integer("iterations", o.iterations);
+  s.integer("min_rows", o.min_rows);
+  s.sub("tracker", [&](const YAML::Node& v, const std::string& p) { applyTracker(v, where, p, o.tracker); });
+  s.apply(n);
+}
+
 }  // namespace
 
 FrontEndOptions frontEndOptionsOf(const VoOptions& v) {
@@ -159,6 +182,7 @@ EstimatorConfig loadEstimatorConfig(const YAML::Node& node, const std::string& w
   Section top(where, "estimator");
   top.sub("paper", [&](const YAML::Node& v, const std::string& p) { applyPaper(v, where, p, c.paper); });
   top.sub("peers", [&](const YAML::Node& v, const std::string& p) { applyPeers(v, where, p, c.peers); });
+  top.sub("tamar", [&](const YAML::Node& v, const std::string& p) { applyTamar(v, where, p, c.tamar); });
   top.apply(node);
   try {
     c.paper.validate();
@@ -169,6 +193,11 @@ EstimatorConfig loadEstimatorConfig(const YAML::Node& node, const std::string& w
     c.peers.validate();
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(where + ": estimator.peers: " + e.what());
+  }
+  try {
+    c.tamar.validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(where + ": estimator.tamar: " + e.what());
   }
   return c;
 }
@@ -191,6 +220,9 @@ EstimatorConfig estimatorConfigFor(const sim::Scenario& scenario, const sim::Sim
   c.paper.validate();
   c.peers.validate();
   c.deadreckoning.validate();
+  c.tamar.camera = simulator.intrinsics();
+  c.tamar.front_end = frontEndOptionsOf(c.paper);
+  c.tamar.validate();
   return c;
 }
 

@@ -16,6 +16,7 @@
 #include "report.hpp"
 #include "scenario_setup.hpp"
 #include "tamar/estimator/dead_reckoning.hpp"
+#include "tamar/estimator/tamar_odometry.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
 #include "tamar/eval/io.hpp"
 #include "tamar/hil/recording.hpp"
@@ -67,6 +68,7 @@ double percentile(std::vector<double> v, double q) {
 std::unique_ptr<Odometry> makeEstimator(const std::string& name, const EstimatorConfig& config) {
   if (name == "paper") return std::make_unique<VisualOdometry>(config.paper);
   if (name == "deadreckoning") return std::make_unique<DeadReckoning>(config.deadreckoning);
+  if (name == "tamar") return std::make_unique<TamarOdometry>(config.tamar);
   if (name == "essential5pt") return std::make_unique<peers::PeerOdometry>(peers::PeerMethod::kEssential5pt, config.peers);
   if (name == "opengv2pt") return std::make_unique<peers::PeerOdometry>(peers::PeerMethod::kOpengv2pt, config.peers);
   throw std::invalid_argument("unknown estimator '" + name + "' (known: " + knownEstimatorList() + ")");
@@ -76,7 +78,7 @@ nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlo
 
 }  // namespace
 
-std::vector<std::string> knownEstimators() { return {"paper", "essential5pt", "opengv2pt", "deadreckoning"}; }
+std::vector<std::string> knownEstimators() { return {"tamar", "paper", "essential5pt", "opengv2pt", "deadreckoning"}; }
 
 std::string knownEstimatorList() {
   std::string s;
@@ -225,6 +227,8 @@ RunOutcome runScenario(const RunRequest& req) {
     nlohmann::json e;
     e["statuses"] = r.status_counts;
     e["timing"] = {{"median_ms", percentile(r.frame_ms, 0.5)}, {"p99_ms", percentile(r.frame_ms, 0.99)}};
+    // The estimator's own figures (for tamar: the information budget, the yaw-rate bias).
+    for (const auto& [k, v] : r.odometry->diagnostics()) e["diagnostics"][k] = num(v);
     std::string status = "ok";
     try {
       eval::TruthOptions to;

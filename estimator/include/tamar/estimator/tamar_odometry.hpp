@@ -30,15 +30,15 @@
 
 #include "tamar/estimator/camera_model.hpp"
 #include "tamar/estimator/feature_tracker.hpp"
-#include "tamar/estimator/gps_anchor.hpp"
+#include "tamar/estimator/front_end.hpp"
 #include "tamar/estimator/odometry.hpp"
-#include "tamar/estimator/orientation_integrator.hpp"
 
 namespace tamar {
 
 struct TamarOptions {
   PinholeRadtan camera = flea3Default();
-  OrientationOptions orientation;  ///< holds R_cam_imu
+  /// Attitude, gyro propagation, heading alignment, GPS anchoring: shared with every estimator.
+  FrontEndOptions front_end;
   TrackerOptions tracker = [] {
     TrackerOptions t;
     t.max_track_frames = 40;       ///< 2 s at 20 frames/s: baselines of metres, not decimetres
@@ -46,12 +46,6 @@ struct TamarOptions {
   }();
   double water_mask_below_horizon_deg = 1.5;  ///< rays further below the horizon are water (<= 0: off)
 
-  std::optional<Eigen::Matrix3d> R_world_imu_initial;  ///< unset: gravity + GPS course (as "paper")
-  Eigen::Matrix3d R_body_imu = Eigen::Matrix3d::Identity();
-  double min_heading_speed_mps = 0.5;
-  double gps_timeout_s = 1.5;
-  int gps_smoothing_fixes = 4;
-  double gps_smoothing_window_s = 4.5;
 
   double bearing_sigma_rad = 1.5e-3;        ///< one pixel of the Flea3 (660 px focal)
   double gps_velocity_sigma_mps = 0.1;      ///< speed/course over ground, per horizontal axis
@@ -84,7 +78,7 @@ struct InformationBudget {
 };
 
 struct TamarStats {
-  std::size_t frames = 0, bad_frames = 0, out_of_order = 0, invalid_imu = 0, gps_invalid = 0;
+  std::size_t frames = 0, bad_frames = 0, out_of_order = 0;
   std::size_t reanchors = 0, degraded_frames = 0, rows_rejected = 0, rows_accepted = 0;
   double last_reanchor_jump_m = 0.0;
   InformationBudget outage;  ///< GPS absent
@@ -126,8 +120,6 @@ class TamarOdometry : public Odometry {
     double h_factor = 1.0;  ///< its normal-matrix weight (< 1: errors-in-variables compensation)
   };
 
-  void initialiseAttitude(const ImuSample& s);
-  void alignHeading(const GpsFix& fix);
   void predict(double dt_s);
   void imageRows(const std::vector<Track>& tracks, const Eigen::Matrix3d& R_gyro, const Vec8& x, std::vector<Row>& rows) const;
   void priorRows(const Vec8& x, std::vector<Row>& rows, bool anchored, const std::optional<Eigen::Vector3d>& gps_p) const;
@@ -139,14 +131,11 @@ class TamarOdometry : public Odometry {
                     const PoseQuality& q);
 
   TamarOptions options_;
-  OrientationIntegrator integrator_;
+  FrontEnd front_;
   FeatureTracker tracker_;
 
-  bool attitude_set_ = false, heading_aligned_ = false, filter_started_ = false;
-  std::deque<AnchorFix> fixes_;
-  bool gps_valid_ = false;
+  bool filter_started_ = false;
   std::optional<Eigen::Vector3d> pending_gps_velocity_;  ///< a fresh fix's velocity, used once
-  Eigen::Vector3d gps_velocity_world_ = Eigen::Vector3d::Zero();
   double z_anchor_m_ = 0.0;
   bool had_outage_frames_ = false;
   Eigen::Vector3d offset_world_ = Eigen::Vector3d::Zero();  ///< emitted = internal + offset
@@ -155,7 +144,7 @@ class TamarOdometry : public Odometry {
   Mat8 P_ = Mat8::Identity();
   std::map<std::int64_t, View> views_;             ///< by tracker frame index
   std::unordered_map<std::uint64_t, Depth> depth_; ///< by track id
-  TimeNs last_frame_t_ = -1, last_imu_t_ = -1, last_gps_t_ = -1, last_filter_t_ = -1;
+  TimeNs last_frame_t_ = -1, last_filter_t_ = -1;
   std::optional<Eigen::Matrix3d> prev_R_gyro_;
   PoseEstimate last_pose_;
   TamarStats stats_;
