@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <memory>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
@@ -23,6 +24,13 @@
 namespace {
 
 using namespace tamar;
+
+/// This thread's CPU time (ms): on a loaded shared machine wall-clock medians measure the load.
+double threadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
 
 const synthetic::PlaneSequence& sequence() {
   static const synthetic::PlaneSequence seq = [] {
@@ -98,7 +106,7 @@ void BM_TamarPerFrame(benchmark::State& state) {
     o.world_enu = true;
     return synthetic::makePlaneSequence(o);
   }();
-  std::vector<double> total;
+  std::vector<double> total, cpu;
   for (auto _ : state) {
     TamarOptions opt;
     opt.camera = seq.camera;
@@ -121,17 +129,21 @@ void BM_TamarPerFrame(benchmark::State& state) {
         ++i_gps;
       }
       const auto t0 = std::chrono::steady_clock::now();
+      const double c0 = threadCpuMs();
       const auto pose = vo.addFrame(frame);
+      const double c1 = threadCpuMs();
       const auto t1 = std::chrono::steady_clock::now();
       benchmark::DoNotOptimize(pose);
       if (pose.status != TrackingStatus::kTracking) continue;
       total.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+      cpu.push_back(c1 - c0);
     }
   }
   if (total.empty()) {
     state.SkipWithError("no tracking frames");
     return;
   }
+  state.counters["frame_cpu_median_ms"] = percentile(cpu, 0.5);
   state.counters["frame_median_ms"] = percentile(total, 0.5);
   state.counters["frame_p99_ms"] = percentile(total, 0.99);
   state.counters["frames"] = static_cast<double>(total.size());
@@ -141,12 +153,13 @@ BENCHMARK(BM_TamarPerFrame)->Unit(benchmark::kMillisecond)->Iterations(2);
 // KLT alone: pyramids + forward calcOpticalFlowPyrLK of 300 corners between consecutive frames.
 void BM_KltAlone(benchmark::State& state) {
   const auto& seq = sequence();
-  std::vector<double> per;
+  std::vector<double> per, cpu;
   for (auto _ : state) {
     for (std::size_t f = 1; f < seq.frames.size(); ++f) {
       std::vector<cv::Point2f> p0;
       cv::goodFeaturesToTrack(seq.frames[f - 1].image, p0, 300, 0.01, 12.0);  // not timed below
       const auto t0 = std::chrono::steady_clock::now();
+      const double c0 = threadCpuMs();
       std::vector<cv::Mat> a, b;
       cv::buildOpticalFlowPyramid(seq.frames[f - 1].image, a, cv::Size(21, 21), 3);
       cv::buildOpticalFlowPyramid(seq.frames[f].image, b, cv::Size(21, 21), 3);
@@ -154,11 +167,14 @@ void BM_KltAlone(benchmark::State& state) {
       std::vector<uchar> st;
       std::vector<float> err;
       cv::calcOpticalFlowPyrLK(a, b, p0, p1, st, err, cv::Size(21, 21), 3);
+      const double c1 = threadCpuMs();
       const auto t1 = std::chrono::steady_clock::now();
       benchmark::DoNotOptimize(p1.data());
       per.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+      cpu.push_back(c1 - c0);
     }
   }
+  state.counters["klt_cpu_median_ms"] = percentile(cpu, 0.5);
   state.counters["klt_median_ms"] = percentile(per, 0.5);
   state.counters["klt_p99_ms"] = percentile(per, 0.99);
 }
