@@ -149,9 +149,13 @@ void TamarOdometry::imageRows(const std::vector<Track>& tracks, const Eigen::Mat
     // A noisy rho in the Jacobian attenuates the step it measures by rho^2 / (rho^2 + sigma^2)
     // (regression dilution): only well-known depths give scale rows. Features whose parallax
     // over the baseline cannot matter (rho + 2 sigma small) are a compass: rotation only.
-    const bool scale_row = dep.baseline_m >= options_.freeze_baseline_m && dep.rho > 0.0;
-    const double b_cross = e1.dot(d);
-    const bool compass_row = !scale_row && (std::abs(dep.rho) + 2.0 * dep.sigma) * b_cross < 0.5 * sb;
+    // A track cannot show that its parallax is below its own noise: "at infinity" is a
+    // hypothesis, taken for frozen depths within 2 sigma of rho = 0 (skyline, far hills). A
+    // scene whose far features stand at 1-3 km (rho ~ sigma) pollutes the compass with their
+    // parallax; docs/estimator.md.
+    const bool frozen = dep.baseline_m >= options_.freeze_baseline_m;
+    const bool compass_row = frozen && std::abs(dep.rho) < 2.0 * dep.sigma;
+    const bool scale_row = frozen && !compass_row && dep.rho > 0.0;
     if (!scale_row && !compass_row) continue;
     const double rho = scale_row ? dep.rho : 0.0;
     const Eigen::Vector3d w = u + rho * (h.p_cam_in_world - p);

@@ -161,22 +161,7 @@ void applyTamar(const YAML::Node& n, const std::string& where, const std::string
 
 }  // namespace
 
-FrontEndOptions frontEndOptionsOf(const VoOptions& v) {
-  FrontEndOptions f;
-  f.orientation = v.orientation;
-  f.R_world_imu_initial = v.R_world_imu_initial;
-  f.R_body_imu = v.R_body_imu;
-  f.min_heading_speed_mps = v.min_heading_speed_mps;
-  f.gps_timeout_s = v.gps_timeout_s;
-  f.velocity_smoothing_fixes = v.velocity_smoothing_fixes;
-  f.gps_smoothing_fixes = v.gps_smoothing_fixes;
-  f.gps_smoothing_window_s = v.gps_smoothing_window_s;
-  f.estimate_gyro_bias = v.estimate_gyro_bias;
-  f.static_window_s = v.static_window_s;
-  f.static_gyro_std_radps = v.static_gyro_std_radps;
-  f.static_accel_std_mps2 = v.static_accel_std_mps2;
-  return f;
-}
+FrontEndOptions frontEndOptionsOf(const VoOptions& v) { return v.frontEnd(); }
 
 EstimatorConfig loadEstimatorConfig(const YAML::Node& node, const std::string& where, EstimatorConfig c) {
   Section top(where, "estimator");
