@@ -1,0 +1,59 @@
+// Local bundle adjustment of the keyframe peers with Ceres: the last N keyframes and the map
+// points they see, reprojection residuals in pixels, a robust (Huber) loss, automatic derivatives.
+// Gauge (7 DOF for a monocular map): the two oldest keyframes are held (position, orientation,
+// scale). With `fixed_keyframes: 1` only the oldest is held and the scale by the largest coordinate
+// of the next one's offset from it (ceres::SubsetManifold); measured worse on the synthetic bank
+// (essential5pt 13 % scale drift per 100 m against 7 %), so not the default.
+// opengv2pt holds every rotation (they come from the gyro) and adjusts positions and points only.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "tamar/peers/map_geometry.hpp"
+
+namespace ceres {
+class CostFunction;
+}
+
+namespace tamar::peers {
+
+struct BundleAdjustmentOptions {
+  int max_iterations = 10;
+  double huber_px = 1.5;      ///< Huber loss scale (pixels)
+  double focal_px = 660.0;    ///< residuals in pixels
+  int fixed_keyframes = 2;    ///< the oldest ones in the window held (1: the next holds the scale)
+  void validate() const;
+};
+
+struct BaCamera {
+  MapPose pose;
+  bool fixed = false;           ///< held (gauge)
+  bool fixed_rotation = false;  ///< rotation held (known from the gyro)
+  int fixed_coordinate = -1;    ///< 0..2: this position coordinate held (the scale gauge)
+};
+
+struct BaObservation {
+  int camera = 0;               ///< index into the cameras
+  int point = 0;                ///< index into the points
+  Eigen::Vector3d m = Eigen::Vector3d::UnitZ();  ///< normalised projection
+};
+
+struct BaReport {
+  double initial_rms_px = 0.0;  ///< RMS reprojection error before (pixels, no loss)
+  double final_rms_px = 0.0;    ///< and after
+  int iterations = 0;
+  bool converged = false;
+};
+
+/// The reprojection residual r = f (pi(R^T (X - p)) - m) (pixels) of one observation, as a Ceres
+/// autodiff cost over (angle-axis of R_map_cam [3], p_cam_in_map [3], X [3]).
+std::unique_ptr<ceres::CostFunction> makeReprojectionCost(const Eigen::Vector3d& m, double focal_px);
+
+/// Adjusts `cameras` and `points` in place. Throws std::invalid_argument on indices out of range.
+BaReport bundleAdjust(std::vector<BaCamera>& cameras, std::vector<Eigen::Vector3d>& points,
+                      const std::vector<BaObservation>& observations, const BundleAdjustmentOptions& options);
+
+}  // namespace tamar::peers
