@@ -270,7 +270,7 @@ EstimatorConfig withCalibration(EstimatorConfig c, const PinholeRadtan& camera, 
   c.paper.validate();
   c.peers.validate();
   c.deadreckoning.validate();
-  c.tamar.camera = simulator.intrinsics();
+  c.tamar.camera = camera;
   c.tamar.front_end = frontEndOptionsOf(c.paper);
   c.tamar.validate();
   return c;
