@@ -4,6 +4,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
+#include <ctime>
 
 #include "tamar/scenes/estuary.hpp"
 #include "tamar/scenes/renderer.hpp"
@@ -11,6 +12,14 @@
 namespace {
 
 using namespace tamar::scenes;
+
+/// CPU time of the whole process (every thread, llvmpipe's rasterisers included), ms: a measure
+/// of work that, unlike wall-clock frames/s, hardly depends on what else runs on the machine.
+double processCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
 
 Eigen::Isometry3d portCameraAt(const std::vector<Eigen::Vector2d>& route, double f) {
   const std::size_t i = std::min(route.size() - 2, static_cast<std::size_t>(f * (route.size() - 1)));
@@ -54,6 +63,7 @@ void BM_RenderDefaultEstuary(benchmark::State& state) {
   RenderTiming sum;
   double tris = 0;
   int n = 0;
+  const double cpu0 = processCpuMs();
   for (auto _ : state) {
     const double f = 0.1 + 0.8 * (n % 50) / 50.0;
     const auto frame = r.render(portCameraAt(route, f), n / 15.0);
@@ -66,6 +76,7 @@ void BM_RenderDefaultEstuary(benchmark::State& state) {
     tris += static_cast<double>(frame.triangles_drawn);
     ++n;
   }
+  state.counters["cpu_ms"] = (processCpuMs() - cpu0) / n;
   state.counters["fps"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
   state.counters["tris_drawn"] = tris / n;
   state.counters["tris_scene"] = static_cast<double>(r.sceneTriangles());

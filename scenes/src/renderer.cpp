@@ -5,6 +5,7 @@
 
 #include <GL/osmesa.h>
 #include <vtkActor.h>
+#include <vtkCallbackCommand.h>
 #include <vtkCamera.h>
 #include <vtkCellArray.h>
 #include <vtkCullerCollection.h>
@@ -13,6 +14,10 @@
 #include <vtkImageData.h>
 #include <vtkLight.h>
 #include <vtkMatrix4x4.h>
+#include <vtkOpenGLRenderWindow.h>
+#include <vtkOpenGLState.h>
+#include <vtkPlane.h>
+#include <vtkPlaneCollection.h>
 #include <vtkNew.h>
 #include <vtkPointData.h>
 #include <vtkPoints.h>
@@ -89,6 +94,25 @@ vtkSmartPointer<vtkPolyData> toPolyData(const Mesh& m) {
   return pd;
 }
 
+/// RGB of the turbid estuary water, seen straight down.
+const Eigen::Vector3f kWaterBody(0.17f, 0.21f, 0.17f);
+
+/// Alpha steps between classes in the colour buffer (class k -> alpha k * kLabelStep / 255).
+constexpr int kLabelStep = 60;
+
+/// The pixel class of a material (labels.png): 2 land and vegetation, 3 structures, 4 boats.
+int labelOf(Material m) {
+  switch (m) {
+    case Material::kStone: case Material::kBrick: case Material::kRoof: case Material::kTestWhite:
+    case Material::kTestChecker: case Material::kTestBlack:
+      return kLabelStructure;
+    case Material::kHull: case Material::kCabin:
+      return kLabelBoat;
+    default:
+      return kLabelLand;
+  }
+}
+
 bool isTestMaterial(Material m) {
   return m == Material::kTestWhite || m == Material::kTestChecker || m == Material::kTestBlack;
 }
@@ -100,7 +124,9 @@ struct ShaderSetup {
   double haze_visibility_m = 0.0;  ///< 0: no haze
   Eigen::Vector3d haze_rgb{0.82, 0.84, 0.86};
 
-  void apply(vtkActor* actor, bool haze) const {
+  /// `label`: the pixel class (labelOf) written to the alpha channel; `tcoord_impl`: replaces
+  /// VTK's texture lookup (the water's reflection), empty for VTK's own.
+  void apply(vtkActor* actor, bool haze, int label, const std::string& tcoord_impl = {}) const {
     vtkShaderProperty* sp = actor->GetShaderProperty();
     // gl_FragCoord.w = 1 / w_clip = 1 / z_cam for a perspective projection: the metric depth of
     // the fragment, in float precision, whatever the depth buffer does with it.
@@ -113,16 +139,21 @@ struct ShaderSetup {
                     std::log(far_m / near_m));
       sp->AddFragmentShaderReplacement("//VTK::Depth::Impl", true, buf, false);
     }
+    std::string code = tcoord_impl.empty() ? std::string("//VTK::TCoord::Impl\n") : tcoord_impl;
     if (haze && haze_visibility_m > 0.0) {
       char buf[400];
       std::snprintf(buf, sizeof buf,
-                    "//VTK::TCoord::Impl\n"
                     "  gl_FragData[0].rgb = mix(vec3(%.4f, %.4f, %.4f), gl_FragData[0].rgb,"
                     " exp(-(1.0 / gl_FragCoord.w) / %.6g));\n",
                     haze_rgb.x(), haze_rgb.y(), haze_rgb.z(), haze_visibility_m);
-      sp->AddFragmentShaderReplacement("//VTK::TCoord::Impl", true, buf, false);
+      code += buf;
     }
+    // The class label rides in the alpha channel (blending is off: renderer.cpp, render()).
+    code += "  gl_FragData[0].a = " + std::to_string(kLabelStep * label) + ".0 / 255.0;\n";
+    sp->AddFragmentShaderReplacement("//VTK::TCoord::Impl", true, code, false);
+    if (clip_plane) actor->GetMapper()->AddClippingPlane(clip_plane);
   }
+  vtkPlane* clip_plane = nullptr;  ///< z >= level: the mirror pass drops what lies under the water
 };
 
 struct SceneActor {
@@ -169,11 +200,32 @@ std::vector<SceneActor> buildActors(const Estuary& estuary, const ShaderSetup& s
       p->SetSpecularPower(20.0);
     }
     p->BackfaceCullingOff();
-    shaders.apply(actor, !isTestMaterial(m.material));
+    shaders.apply(actor, !isTestMaterial(m.material), labelOf(m.material));
     renderer->AddActor(actor);
     out.push_back({actor, m.bounds(), m.triangles.size(), m.detail});
   }
   return out;
+}
+
+/// The water's fragment code: the mirror image of the world (the texture, drawn by the mirror
+/// pass at the canvas's own pixels, so looked up at gl_FragCoord) displaced by the per-vertex
+/// offset from the wave slopes (tcoords), Fresnel-blended (Schlick, F0 = 0.02) over the turbid
+/// water colour; where the mirror image holds no geometry (alpha 0) the per-vertex sky reflection
+/// stays. The sun glint (specular) computed before is kept.
+std::string waterReflectionShader(int cw, int ch) {
+  char buf[1200];
+  std::snprintf(buf, sizeof buf,
+                "  {\n"
+                "    vec2 rtc = gl_FragCoord.xy * vec2(%.9g, %.9g) + tcoordVCVSOutput.st;\n"
+                "    vec4 refl = texture(actortexture, rtc);\n"
+                "    float w = clamp(refl.a * 5.0, 0.0, 1.0);\n"
+                "    float cosi = clamp(abs(dot(normalize(normalVCVSOutput), normalize(-vertexVCVSOutput.xyz))), 0.0, 1.0);\n"
+                "    float F = 0.02 + 0.98 * pow(1.0 - cosi, 5.0);\n"
+                "    vec3 world = F * 0.9 * refl.rgb + (1.0 - F) * vec3(%.4f, %.4f, %.4f);\n"
+                "    gl_FragData[0].rgb += w * (world - vertexColorVSOutput.rgb);\n"
+                "  }\n",
+                1.0 / cw, 1.0 / ch, kWaterBody.x(), kWaterBody.y(), kWaterBody.z());
+  return buf;
 }
 
 void configureWindow(vtkGenericOpenGLRenderWindow* window, int w, int h) {
@@ -211,6 +263,12 @@ struct EstuaryRenderer::Impl {
   int sectors = 0;
   vtkSmartPointer<vtkSkybox> skybox;
   std::vector<float> depth_raw;
+  vtkSmartPointer<vtkLight> light;
+
+  // Reflection (mirror pass about the mean water plane z = 0).
+  vtkSmartPointer<vtkPlane> clip_plane;
+  vtkSmartPointer<vtkImageData> refl_image;  ///< rw x rh RGBA, GL rows (bottom-up)
+  int rw = 0, rh = 0;
 };
 
 EstuaryRenderer::EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& camera, SurfaceSampler surface)
@@ -270,6 +328,17 @@ EstuaryRenderer::EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& ca
   I.renderer->AutomaticLightCreationOff();
   I.renderer->RemoveAllLights();
   I.renderer->SetBackground(0.8, 0.84, 0.88);
+  // The class label is written to the alpha channel: blending must not mix it into the colour
+  // (nothing in the scene is translucent). VTK enables blending when a frame starts, so it is
+  // switched off at the renderer's start, before any actor draws.
+  {
+    vtkNew<vtkCallbackCommand> no_blend;
+    no_blend->SetClientData(I.window.GetPointer());
+    no_blend->SetCallback([](vtkObject*, unsigned long, void* win, void*) {
+      static_cast<vtkOpenGLRenderWindow*>(win)->GetState()->vtkglDisable(GL_BLEND);
+    });
+    I.renderer->AddObserver(vtkCommand::StartEvent, no_blend);
+  }
 
   const SceneOptions& o = estuary.options;
   I.shaders.depth_mode = o.depth_mode;
@@ -304,6 +373,15 @@ EstuaryRenderer::EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& ca
     I.renderer->AddActor(I.skybox);
   }
 
+  if (o.reflections) {
+    // One clipping plane on every scene actor: far below everything in the main pass, the water
+    // plane in the mirror pass (what lies under the water must not show in its reflection).
+    I.clip_plane = vtkSmartPointer<vtkPlane>::New();
+    I.clip_plane->SetNormal(0.0, 0.0, 1.0);
+    I.clip_plane->SetOrigin(0.0, 0.0, -1e5);
+    I.shaders.clip_plane = I.clip_plane;
+  }
+  I.light = light;
   I.actors = buildActors(estuary, I.shaders, I.renderer);
   for (const auto& a : I.actors) scene_triangles_ += a.triangles;
 
@@ -336,6 +414,13 @@ EstuaryRenderer::EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& ca
     I.water->SetPolys(cells);
     I.water->GetPointData()->SetNormals(nrm);
     I.water->GetPointData()->SetScalars(col);
+    if (o.reflections) {
+      auto tc = vtkSmartPointer<vtkFloatArray>::New();  // offset of the reflection lookup (canvas units)
+      tc->SetNumberOfComponents(2);
+      tc->SetNumberOfTuples(nv);
+      tc->Fill(0.0);
+      I.water->GetPointData()->SetTCoords(tc);
+    }
     auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
     mapper->SetInputData(I.water);
     mapper->SetColorModeToDirectScalars();
@@ -350,7 +435,26 @@ EstuaryRenderer::EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& ca
     p->SetSpecularPower(300.0);
     p->SetSpecularColor(1.0, 0.97, 0.9);
     p->BackfaceCullingOff();
-    I.shaders.apply(I.water_actor, true);
+    std::string tcoord_impl;
+    if (o.reflections) {
+      I.rw = std::max(8, static_cast<int>(std::lround(o.reflection_scale * I.cw)));
+      I.rh = std::max(8, static_cast<int>(std::lround(o.reflection_scale * I.ch)));
+      I.refl_image = vtkSmartPointer<vtkImageData>::New();
+      I.refl_image->SetDimensions(I.rw, I.rh, 1);
+      I.refl_image->AllocateScalars(VTK_UNSIGNED_CHAR, 4);
+      std::fill_n(static_cast<unsigned char*>(I.refl_image->GetScalarPointer()), 4 * I.rw * I.rh, 0);
+      auto tex = vtkSmartPointer<vtkTexture>::New();
+      tex->SetInputData(I.refl_image);
+      tex->InterpolateOn();
+      tex->RepeatOff();
+      tex->EdgeClampOn();
+      tex->MipmapOff();
+      tex->SetMaximumAnisotropicFiltering(1.0);
+      I.water_actor->SetTexture(tex);
+      I.water_actor->ForceOpaqueOn();  // an RGBA texture would send it to the translucent pass
+      tcoord_impl = waterReflectionShader(I.cw, I.ch);
+    }
+    I.shaders.apply(I.water_actor, true, kLabelWater, tcoord_impl);
     I.renderer->AddActor(I.water_actor);
   }
 
@@ -376,42 +480,36 @@ EstuaryRenderer::~EstuaryRenderer() = default;
 
 cv::Size EstuaryRenderer::canvasSize() const { return {impl_->cw, impl_->ch}; }
 
-RenderedFrame EstuaryRenderer::render(const Eigen::Isometry3d& T_world_cam, double t_s) {
-  Impl& I = *impl_;
-  const SceneOptions& o = I.options;
-  RenderedFrame out;
-  const auto t_start = Clock::now();
-  if (!T_world_cam.matrix().allFinite()) throw std::invalid_argument("EstuaryRenderer::render: pose is not finite");
-  I.ctx->makeCurrent();
+namespace {
 
-  // ---- camera, level of detail, frustum culling ----
-  auto t0 = Clock::now();
-  const Eigen::Matrix3d R = T_world_cam.linear();
+/// Frustum and level-of-detail culling of the scene actors for a camera (mirrored: the world
+/// reflected about z = 0, as the mirror pass draws it). Returns the triangles left visible.
+std::size_t cullActors(std::vector<SceneActor>& actors, const Eigen::Isometry3d& T_world_cam, bool mirrored,
+                       const SceneOptions& o, double cfx, double cfy, double ccx, double ccy, int cw, int ch) {
   const Eigen::Vector3d p = T_world_cam.translation();
-  vtkCamera* cam = I.renderer->GetActiveCamera();
-  cam->SetPosition(p.x(), p.y(), p.z());
-  const Eigen::Vector3d fp = p + R.col(2), up = -R.col(1);
-  cam->SetFocalPoint(fp.x(), fp.y(), fp.z());
-  cam->SetViewUp(up.x(), up.y(), up.z());
-  cam->SetClippingRange(o.near_clip_m, o.far_clip_m);
   const Eigen::Isometry3d T_cam_world = T_world_cam.inverse();
   // Frustum planes in the cam frame (canvas): a.x + b.y + c.z >= 0 inside.
-  const Eigen::Vector3d planes[5] = {{I.cfx, 0, I.ccx + 0.5},
-                                     {-I.cfx, 0, I.cw - 0.5 - I.ccx},
-                                     {0, I.cfy, I.ccy + 0.5},
-                                     {0, -I.cfy, I.ch - 0.5 - I.ccy},
+  const Eigen::Vector3d planes[5] = {{cfx, 0, ccx + 0.5},
+                                     {-cfx, 0, cw - 0.5 - ccx},
+                                     {0, cfy, ccy + 0.5},
+                                     {0, -cfy, ch - 0.5 - ccy},
                                      {0, 0, 1}};
-  for (auto& a : I.actors) {
+  const Eigen::Vector3d mirror(1.0, 1.0, mirrored ? -1.0 : 1.0);
+  std::size_t tris = 0;
+  for (auto& a : actors) {
     bool visible = true;
     if (a.detail) {
-      const Eigen::Vector3f pf = p.cast<float>();
+      const Eigen::Vector3f pf = p.cast<float>().cwiseProduct(mirror.cast<float>());
       const float dist = (pf - pf.cwiseMax(a.bounds.min()).cwiseMin(a.bounds.max())).norm();
       visible = dist <= o.detail_range_m;
     }
+    if (visible && mirrored && a.bounds.max().z() < 0.0f) visible = false;  // all under the water
     if (visible) {
       Eigen::Vector3d corners[8];
       for (int k = 0; k < 8; ++k)
-        corners[k] = T_cam_world * a.bounds.corner(static_cast<Eigen::AlignedBox3f::CornerType>(k)).cast<double>();
+        corners[k] = T_cam_world * a.bounds.corner(static_cast<Eigen::AlignedBox3f::CornerType>(k))
+                                       .cast<double>()
+                                       .cwiseProduct(mirror);
       for (const auto& pl : planes) {
         bool all_out = true;
         for (const auto& c : corners) all_out = all_out && pl.dot(c) < (pl.z() == 1 && pl.x() == 0 ? o.near_clip_m : 0.0);
@@ -422,68 +520,76 @@ RenderedFrame EstuaryRenderer::render(const Eigen::Isometry3d& T_world_cam, doub
       }
     }
     a.actor->SetVisibility(visible);
-    if (visible) out.triangles_drawn += a.triangles;
+    if (visible) tris += a.triangles;
   }
+  return tris;
+}
+
+}  // namespace
+
+RenderedFrame EstuaryRenderer::render(const Eigen::Isometry3d& T_world_cam, double t_s) {
+  Impl& I = *impl_;
+  const SceneOptions& o = I.options;
+  RenderedFrame out;
+  const auto t_start = Clock::now();
+  if (!T_world_cam.matrix().allFinite()) throw std::invalid_argument("EstuaryRenderer::render: pose is not finite");
+  I.ctx->makeCurrent();
+
+  // ---- camera ----
+  auto t0 = Clock::now();
+  const Eigen::Matrix3d R = T_world_cam.linear();
+  const Eigen::Vector3d p = T_world_cam.translation();
+  vtkCamera* cam = I.renderer->GetActiveCamera();
+  cam->SetPosition(p.x(), p.y(), p.z());
+  const Eigen::Vector3d fp = p + R.col(2), up = -R.col(1);
+  cam->SetFocalPoint(fp.x(), fp.y(), fp.z());
+  cam->SetViewUp(up.x(), up.y(), up.z());
+  cam->SetClippingRange(o.near_clip_m, o.far_clip_m);
   out.timing.scene_ms = msSince(t0);
+
+  // ---- mirror pass: the world reflected about z = 0, drawn at reflection_scale ----
+  if (o.reflections) {
+    t0 = Clock::now();
+    out.triangles_drawn += cullActors(I.actors, T_world_cam, true, o, I.cfx, I.cfy, I.ccx, I.ccy, I.cw, I.ch);
+    I.water_actor->SetVisibility(false);
+    I.skybox->SetVisibility(false);
+    vtkNew<vtkMatrix4x4> mirror;
+    mirror->SetElement(2, 2, -1.0);
+    cam->SetModelTransformMatrix(mirror);
+    I.clip_plane->SetOrigin(0.0, 0.0, 0.0);
+    const Eigen::Vector3d sun = sunDirection(o);
+    I.light->SetPosition(sun.x() * 1e4, sun.y() * 1e4, -sun.z() * 1e4);  // lit as the world it mirrors
+    I.renderer->SetViewport(0.0, 0.0, static_cast<double>(I.rw) / I.cw, static_cast<double>(I.rh) / I.ch);
+    I.renderer->SetBackground(0.8, 0.84, 0.88);
+    I.renderer->SetBackgroundAlpha(0.0);
+    I.window->Render();
+    glFinish();
+    const std::uint8_t* src = I.ctx->rgba().data();
+    auto* dst = static_cast<std::uint8_t*>(I.refl_image->GetScalarPointer());
+    for (int r = 0; r < I.rh; ++r)
+      std::copy_n(src + static_cast<std::size_t>(r) * I.cw * 4, static_cast<std::size_t>(I.rw) * 4,
+                  dst + static_cast<std::size_t>(r) * I.rw * 4);
+    I.refl_image->Modified();
+    vtkNew<vtkMatrix4x4> identity;
+    cam->SetModelTransformMatrix(identity);
+    I.clip_plane->SetOrigin(0.0, 0.0, -1e5);
+    I.light->SetPosition(sun.x() * 1e4, sun.y() * 1e4, sun.z() * 1e4);
+    I.renderer->SetViewport(0.0, 0.0, 1.0, 1.0);
+    I.renderer->SetBackgroundAlpha(1.0);
+    I.water_actor->SetVisibility(true);
+    I.skybox->SetVisibility(true);
+    out.timing.reflection_ms = msSince(t0);
+  }
+
+  // ---- level of detail, frustum culling ----
+  t0 = Clock::now();
+  out.triangles_drawn += cullActors(I.actors, T_world_cam, false, o, I.cfx, I.cfy, I.ccx, I.ccy, I.cw, I.ch);
+  out.timing.scene_ms += msSince(t0);
 
   // ---- water mesh from the surface function ----
   t0 = Clock::now();
-  {
-    // Sectors span the view's azimuth (the optical axis projected on the horizontal) +- the
-    // canvas half-diagonal, plus a margin for roll.
-    const Eigen::Vector3d axis = R.col(2);
-    const double yaw = std::atan2(axis.y(), axis.x());
-    const double half = std::min(std::numbers::pi, std::atan(0.5 * std::hypot(I.cw, I.ch) / std::min(I.cfx, I.cfy)) + 0.35);
-    // Snap the grid's origin and heading so that a still camera samples the same points.
-    const double snap = 0.25, yaw_snap = 2.0 * half / I.sectors;
-    const double ox = std::round(p.x() / snap) * snap, oy = std::round(p.y() / snap) * snap;
-    const double yaw_q = std::round(yaw / yaw_snap) * yaw_snap;
-    const int rings = static_cast<int>(I.ring_r.size()), ns = I.sectors + 1;
-    auto* pts = static_cast<float*>(I.water->GetPoints()->GetData()->GetVoidPointer(0));
-    auto* nrm = static_cast<float*>(I.water->GetPointData()->GetNormals()->GetVoidPointer(0));
-    auto* col = static_cast<unsigned char*>(I.water->GetPointData()->GetScalars()->GetVoidPointer(0));
-    const Eigen::Vector3f body(0.17f, 0.21f, 0.17f);  // RGB of the turbid estuary water, seen straight down
-    cv::parallel_for_(cv::Range(0, rings), [&](const cv::Range& range) {
-      for (int i = range.start; i < range.end; ++i) {
-        const double r = I.ring_r[static_cast<std::size_t>(i)];
-        for (int j = 0; j < ns; ++j) {
-          const double th = yaw_q - half - yaw_snap + (2.0 * half + 2.0 * yaw_snap) * j / (ns - 1);
-          const double x = ox + r * std::cos(th), y = oy + r * std::sin(th);
-          double z = 0.0;
-          Eigen::Vector3d n(0, 0, 1);
-          Eigen::Vector2d disp(0, 0);
-          if (I.surface && r <= o.water_wave_range_m) {
-            const sim::WaveSample s = I.surface(x, y, t_s);
-            z = s.height_m;
-            disp = s.displacement_m;
-            n = Eigen::Vector3d(-s.slope.x(), -s.slope.y(), 1.0).normalized();
-          }
-          const Eigen::Vector3d v(x + disp.x(), y + disp.y(), z);
-          const std::size_t k = static_cast<std::size_t>(i * ns + j);
-          pts[3 * k] = static_cast<float>(v.x());
-          pts[3 * k + 1] = static_cast<float>(v.y());
-          pts[3 * k + 2] = static_cast<float>(v.z());
-          nrm[3 * k] = static_cast<float>(n.x());
-          nrm[3 * k + 1] = static_cast<float>(n.y());
-          nrm[3 * k + 2] = static_cast<float>(n.z());
-          // Sky reflection, Fresnel-weighted (Schlick, n_water = 1.33 -> F0 = 0.02).
-          const Eigen::Vector3d view = (v - p).normalized();
-          Eigen::Vector3d refl = view - 2.0 * view.dot(n) * n;
-          if (refl.z() < 0.01) refl.z() = 0.01;
-          const double cos_i = std::clamp(-view.dot(n), 0.0, 1.0);
-          const float F = static_cast<float>(0.02 + 0.98 * std::pow(1.0 - cos_i, 5.0));
-          const Eigen::Vector3f sky = sampleSky(I.sky_bgr, refl.normalized());  // BGR
-          const Eigen::Vector3f rgb = F * Eigen::Vector3f(sky.z(), sky.y(), sky.x()) * 0.9f + (1.0f - F) * body;
-          for (int c = 0; c < 3; ++c) col[3 * k + static_cast<std::size_t>(c)] = static_cast<unsigned char>(std::clamp(rgb[c] * 255.0f, 0.0f, 255.0f));
-        }
-      }
-    });
-    I.water->GetPoints()->Modified();
-    I.water->GetPointData()->GetNormals()->Modified();
-    I.water->GetPointData()->GetScalars()->Modified();
-    I.water->Modified();
-    out.triangles_drawn += static_cast<std::size_t>(2 * (rings - 1) * I.sectors);
-  }
+  updateWater(T_world_cam, t_s);
+  out.triangles_drawn += static_cast<std::size_t>(2 * (I.ring_r.size() - 1) * I.sectors);
   out.timing.water_ms = msSince(t0);
 
   // ---- draw ----
@@ -499,11 +605,100 @@ RenderedFrame EstuaryRenderer::render(const Eigen::Isometry3d& T_world_cam, doub
   const cv::Mat zraw(I.ch, I.cw, CV_32F, I.depth_raw.data());
   out.timing.readback_ms = msSince(t0);
 
-  // ---- distortion warp, metric depth, grey ----
+  // ---- distortion warp, metric depth, labels, grey ----
   t0 = Clock::now();
-  cv::Mat warped, zwarp;
+  postProcess(rgba, zraw, out);
+  out.timing.post_ms = msSince(t0);
+  out.timing.total_ms = msSince(t_start);
+  return out;
+}
+
+void EstuaryRenderer::updateWater(const Eigen::Isometry3d& T_world_cam, double t_s) {
+  Impl& I = *impl_;
+  const SceneOptions& o = I.options;
+  const Eigen::Matrix3d R = T_world_cam.linear();
+  const Eigen::Matrix3d R_cam_world = R.transpose();
+  const Eigen::Vector3d p = T_world_cam.translation();
+  // Sectors span the view's azimuth (the optical axis projected on the horizontal) +- the
+  // canvas half-diagonal, plus a margin for roll.
+  const Eigen::Vector3d axis = R.col(2);
+  const double yaw = std::atan2(axis.y(), axis.x());
+  const double half = std::min(std::numbers::pi, std::atan(0.5 * std::hypot(I.cw, I.ch) / std::min(I.cfx, I.cfy)) + 0.35);
+  // Snap the grid's origin and heading so that a still camera samples the same points.
+  const double snap = 0.25, yaw_snap = 2.0 * half / I.sectors;
+  const double ox = std::round(p.x() / snap) * snap, oy = std::round(p.y() / snap) * snap;
+  const double yaw_q = std::round(yaw / yaw_snap) * yaw_snap;
+  const int rings = static_cast<int>(I.ring_r.size()), ns = I.sectors + 1;
+  auto* pts = static_cast<float*>(I.water->GetPoints()->GetData()->GetVoidPointer(0));
+  auto* nrm = static_cast<float*>(I.water->GetPointData()->GetNormals()->GetVoidPointer(0));
+  auto* col = static_cast<unsigned char*>(I.water->GetPointData()->GetScalars()->GetVoidPointer(0));
+  vtkDataArray* tcoords = I.water->GetPointData()->GetTCoords();
+  auto* tc = tcoords ? static_cast<float*>(tcoords->GetVoidPointer(0)) : nullptr;
+  const Eigen::Vector3f body = kWaterBody;
+  // Canvas pixel (GL rows, bottom-up) of a direction in the cam frame.
+  auto pixelOf = [&](const Eigen::Vector3d& d_cam) {
+    const double z = std::max(d_cam.z(), 0.05 * d_cam.norm());
+    return Eigen::Vector2d(I.cfx * d_cam.x() / z + I.ccx, I.cfy * d_cam.y() / z + I.ccy);
+  };
+  cv::parallel_for_(cv::Range(0, rings), [&](const cv::Range& range) {
+    for (int i = range.start; i < range.end; ++i) {
+      const double r = I.ring_r[static_cast<std::size_t>(i)];
+      for (int j = 0; j < ns; ++j) {
+        const double th = yaw_q - half - yaw_snap + (2.0 * half + 2.0 * yaw_snap) * j / (ns - 1);
+        const double x = ox + r * std::cos(th), y = oy + r * std::sin(th);
+        double z = 0.0;
+        Eigen::Vector3d n(0, 0, 1);
+        Eigen::Vector2d disp(0, 0);
+        if (I.surface && r <= o.water_wave_range_m) {
+          const sim::WaveSample s = I.surface(x, y, t_s);
+          z = s.height_m;
+          disp = s.displacement_m;
+          n = Eigen::Vector3d(-s.slope.x(), -s.slope.y(), 1.0).normalized();
+        }
+        const Eigen::Vector3d v(x + disp.x(), y + disp.y(), z);
+        const std::size_t k = static_cast<std::size_t>(i * ns + j);
+        pts[3 * k] = static_cast<float>(v.x());
+        pts[3 * k + 1] = static_cast<float>(v.y());
+        pts[3 * k + 2] = static_cast<float>(v.z());
+        nrm[3 * k] = static_cast<float>(n.x());
+        nrm[3 * k + 1] = static_cast<float>(n.y());
+        nrm[3 * k + 2] = static_cast<float>(n.z());
+        // Sky reflection, Fresnel-weighted (Schlick, n_water = 1.33 -> F0 = 0.02).
+        const Eigen::Vector3d view = (v - p).normalized();
+        Eigen::Vector3d refl = view - 2.0 * view.dot(n) * n;
+        if (tc) {
+          // The world's mirror image is drawn where the flat-water reflection lands (the mirror
+          // pass): a tilted facet looks at the image where the mirror of its reflected ray
+          // points instead (exact for distant scenery). Offset in canvas units, GL rows.
+          const Eigen::Vector3d m_refl(refl.x(), refl.y(), -refl.z());
+          const Eigen::Vector2d d = o.reflection_distortion * (pixelOf(R_cam_world * m_refl) - pixelOf(R_cam_world * view));
+          tc[2 * k] = static_cast<float>(std::clamp(d.x() / I.cw, -0.2, 0.2));
+          tc[2 * k + 1] = static_cast<float>(std::clamp(-d.y() / I.ch, -0.2, 0.2));
+        }
+        if (refl.z() < 0.01) refl.z() = 0.01;
+        const double cos_i = std::clamp(-view.dot(n), 0.0, 1.0);
+        const float F = static_cast<float>(0.02 + 0.98 * std::pow(1.0 - cos_i, 5.0));
+        const Eigen::Vector3f sky = sampleSky(I.sky_bgr, refl.normalized());  // BGR
+        const Eigen::Vector3f rgb = F * Eigen::Vector3f(sky.z(), sky.y(), sky.x()) * 0.9f + (1.0f - F) * body;
+        for (int c = 0; c < 3; ++c) col[3 * k + static_cast<std::size_t>(c)] = static_cast<unsigned char>(std::clamp(rgb[c] * 255.0f, 0.0f, 255.0f));
+      }
+    }
+  });
+  I.water->GetPoints()->Modified();
+  I.water->GetPointData()->GetNormals()->Modified();
+  I.water->GetPointData()->GetScalars()->Modified();
+  if (tcoords) tcoords->Modified();
+  I.water->Modified();
+}
+
+void EstuaryRenderer::postProcess(const cv::Mat& rgba, const cv::Mat& zraw, RenderedFrame& out) const {
+  const Impl& I = *impl_;
+  const SceneOptions& o = I.options;
+  cv::Mat warped, zwarp, alpha, awarp;
   cv::remap(rgba, warped, I.map_x, I.map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
   cv::remap(zraw, zwarp, I.map_x, I.map_y, cv::INTER_NEAREST, cv::BORDER_REPLICATE);
+  cv::extractChannel(rgba, alpha, 3);
+  cv::remap(alpha, awarp, I.map_x, I.map_y, cv::INTER_NEAREST, cv::BORDER_REPLICATE);
   cv::cvtColor(warped, out.bgr, cv::COLOR_RGBA2BGR);
   cv::cvtColor(out.bgr, out.grey, cv::COLOR_BGR2GRAY);
   const double n = o.near_clip_m, f = o.far_clip_m;
@@ -523,9 +718,9 @@ RenderedFrame EstuaryRenderer::render(const Eigen::Isometry3d& T_world_cam, doub
     cv::divide(2.0 * f * n, den, out.depth_m);
   }
   out.depth_m.setTo(std::numeric_limits<float>::infinity(), sky);
-  out.timing.post_ms = msSince(t0);
-  out.timing.total_ms = msSince(t_start);
-  return out;
+  // Labels: alpha = class * kLabelStep (rounded), 0 where only sky.
+  awarp.convertTo(out.labels, CV_8U, 1.0 / kLabelStep, 0.0);
+  out.labels.setTo(kLabelSky, sky);
 }
 
 int countCorners(const cv::Mat& grey) {

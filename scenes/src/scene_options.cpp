@@ -60,6 +60,9 @@ void SceneOptions::validate() const {
   if (water_rings < 4 || water_rings > 400) bad("water_rings", "must be in 4..400");
   if (water_sectors < 4 || water_sectors > 400) bad("water_sectors", "must be in 4..400");
   non_neg(water_wave_range_m, "water_wave_range_m");
+  if (!(reflection_scale >= 0.1 && reflection_scale <= 1.0)) bad("reflection_scale", "must be in [0.1, 1]");
+  if (!(reflection_distortion >= 0.0 && reflection_distortion <= 10.0))
+    bad("reflection_distortion", "must be in [0, 10]");
 }
 
 SceneOptions loadSceneOptions(const YAML::Node& node, const std::string& where) {
@@ -101,6 +104,9 @@ SceneOptions loadSceneOptions(const YAML::Node& node, const std::string& where) 
   num("water_wave_range_m", o.water_wave_range_m);
   integer("water_rings", o.water_rings);
   integer("water_sectors", o.water_sectors);
+  num("reflection_scale", o.reflection_scale);
+  num("reflection_distortion", o.reflection_distortion);
+  setters["reflections"] = [&o](const YAML::Node& v) { o.reflections = v.as<bool>(); };
   setters["depth_mode"] = [&o](const YAML::Node& v) { o.depth_mode = depthModeFromString(v.as<std::string>()); };
 
   for (const auto& kv : node) {

@@ -29,10 +29,14 @@ inline SurfaceSampler surfaceOf(const sim::WaveField& waves) {
   return [&waves](double x, double y, double t) { return waves.sample(x, y, t); };
 }
 
+/// Pixel classes of RenderedFrame::labels (labels.png): ground truth for water/sky segmentation.
+constexpr int kLabelSky = 0, kLabelWater = 1, kLabelLand = 2, kLabelStructure = 3, kLabelBoat = 4;
+
 /// Where the time of one frame went (milliseconds).
 struct RenderTiming {
   double scene_ms = 0.0;     ///< LOD, culling, camera
   double water_ms = 0.0;     ///< sampling the wave field, shading the water mesh
+  double reflection_ms = 0.0;  ///< the mirror pass (drawing at reflection_scale, read back, upload)
   double draw_ms = 0.0;      ///< VTK/OpenGL (llvmpipe) drawing, until finished
   double readback_ms = 0.0;  ///< colour and depth buffers read back
   double post_ms = 0.0;      ///< distortion warp, depth linearisation, grey
@@ -43,6 +47,7 @@ struct RenderedFrame {
   cv::Mat bgr;      ///< CV_8UC3, camera width x height
   cv::Mat grey;     ///< CV_8UC1
   cv::Mat depth_m;  ///< CV_32F, z along the optical axis (m); +inf where nothing but sky
+  cv::Mat labels;   ///< CV_8U, kLabelSky .. kLabelBoat per pixel (nearest, like depth)
   std::size_t triangles_drawn = 0;  ///< after level of detail and frustum culling
   RenderTiming timing;
 };
@@ -66,6 +71,8 @@ class EstuaryRenderer {
   std::size_t sceneTriangles() const { return scene_triangles_; }
 
  private:
+  void updateWater(const Eigen::Isometry3d& T_world_cam, double t_s);
+  void postProcess(const cv::Mat& rgba, const cv::Mat& zraw, RenderedFrame& out) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
   PinholeRadtan camera_;

@@ -55,6 +55,9 @@ struct SceneOptions {
   int water_rings = 56;                ///< water mesh: rings from the camera out to far_clip
   int water_sectors = 56;              ///< water mesh: sectors across the field of view
   double water_wave_range_m = 600.0;   ///< the wave field is sampled up to here; flat beyond
+  bool reflections = true;             ///< planar reflection of the world in the water (2nd pass)
+  double reflection_scale = 0.5;       ///< resolution of the reflection pass, fraction of the canvas
+  double reflection_distortion = 1.0;  ///< how strongly the wave slopes displace the reflection
 
   /// Throws std::invalid_argument naming the field when a value is unusable.
   void validate() const;
