@@ -527,7 +527,35 @@ std::size_t cullActors(std::vector<SceneActor>& actors, const Eigen::Isometry3d&
 
 }  // namespace
 
+void EstuaryRenderer::setSensor(const sim::CameraSensorOptions& options, double exposure_s, std::uint64_t seed) {
+  if (!(exposure_s >= 0.0 && exposure_s < 1.0)) throw std::invalid_argument("EstuaryRenderer::setSensor: exposure_s must be in [0, 1)");
+  sensor_ = std::make_unique<CameraSensor>(options, camera_, seed);
+  exposure_s_ = exposure_s;
+  has_last_ = false;
+}
+
 RenderedFrame EstuaryRenderer::render(const Eigen::Isometry3d& T_world_cam, double t_s) {
+  Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+  if (has_last_ && t_s > last_t_s_ && t_s - last_t_s_ <= 0.5)
+    motion = exposureMotion(last_T_world_cam_, last_t_s_, T_world_cam, t_s, exposure_s_);
+  has_last_ = true;
+  last_T_world_cam_ = T_world_cam;
+  last_t_s_ = t_s;
+  return render(T_world_cam, t_s, motion);
+}
+
+RenderedFrame EstuaryRenderer::render(const Eigen::Isometry3d& T_world_cam, double t_s, const Eigen::Isometry3d& T_start_end) {
+  RenderedFrame out = renderIdeal(T_world_cam, t_s);
+  if (sensor_) {
+    const auto t0 = Clock::now();
+    out.exposure = sensor_->expose(out, t_s, T_start_end);
+    out.timing.sensor_ms = msSince(t0);
+    out.timing.total_ms += out.timing.sensor_ms;
+  }
+  return out;
+}
+
+RenderedFrame EstuaryRenderer::renderIdeal(const Eigen::Isometry3d& T_world_cam, double t_s) {
   Impl& I = *impl_;
   const SceneOptions& o = I.options;
   RenderedFrame out;

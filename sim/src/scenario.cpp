@@ -321,6 +321,24 @@ Scenario parseScenario(const YAML::Node& root, const std::string& source) {
       k.finish();
     }
     readMounting(c, "mounting", o.mounting);
+    {
+      Reader k(c.child("sensor"), "camera.sensor", source);
+      sim::CameraSensorOptions& q = o.sensor;
+      k.get("enabled", q.enabled);
+      k.get("full_well_e", q.full_well_e);
+      k.get("read_noise_e", q.read_noise_e);
+      k.get("auto_exposure", q.auto_exposure);
+      k.get("ae_target", q.ae_target);
+      k.get("ae_time_constant_s", q.ae_time_constant_s);
+      k.get("gain_min", q.gain_min);
+      k.get("gain_max", q.gain_max);
+      k.get("gain", q.gain);
+      k.get("vignetting", q.vignetting);
+      k.get("psf_sigma_px", q.psf_sigma_px);
+      k.get("motion_blur", q.motion_blur);
+      k.finish();
+      checked(k, "camera.sensor", [&] { q.validate(); });
+    }
     c.finish();
     checked(c, "camera", [&] { o.validate(); });
   }

@@ -1,6 +1,7 @@
-// `tamar render [SCENARIO] [--time T | --frame N] [--seed S] --out DIR [--map]`
-// Renders one camera frame of a scenario's estuary: image.png, depth.tiff (32-bit float metres,
-// +inf for sky), stats.json; with --map also the top-down map (map.png, map.json).
+// `tamar render [SCENARIO] [--time T | --frame N] [--seed S] [--set key=value ...] --out DIR [--map]`
+// Renders one camera frame of a scenario's estuary: image.png (through the scenario's camera
+// sensor), labels.png (pixel classes), depth.tiff (32-bit float metres, +inf for sky), stats.json;
+// with --map also the top-down map (map.png, map.json).
 // The camera pose comes from the route's kinematics (no physics): the body at arc length
 // speed * t along the route, heading along it, level, on the wave surface at that point; then
 // the scenario's camera mounting T_body_cam.
@@ -12,9 +13,13 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <algorithm>
+#include <optional>
 
 #include "commands.hpp"
 #include "scenario_runner.hpp"
+#include "scenario_setup.hpp"
 #include "tamar/scenes/estuary.hpp"
 #include "tamar/scenes/renderer.hpp"
 #include "tamar/scenes/scene_options.hpp"
@@ -31,7 +36,24 @@ struct RenderRequest {
   std::int64_t seed = -1;  ///< -1: the scenario's seed
   std::string out_dir;
   bool map = false;
+  std::vector<std::string> overrides;
 };
+
+double routeLength(const std::vector<Eigen::Vector2d>& route) {
+  double L = 0.0;
+  for (std::size_t i = 0; i + 1 < route.size(); ++i) L += (route[i + 1] - route[i]).norm();
+  return L;
+}
+
+/// Columns x rows of an 8 x 6 grid over the image that hold at least one corner.
+std::pair<int, int> cornerSpread(const std::vector<cv::Point2f>& corners, cv::Size size) {
+  bool col[8] = {}, row[6] = {};
+  for (const auto& c : corners) {
+    col[std::clamp(static_cast<int>(c.x * 8 / size.width), 0, 7)] = true;
+    row[std::clamp(static_cast<int>(c.y * 6 / size.height), 0, 5)] = true;
+  }
+  return {static_cast<int>(std::count(col, col + 8, true)), static_cast<int>(std::count(row, row + 6, true))};
+}
 
 /// Body pose at time t along the route (kinematic): position at arc length speed * t, heading
 /// along the segment, z on the wave surface.
@@ -63,28 +85,41 @@ void writeJson(const std::filesystem::path& p, const nlohmann::json& j) {
 
 int runRender(const RenderRequest& req) {
   if (req.out_dir.empty()) throw std::invalid_argument("render: --out DIR is required");
-  const sim::Scenario scenario = sim::loadScenario(resolveScenario(req.scenario));
-  const std::uint64_t seed = req.seed >= 0 ? static_cast<std::uint64_t>(req.seed) : scenario.seed;
+  const sim::Scenario scenario = loadScenarioFor(
+      req.scenario, req.overrides, req.seed >= 0 ? std::optional<std::uint64_t>(static_cast<std::uint64_t>(req.seed)) : std::nullopt);
+  const std::uint64_t seed = scenario.seed;
   double t_s = 0.0;
   if (req.frame >= 0) t_s = static_cast<double>(req.frame) / scenario.camera.timing.rate_hz;
   else if (std::isfinite(req.time_s)) t_s = req.time_s;
-  if (t_s < 0.0) throw std::invalid_argument("render: --time must be >= 0");
+  if (!(t_s >= 0.0)) throw std::invalid_argument("render: --time must be >= 0");
+  const double speed_mps = scenario.route.speed_kn * 1852.0 / 3600.0;
+  const double t_end_s = routeLength(scenario.route.waypoints_enu_m) / speed_mps;
+  if (t_s > t_end_s) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "render: --time %.3f s is past the end of the route (%.1f m at %.2f kn: %.3f s)", t_s,
+                  routeLength(scenario.route.waypoints_enu_m), scenario.route.speed_kn, t_end_s);
+    throw std::invalid_argument(buf);
+  }
 
-  const scenes::SceneOptions options = scenes::loadSceneOptions(scenario.scene, scenario.source);
-  const scenes::Estuary estuary =
-      scenes::EstuaryGenerator(options).generate(scenario.route.waypoints_enu_m, seed);
+  const scenes::Estuary estuary = estuaryFor(scenario);
   const sim::WaveField waves(scenario.waves, seed);
   const PinholeRadtan& cam = scenario.camera.intrinsics;
   scenes::EstuaryRenderer renderer(estuary, cam, scenes::surfaceOf(waves));
-  const double speed_mps = scenario.route.speed_kn * 1852.0 / 3600.0;
-  const Eigen::Isometry3d T_world_cam =
-      routePose(scenario.route.waypoints_enu_m, speed_mps, t_s, waves) * scenario.camera.T_body_cam();
-  const scenes::RenderedFrame f = renderer.render(T_world_cam, t_s);
+  renderer.setSensor(scenario.camera.sensor, scenario.camera.exposure_s, seed);
+  auto poseAt = [&](double t) {
+    return routePose(scenario.route.waypoints_enu_m, speed_mps, t, waves) * scenario.camera.T_body_cam();
+  };
+  const Eigen::Isometry3d T_world_cam = poseAt(t_s);
+  // The kinematic motion over the exposure (the pose 10 ms later, scaled to exposure_s).
+  const Eigen::Isometry3d motion =
+      scenes::exposureMotion(T_world_cam, t_s, poseAt(t_s + 0.01), t_s + 0.01, scenario.camera.exposure_s);
+  const scenes::RenderedFrame f = renderer.render(T_world_cam, t_s, motion);
 
   const std::filesystem::path dir(req.out_dir);
   std::filesystem::create_directories(dir);
   if (!cv::imwrite((dir / "image.png").string(), f.bgr)) throw std::runtime_error("render: cannot write image.png");
   if (!cv::imwrite((dir / "depth.tiff").string(), f.depth_m)) throw std::runtime_error("render: cannot write depth.tiff");
+  if (!cv::imwrite((dir / "labels.png").string(), f.labels)) throw std::runtime_error("render: cannot write labels.png");
   double mn = 0, mx = 0;
   const cv::Mat finite = f.depth_m < std::numeric_limits<float>::infinity();
   const int n_finite = cv::countNonZero(finite);
@@ -96,12 +131,20 @@ int runRender(const RenderRequest& req) {
   stats["min_depth_m"] = n_finite > 0 ? nlohmann::json(mn) : nlohmann::json(nullptr);
   stats["max_depth_m"] = n_finite > 0 ? nlohmann::json(mx) : nlohmann::json(nullptr);
   stats["sky_fraction"] = 1.0 - static_cast<double>(n_finite) / f.depth_m.total();
-  stats["corners"] = scenes::countCorners(f.grey);
+  std::vector<cv::Point2f> corners;
+  cv::goodFeaturesToTrack(f.grey, corners, 1000, 0.01, 8.0);
+  stats["corners"] = corners.size();
+  const auto [spread_cols, spread_rows] = cornerSpread(corners, f.grey.size());
+  stats["corner_spread"] = {{"grid", "8x6"}, {"columns", spread_cols}, {"rows", spread_rows}};
+  stats["labels_png"] = "0 sky, 1 water, 2 land and vegetation, 3 structures, 4 boats";
+  stats["sensor"] = {{"enabled", scenario.camera.sensor.enabled}, {"gain", f.exposure.gain},
+                     {"motion_blur_max_px", f.exposure.blur_max_px}};
   stats["corner_detector"] = {{"method", "cv::goodFeaturesToTrack"}, {"max_corners", 1000}, {"quality", 0.01},
                               {"min_distance_px", 8}};
   stats["render_ms"] = f.timing.total_ms;  // includes the first frame's shader compilation
   stats["timing_ms"] = {{"scene", f.timing.scene_ms}, {"water", f.timing.water_ms}, {"draw", f.timing.draw_ms},
-                        {"readback", f.timing.readback_ms}, {"post", f.timing.post_ms}};
+                        {"readback", f.timing.readback_ms}, {"post", f.timing.post_ms},
+                        {"reflection", f.timing.reflection_ms}, {"sensor", f.timing.sensor_ms}};
   stats["triangles_drawn"] = f.triangles_drawn;
   stats["triangles_scene"] = renderer.sceneTriangles();
   const Eigen::Quaterniond q(T_world_cam.linear());
@@ -140,6 +183,7 @@ Command renderCommand() {
         ->check(CLI::NonNegativeNumber);
     sub->add_option("--out", req->out_dir, "Output folder")->required();
     sub->add_flag("--map", req->map, "Also write the top-down map (map.png, map.json)");
+    sub->add_option("--set", req->overrides, "Override a scenario key: dotted.key=value (repeatable)");
     return sub;
   };
   c.run = [req]() { return runRender(*req); };

@@ -72,6 +72,14 @@ std::unique_ptr<Odometry> makeEstimator(const std::string& name, const Estimator
 
 nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
+/// The frame's pixel classes beside its image: DIR/mav0/cam0/labels/<t_ns>.png (docs/rendering.md).
+void writeLabels(const std::filesystem::path& log_dir, std::int64_t t_ns, const cv::Mat& labels) {
+  const std::filesystem::path dir = log_dir / "mav0/cam0/labels";
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path p = dir / (std::to_string(t_ns) + ".png");
+  if (!cv::imwrite(p.string(), labels)) throw std::runtime_error("run: cannot write '" + p.string() + "'");
+}
+
 }  // namespace
 
 std::vector<std::string> knownEstimators() { return {"paper", "essential5pt", "opengv2pt"}; }
@@ -101,7 +109,8 @@ RunOutcome runScenario(const RunRequest& req) {
   const scenes::Estuary estuary = estuaryFor(scenario);
   sim::Simulator sim(scenario);
   const EstimatorConfig estimator_config = estimatorConfigFor(scenario, sim);
-  scenes::EstuaryRenderer renderer(estuary, sim.intrinsics(), scenes::surfaceOf(sim.waves()));
+  const std::unique_ptr<scenes::EstuaryRenderer> renderer_ptr = cameraRendererFor(scenario, estuary, sim);
+  scenes::EstuaryRenderer& renderer = *renderer_ptr;
 
   std::vector<EstimatorRun> runs;
   for (const auto& name : req.estimators) {
@@ -150,10 +159,14 @@ RunOutcome runScenario(const RunRequest& req) {
                    },
                    [&](const sim::CameraEvent& e) {
                      double render_ms = 0.0;
-                     const CameraFrame frame = renderCameraFrame(renderer, e, &render_ms);
+                     cv::Mat labels;
+                     const CameraFrame frame = renderCameraFrame(renderer, e, &render_ms, &labels);
                      render_ms_total += render_ms;
                      truth.poses.push_back(toStamped(e.t_ns, e.T_world_cam));
-                     if (recorder && req.log_frames) recorder->writeFrame(frame);
+                     if (recorder && req.log_frames) {
+                       recorder->writeFrame(frame);
+                       writeLabels(req.out_dir / "log", frame.t_ns, labels);
+                     }
                      for (auto& r : runs) {
                        const auto t0 = std::chrono::steady_clock::now();
                        const PoseEstimate pose = r.odometry->addFrame(frame);

@@ -39,9 +39,18 @@ scenes::Estuary estuaryFor(const sim::Scenario& scenario) {
   return scenes::EstuaryGenerator(options).generate(scenario.route.waypoints_enu_m, scenario.seed);
 }
 
-CameraFrame renderCameraFrame(scenes::EstuaryRenderer& renderer, const sim::CameraEvent& event, double* render_ms) {
+std::unique_ptr<scenes::EstuaryRenderer> cameraRendererFor(const sim::Scenario& scenario, const scenes::Estuary& estuary,
+                                                           const sim::Simulator& sim) {
+  auto r = std::make_unique<scenes::EstuaryRenderer>(estuary, sim.intrinsics(), scenes::surfaceOf(sim.waves()));
+  r->setSensor(scenario.camera.sensor, scenario.camera.exposure_s, scenario.seed);
+  return r;
+}
+
+CameraFrame renderCameraFrame(scenes::EstuaryRenderer& renderer, const sim::CameraEvent& event, double* render_ms,
+                              cv::Mat* labels) {
   const scenes::RenderedFrame img = renderer.render(event.T_world_cam, nsToSeconds(event.t_ns));
   if (render_ms) *render_ms = img.timing.total_ms;
+  if (labels) *labels = img.labels;
   CameraFrame f;
   f.t_ns = event.t_ns;
   f.frame_id = event.frame_id;
@@ -66,7 +75,7 @@ SimulatedSensors simulateSensors(const sim::Scenario& scenario, bool render,
   std::unique_ptr<scenes::EstuaryRenderer> renderer;
   if (render) {
     estuary = std::make_unique<scenes::Estuary>(estuaryFor(scenario));
-    renderer = std::make_unique<scenes::EstuaryRenderer>(*estuary, sim.intrinsics(), scenes::surfaceOf(sim.waves()));
+    renderer = cameraRendererFor(scenario, *estuary, sim);
   }
   const auto expected = static_cast<std::size_t>(std::ceil(scenario.duration_s * scenario.camera.timing.rate_hz));
   const auto t0 = std::chrono::steady_clock::now();

@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,9 +30,14 @@ sim::Scenario loadScenarioFor(const std::string& name_or_path, const std::vector
 scenes::Estuary estuaryFor(const sim::Scenario& scenario);
 
 /// Renders a camera event into the frame the estimators get (the image owns its pixels).
-/// `render_ms`, when given, receives the renderer's own timing.
+/// `render_ms`, when given, receives the renderer's own timing; `labels` the pixel classes.
 CameraFrame renderCameraFrame(scenes::EstuaryRenderer& renderer, const sim::CameraEvent& event,
-                              double* render_ms = nullptr);
+                              double* render_ms = nullptr, cv::Mat* labels = nullptr);
+
+/// The renderer of a scenario's camera: its estuary, intrinsics, the wave surface, and the
+/// Flea3 sensor of its `camera: sensor:` section (seeded by the scenario's seed).
+std::unique_ptr<scenes::EstuaryRenderer> cameraRendererFor(const sim::Scenario& scenario, const scenes::Estuary& estuary,
+                                                           const sim::Simulator& sim);
 
 /// What the live bench needs to estimate like `tamar run` does for this scenario.
 struct ScenarioCalibration {

@@ -15,6 +15,7 @@
 #include <string>
 
 #include "tamar/estimator/camera_model.hpp"
+#include "tamar/scenes/camera_sensor.hpp"
 #include "tamar/scenes/estuary.hpp"
 #include "tamar/sim/wave_field.hpp"
 
@@ -39,7 +40,8 @@ struct RenderTiming {
   double reflection_ms = 0.0;  ///< the mirror pass (drawing at reflection_scale, read back, upload)
   double draw_ms = 0.0;      ///< VTK/OpenGL (llvmpipe) drawing, until finished
   double readback_ms = 0.0;  ///< colour and depth buffers read back
-  double post_ms = 0.0;      ///< distortion warp, depth linearisation, grey
+  double post_ms = 0.0;      ///< distortion warp, depth linearisation, labels, grey
+  double sensor_ms = 0.0;    ///< the camera sensor (blur, noise, gain), when one is set
   double total_ms = 0.0;
 };
 
@@ -50,6 +52,7 @@ struct RenderedFrame {
   cv::Mat labels;   ///< CV_8U, kLabelSky .. kLabelBoat per pixel (nearest, like depth)
   std::size_t triangles_drawn = 0;  ///< after level of detail and frustum culling
   RenderTiming timing;
+  ExposureReport exposure;  ///< what the sensor did (gain 1, no blur when there is no sensor)
 };
 
 class EstuaryRenderer {
@@ -63,7 +66,14 @@ class EstuaryRenderer {
   EstuaryRenderer& operator=(const EstuaryRenderer&) = delete;
 
   /// Renders the view of a camera at pose T_world_cam (cam = OpenCV optical frame) at time t_s.
+  /// With a sensor set, the image is then exposed by it; the motion over the exposure is taken
+  /// from the previous call's pose when that was at most 0.5 s earlier (frames in time order).
   RenderedFrame render(const Eigen::Isometry3d& T_world_cam, double t_s);
+  /// As above with the camera's motion over the exposure given (T_start_end, exposureMotion).
+  RenderedFrame render(const Eigen::Isometry3d& T_world_cam, double t_s, const Eigen::Isometry3d& T_start_end);
+
+  /// Puts the Flea3's sensor behind the lens (none by default: ideal images, as tests need).
+  void setSensor(const sim::CameraSensorOptions& options, double exposure_s, std::uint64_t seed);
 
   const PinholeRadtan& camera() const { return camera_; }
   /// Size of the undistorted canvas actually drawn (larger than the image when distorted).
@@ -71,12 +81,18 @@ class EstuaryRenderer {
   std::size_t sceneTriangles() const { return scene_triangles_; }
 
  private:
+  RenderedFrame renderIdeal(const Eigen::Isometry3d& T_world_cam, double t_s);
   void updateWater(const Eigen::Isometry3d& T_world_cam, double t_s);
   void postProcess(const cv::Mat& rgba, const cv::Mat& zraw, RenderedFrame& out) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
   PinholeRadtan camera_;
   std::size_t scene_triangles_ = 0;
+  std::unique_ptr<CameraSensor> sensor_;
+  double exposure_s_ = 0.0;
+  bool has_last_ = false;
+  Eigen::Isometry3d last_T_world_cam_ = Eigen::Isometry3d::Identity();
+  double last_t_s_ = 0.0;
 };
 
 /// A top-down orthographic map of the scene with the route drawn, for trajectory plots.

@@ -11,6 +11,7 @@
 #include "tamar/estimator/camera_model.hpp"
 #include "tamar/estimator/messages.hpp"
 #include "tamar/sim/boat.hpp"
+#include "tamar/sim/camera_sensor.hpp"
 #include "tamar/sim/clock.hpp"
 #include "tamar/sim/geodesy.hpp"
 #include "tamar/sim/siimu02.hpp"
@@ -130,6 +131,7 @@ struct CameraOptions {
   /// T_body_cam: position, and rpy (deg) relative to "looking to port, level" (cam z = body +y,
   /// cam x = body +x, cam y = body -z).
   Mounting mounting{Eigen::Vector3d(0.0, 0.8, 0.6), Eigen::Vector3d::Zero()};
+  CameraSensorOptions sensor;  ///< noise, gain, blur, vignetting of the rendered frames
   void validate() const;
   Eigen::Isometry3d T_body_cam() const;
 };
