@@ -1,6 +1,9 @@
 // Rendering speed of the default estuary at 800x600 (flea3Default intrinsics and distortion),
-// the camera sailing the default route looking to port. Prints frames/s, the triangle count and
-// the time split per stage as counters. Run: build/bin/bench_render
+// the camera sailing the default route looking to port at 6 kn (20 frames/s), with the realism
+// of issue 16: reflections and the Flea3 sensor (noise, blur over the 5 ms exposure, gain).
+// Prints frames/s, process CPU ms per frame (all threads: hardly load-dependent), the triangle
+// count and the time split per stage as counters. Run: build/bin/bench_render
+// Args: (waves on, depth mode 0 log / 1 standard, realism 0 off / 1 reflections + sensor).
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -57,21 +60,27 @@ void BM_RenderDefaultEstuary(benchmark::State& state) {
   const auto route = defaultRoute();
   SceneOptions o;
   o.depth_mode = state.range(1) ? DepthMode::kStandard : DepthMode::kLogarithmic;
+  const bool realism = state.range(2) != 0;
+  o.reflections = realism;
   const Estuary e = EstuaryGenerator(o).generate(route, 1);
   EstuaryRenderer r(e, tamar::flea3Default(), state.range(0) ? SurfaceSampler(benchSurface) : SurfaceSampler{});
+  if (realism) r.setSensor(tamar::sim::CameraSensorOptions{}, 0.005, 1);
   r.render(portCameraAt(route, 0.5), 0.0);  // warm-up: shader compilation, texture upload
   RenderTiming sum;
   double tris = 0;
   int n = 0;
   const double cpu0 = processCpuMs();
   for (auto _ : state) {
-    const double f = 0.1 + 0.8 * (n % 50) / 50.0;
-    const auto frame = r.render(portCameraAt(route, f), n / 15.0);
+    // 6 kn along the 800 m route at 20 frames/s: 0.154 m a frame (f steps of 0.154 / 800).
+    const double f = 0.1 + 0.8 * (n % 400) / 400.0;
+    const auto frame = r.render(portCameraAt(route, f), 0.05 * n);
     sum.scene_ms += frame.timing.scene_ms;
     sum.water_ms += frame.timing.water_ms;
     sum.draw_ms += frame.timing.draw_ms;
     sum.readback_ms += frame.timing.readback_ms;
     sum.post_ms += frame.timing.post_ms;
+    sum.reflection_ms += frame.timing.reflection_ms;
+    sum.sensor_ms += frame.timing.sensor_ms;
     sum.total_ms += frame.timing.total_ms;
     tris += static_cast<double>(frame.triangles_drawn);
     ++n;
@@ -85,10 +94,19 @@ void BM_RenderDefaultEstuary(benchmark::State& state) {
   state.counters["draw_ms"] = sum.draw_ms / n;
   state.counters["readback_ms"] = sum.readback_ms / n;
   state.counters["post_ms"] = sum.post_ms / n;
+  state.counters["refl_ms"] = sum.reflection_ms / n;
+  state.counters["sensor_ms"] = sum.sensor_ms / n;
   state.counters["canvas_px"] = r.canvasSize().area();
 }
 // Args: (waves on, depth mode: 0 logarithmic, 1 standard OpenGL depth).
-BENCHMARK(BM_RenderDefaultEstuary)->Args({0, 0})->Args({1, 0})->Args({1, 1})->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+BENCHMARK(BM_RenderDefaultEstuary)
+    ->Args({0, 0, 0})
+    ->Args({1, 0, 0})
+    ->Args({1, 0, 1})
+    ->Args({1, 1, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(3.0)
+    ->UseRealTime();
 
 void BM_GenerateEstuary(benchmark::State& state) {
   const auto route = defaultRoute();
