@@ -66,7 +66,7 @@ void BM_RenderDefaultEstuary(benchmark::State& state) {
   EstuaryRenderer r(e, tamar::flea3Default(), state.range(0) ? SurfaceSampler(benchSurface) : SurfaceSampler{});
   if (realism) r.setSensor(tamar::sim::CameraSensorOptions{}, 0.005, 1);
   r.render(portCameraAt(route, 0.5), 0.0);  // warm-up: shader compilation, texture upload
-  RenderTiming sum;
+  RenderTiming sum, cpu;
   double tris = 0;
   int n = 0;
   const double cpu0 = processCpuMs();
@@ -82,6 +82,12 @@ void BM_RenderDefaultEstuary(benchmark::State& state) {
     sum.reflection_ms += frame.timing.reflection_ms;
     sum.sensor_ms += frame.timing.sensor_ms;
     sum.total_ms += frame.timing.total_ms;
+    cpu.draw_ms += frame.cpu.draw_ms;
+    cpu.reflection_ms += frame.cpu.reflection_ms;
+    cpu.water_ms += frame.cpu.water_ms;
+    cpu.post_ms += frame.cpu.post_ms;
+    cpu.sensor_ms += frame.cpu.sensor_ms;
+    cpu.readback_ms += frame.cpu.readback_ms;
     tris += static_cast<double>(frame.triangles_drawn);
     ++n;
   }
@@ -96,6 +102,13 @@ void BM_RenderDefaultEstuary(benchmark::State& state) {
   state.counters["post_ms"] = sum.post_ms / n;
   state.counters["refl_ms"] = sum.reflection_ms / n;
   state.counters["sensor_ms"] = sum.sensor_ms / n;
+  // The same split in process CPU time (all threads), the load-independent figure.
+  state.counters["cpu_draw"] = cpu.draw_ms / n;
+  state.counters["cpu_refl"] = cpu.reflection_ms / n;
+  state.counters["cpu_water"] = cpu.water_ms / n;
+  state.counters["cpu_post"] = cpu.post_ms / n;
+  state.counters["cpu_sensor"] = cpu.sensor_ms / n;
+  state.counters["cpu_readback"] = cpu.readback_ms / n;
   state.counters["canvas_px"] = r.canvasSize().area();
 }
 // Args: (waves on, depth mode: 0 logarithmic, 1 standard OpenGL depth).

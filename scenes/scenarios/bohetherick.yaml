@@ -35,5 +35,5 @@ outage:
 camera:
   rate_hz: 20
   exposure_s: 0.005
-scene: {}
+scene: {landmark: wooded_bends, landmark_s_m: 100}
 estimator: {}

@@ -35,5 +35,5 @@ outage:
 camera:
   rate_hz: 20
   exposure_s: 0.005
-scene: {}
+scene: {landmark: viaduct, landmark_s_m: 110}
 estimator: {}

@@ -85,25 +85,44 @@ cv::Mat CameraSensor::motionBlur(const cv::Mat& bgr, const cv::Mat& depth_m, con
   cv::resize(fy, flow_y, cv::Size(gw * kStep, gh * kStep), 0, 0, cv::INTER_LINEAR);
   flow_x = flow_x(cv::Rect(0, 0, W, H));
   flow_y = flow_y(cv::Rect(0, 0, W, H));
-  // A box streak: the average of N samples along the image motion (uniform in time).
-  const int n = std::clamp(static_cast<int>(std::ceil(*max_px)) + 1, 2, 16);
-  cv::Mat acc(H, W, CV_32FC3, cv::Scalar::all(0)), mx(H, W, CV_32F), my(H, W, CV_32F), sample;
-  for (int k = 0; k < n; ++k) {
-    const float s = static_cast<float>(k) / (n - 1) - 0.5f;
-    cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& r) {
-      for (int v = r.start; v < r.end; ++v) {
-        const float* px = flow_x.ptr<float>(v);
-        const float* py = flow_y.ptr<float>(v);
-        float* ox = mx.ptr<float>(v);
-        float* oy = my.ptr<float>(v);
-        for (int u = 0; u < W; ++u) ox[u] = u + s * px[u], oy[u] = v + s * py[u];
+  // A box streak per 32 x 32 block: the average of n samples along the image motion (uniform in
+  // time), n from the block's longest streak; blocks that move < 0.3 px are left sharp.
+  constexpr int kBlock = 32;
+  cv::Mat out = bgr.clone();
+  const int bw = (W + kBlock - 1) / kBlock, bh = (H + kBlock - 1) / kBlock;
+  cv::parallel_for_(cv::Range(0, bw * bh), [&](const cv::Range& range) {
+    cv::Mat mx, my, sample, acc;
+    for (int b = range.start; b < range.end; ++b) {
+      const cv::Rect roi((b % bw) * kBlock, (b / bw) * kBlock, 0, 0);
+      const cv::Rect r(roi.x, roi.y, std::min(kBlock, W - roi.x), std::min(kBlock, H - roi.y));
+      double mxv = 0.0;
+      for (int v = r.y; v < r.y + r.height; v += kStep / 2)
+        for (int u = r.x; u < r.x + r.width; u += kStep / 2)
+          mxv = std::max(mxv, static_cast<double>(std::hypot(flow_x.at<float>(v, u), flow_y.at<float>(v, u))));
+      mxv = std::max({mxv, static_cast<double>(std::hypot(flow_x.at<float>(r.y + r.height - 1, r.x + r.width - 1),
+                                                           flow_y.at<float>(r.y + r.height - 1, r.x + r.width - 1)))});
+      if (mxv < 0.3) continue;
+      const int n = std::clamp(static_cast<int>(std::ceil(mxv)) + 1, 2, 24);
+      mx.create(r.size(), CV_32F);
+      my.create(r.size(), CV_32F);
+      acc.create(r.size(), CV_32FC3);
+      acc.setTo(cv::Scalar::all(0));
+      for (int k = 0; k < n; ++k) {
+        const float s = static_cast<float>(k) / (n - 1) - 0.5f;
+        for (int v = 0; v < r.height; ++v) {
+          const float* px = flow_x.ptr<float>(r.y + v) + r.x;
+          const float* py = flow_y.ptr<float>(r.y + v) + r.x;
+          float* ox = mx.ptr<float>(v);
+          float* oy = my.ptr<float>(v);
+          for (int u = 0; u < r.width; ++u) ox[u] = r.x + u + s * px[u], oy[u] = r.y + v + s * py[u];
+        }
+        cv::remap(bgr, sample, mx, my, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+        cv::accumulate(sample, acc);
       }
-    });
-    cv::remap(bgr, sample, mx, my, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-    cv::accumulate(sample, acc);
-  }
-  cv::Mat out;
-  acc.convertTo(out, CV_8UC3, 1.0 / n);
+      cv::Mat dst = out(r);
+      acc.convertTo(dst, CV_8UC3, 1.0 / n);
+    }
+  });
   return out;
 }
 

@@ -8,6 +8,8 @@
 // noise library is packaged for Debian that we would want for this; the sums are a few lines).
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <random>
@@ -20,7 +22,8 @@ namespace tamar::scenes {
 std::string toString(Material m) {
   static const char* names[kMaterialCount] = {"mud",  "meadow", "foliage", "bark",  "stone",
                                               "brick", "roof",  "hull",    "cabin", "reeds",
-                                              "hills", "test_white", "test_checker", "test_black"};
+                                              "hills", "test_white", "test_checker", "test_black",
+                                              "conifer", "foliage_light"};
   return names[static_cast<int>(m)];
 }
 
@@ -351,6 +354,59 @@ void addBoat(Mesh& hull, Mesh& cabin, const Eigen::Vector3d& centre, double leng
   cabin.append(makeBox(centre + R * Eigen::Vector3d(cx, 0, z1 + ch / 2), {cl, cb, ch}, yaw, Material::kCabin, 1.5));
 }
 
+/// Where a landmark stands: the bank point at (arc length s, metres inland e) with its inland
+/// normal, the ground height there, and the mesh of a material.
+struct LandmarkSite {
+  std::function<std::pair<Eigen::Vector2d, Eigen::Vector2d>(double, double)> point;
+  std::function<double(double, double)> ground;
+  std::function<Mesh&(Material)> mesh;
+  int sign = 1;  ///< +1 port bank
+};
+
+/// A yawed box whose base sits at ground level at (s, e), `along` x `across` x `height`.
+void landmarkBox(const LandmarkSite& site, double s, double e, double along, double across, double height,
+                 Material m, double base_z = std::numeric_limits<double>::quiet_NaN()) {
+  const auto [xy, n] = site.point(s, e);
+  const double z0 = std::isnan(base_z) ? site.ground(s, e) - 1.0 : base_z;
+  const double yaw = std::atan2(n.y(), n.x()) + kPi / 2;
+  site.mesh(m).append(makeBox({xy.x(), xy.y(), z0 + height / 2}, {along, across, height}, yaw, m, 3.0));
+}
+
+/// The route's landmark (SceneOptions::landmark) on the port bank at arc length s0.
+void addLandmark(const std::string& kind, double s0, const LandmarkSite& site, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  if (kind == "viaduct") {
+    // Calstock's railway viaduct (12 granite arches, ~36 m): piers and a deck across the valley
+    // side, facing the river (the real one crosses the river itself).
+    const double deck_z = site.ground(s0, 30.0) + 36.0;
+    for (int i = 0; i < 12; ++i) {
+      const double s = s0 - 110.0 + 20.0 * i;
+      const double g = site.ground(s, 30.0) - 2.0;
+      landmarkBox(site, s, 30.0, 3.2, 6.0, deck_z - g, Material::kStone, g);
+      landmarkBox(site, s + 10.0, 30.0, 17.0, 6.0, 4.5, Material::kStone, deck_z - 5.0);  // arch spandrel
+    }
+    landmarkBox(site, s0, 30.0, 244.0, 7.0, 2.0, Material::kStone, deck_z);
+  } else if (kind == "cotehele_quay") {
+    // Cotehele Quay: a row of granite quay buildings and warehouses, the museum's barge alongside.
+    for (int i = 0; i < 6; ++i) {
+      const double s = s0 - 40.0 + 15.0 * i, h = 5.0 + 3.0 * U(rng);
+      landmarkBox(site, s, 12.0, 13.0, 8.0, h, Material::kStone);
+      const auto [xy, n] = site.point(s, 12.0);
+      site.mesh(Material::kRoof).append(
+          makeRoof({xy.x(), xy.y(), site.ground(s, 12.0) - 1.0 + h}, 13.0, 8.0, 3.2, std::atan2(n.y(), n.x()) + kPi / 2));
+    }
+    landmarkBox(site, s0 + 5.0, -4.0, 20.0, 5.0, 2.2, Material::kHull, -0.5);
+  } else if (kind == "lime_kilns") {
+    // Halton Quay's lime kilns: squat granite towers with dark draw-arches, by the quay.
+    for (int i = 0; i < 3; ++i) {
+      const double s = s0 + 14.0 * i;
+      landmarkBox(site, s, 8.0, 10.0, 10.0, 7.5, Material::kStone);
+      landmarkBox(site, s, 2.9, 2.2, 0.3, 2.4, Material::kRoof, site.ground(s, 8.0) - 0.2);  // draw arch
+    }
+  }
+  // wooded_bends is a density, handled where trees are placed.
+}
+
 enum class BankKind { kNatural, kQuay };
 
 struct BankSection {
@@ -388,6 +444,7 @@ Estuary EstuaryGenerator::generate(const std::vector<Eigen::Vector2d>& route, st
   const Noise2 rolling(rng, 90.0, 400.0, 6, false);
   const Noise2 ridges(rng, 900.0, 4000.0, 4, true);
   const Noise2 ridge_detail(rng, 150.0, 500.0, 5, true);
+  const Noise2 valley(rng, 700.0, 2500.0, 4, false);
 
   struct Side {
     int sign;  ///< +1 port, -1 starboard
@@ -446,6 +503,9 @@ Estuary EstuaryGenerator::generate(const std::vector<Eigen::Vector2d>& route, st
     auto landZ = [&](double e, double d, double x, double y, double mud_w, double bank_h) {
       double z = 0.25 + bank_h * smoothstep(mud_w, mud_w + 18.0, e);
       z += 7.0 * rolling(x, y) * smoothstep(mud_w + 15.0, mud_w + 160.0, e);
+      // The valley side: rising valley_height_min..max over the first few hundred metres.
+      z += (o.valley_height_min_m + (o.valley_height_max_m - o.valley_height_min_m) * valley(x, y)) *
+           smoothstep(mud_w + 12.0, mud_w + 900.0, e);
       // Ridges: broad crests with finer spurs, rising toward the far ring (higher behind).
       const double crest = ridges(x, y), spur = ridge_detail(x, y);
       const double hills = o.hill_height_max_m * (0.15 + 0.6 * crest + 0.25 * crest * spur) *
@@ -515,6 +575,10 @@ Estuary EstuaryGenerator::generate(const std::vector<Eigen::Vector2d>& route, st
         } else {
           m = j < 2 ? Material::kMud : (j < 6 ? Material::kStone : Material::kMeadow);
           scale = j < 6 ? 3.0 : 9.0;
+        }
+        if (E[i * kCols + j] >= 180.0) {  // fields and hedgerows above the wooded slope
+          m = Material::kHills;
+          scale = 160.0;
         }
         const std::size_t a = i * kCols + j, b = (i + 1) * kCols + j;
         // Corners counter-clockwise seen from above: depends on the side (normal to port or not).
@@ -593,36 +657,50 @@ Estuary EstuaryGenerator::generate(const std::vector<Eigen::Vector2d>& route, st
     for (double t0 = s_lo; t0 < s_hi; t0 += kTileM) {
       const int tile = static_cast<int>(std::floor((t0 + 1e-6 - s_lo) / kTileM)) * 2 + side_i;
       const double t1 = std::min(t0 + kTileM, s_hi);
-      // Trees: denser near the water, thinned by the section's woods factor.
-      const int n_trees = static_cast<int>(o.trees_per_km * (t1 - t0) / 1000.0 * 1.5);
-      for (int k = 0; k < n_trees; ++k) {
-        const double s = t0 + (t1 - t0) * U(rng);
-        const BankSection& sec = sectionAt(s);
-        const double keep = sec.kind == BankKind::kQuay ? 0.15 : sec.woods / 1.5;
-        const double ue = U(rng), uh = U(rng), ur = U(rng), uk = U(rng);
-        if (uk > keep) continue;
-        const double e_min = sec.kind == BankKind::kQuay ? 35.0 : mudWidth(s) + 4.0;
-        const double e = e_min + 220.0 * ue * ue;
-        const auto [xy, n] = pointAt(s, e);
-        const double h = 6.0 + 14.0 * uh;
-        addTree(meshFor(tile, Material::kBark, true), meshFor(tile, Material::kFoliage, true),
-                Eigen::Vector3d(xy.x(), xy.y(), groundZ(s, e)), h, h * (0.25 + 0.15 * ur), 2 * kPi * ur, rng);
-      }
-      // Buildings: along quays, some scattered on natural banks.
+      // Buildings: stone (granite) and rendered cottages of one or two storeys along quays,
+      // a few scattered on natural banks. Footprints are kept so that no tree grows inside.
+      std::vector<std::pair<Eigen::Vector2d, double>> footprints;
       const int n_bld = static_cast<int>(std::ceil(o.buildings_per_km * (t1 - t0) / 1000.0 * 1.6));
       for (int k = 0; k < n_bld; ++k) {
         const double s = t0 + (t1 - t0) * U(rng);
         const BankSection& sec = sectionAt(s);
-        const double ue = U(rng), ul = U(rng), uw = U(rng), uh = U(rng), ukeep = U(rng);
+        const double ue = U(rng), ul = U(rng), uw = U(rng), uh = U(rng), ukeep = U(rng), um = U(rng);
         if (ukeep > (sec.kind == BankKind::kQuay ? 1.0 : 0.2)) continue;
-        const double depth = 7.0 + 8.0 * uw, len = 9.0 + 14.0 * ul, height = 5.0 + 9.0 * uh;
+        const double depth = 5.5 + 3.5 * uw, len = 7.0 + 8.0 * ul, height = uh < 0.5 ? 3.2 + 1.3 * uh : 5.5 + 1.0 * uh;
         const double e = (sec.kind == BankKind::kQuay ? 9.0 : mudWidth(s) + 25.0) + depth / 2 + 25.0 * ue;
         const auto [xy, n] = pointAt(s, e);
         const double yaw = std::atan2(n.y(), n.x()) + kPi / 2;
         const double z0 = groundZ(s, e) - 1.0;
-        meshFor(tile, Material::kBrick, false)
-            .append(makeBox({xy.x(), xy.y(), z0 + (height + 1.0) / 2}, {len, depth, height + 1.0}, yaw, Material::kBrick, 6.0));
-        meshFor(tile, Material::kRoof, false).append(makeRoof({xy.x(), xy.y(), z0 + height + 1.0}, len, depth, 0.3 * depth, yaw));
+        const Material wall = um < 0.65 ? Material::kStone : Material::kBrick;
+        meshFor(tile, wall, false)
+            .append(makeBox({xy.x(), xy.y(), z0 + (height + 1.0) / 2}, {len, depth, height + 1.0}, yaw, wall,
+                            wall == Material::kStone ? 3.0 : 6.0));
+        meshFor(tile, Material::kRoof, false)
+            .append(makeRoof({xy.x(), xy.y(), z0 + height + 1.0}, len, depth, (0.35 + 0.2 * um) * depth, yaw));
+        footprints.emplace_back(xy, 0.5 * std::hypot(len, depth) + 1.0);
+      }
+      // Trees: denser near the water, thinned by the section's woods factor; three kinds
+      // (broadleaf, conifer, light-leaved), each with its own sizes and colour.
+      const int n_trees = static_cast<int>(o.trees_per_km * (t1 - t0) / 1000.0 * 1.5);
+      for (int k = 0; k < n_trees; ++k) {
+        const double s = t0 + (t1 - t0) * U(rng);
+        const BankSection& sec = sectionAt(s);
+        const bool wooded_bend = o.landmark == "wooded_bends" && side.sign > 0 && std::abs(s - o.landmark_s_m) < 250.0;
+        const double keep = wooded_bend ? 1.0 : sec.kind == BankKind::kQuay ? 0.15 : sec.woods / 1.5;
+        const double ue = U(rng), uh = U(rng), ur = U(rng), uk = U(rng), usp = U(rng);
+        if (uk > keep) continue;
+        const double e_min = sec.kind == BankKind::kQuay ? 35.0 : mudWidth(s) + 4.0;
+        const double e = e_min + 220.0 * ue * ue;
+        const auto [xy, n] = pointAt(s, e);
+        Material crown = Material::kFoliage;
+        double h = 6.0 + 14.0 * uh, r = h * (0.25 + 0.15 * ur);
+        if (usp < 0.25) crown = Material::kConifer, h = 9.0 + 14.0 * uh, r = h * (0.13 + 0.06 * ur);
+        else if (usp < 0.45) crown = Material::kFoliageLight, h = 3.5 + 8.0 * uh, r = h * (0.35 + 0.2 * ur);
+        bool inside = false;
+        for (const auto& [c, rad] : footprints) inside = inside || (c - xy).norm() < rad + r;
+        if (inside) continue;
+        addTree(meshFor(tile, Material::kBark, true), meshFor(tile, crown, true),
+                Eigen::Vector3d(xy.x(), xy.y(), groundZ(s, e)), h, r, 2 * kPi * ur, rng);
       }
       // Moored boats: alongside quays, or off the natural bank at their moorings.
       const int n_boats = static_cast<int>(std::ceil(o.boats_per_km * (t1 - t0) / 1000.0));
@@ -640,6 +718,14 @@ Estuary EstuaryGenerator::generate(const std::vector<Eigen::Vector2d>& route, st
         addBoat(meshFor(tile, Material::kHull, true), meshFor(tile, Material::kCabin, true), {xy.x(), xy.y(), 0.0}, len,
                 beam, yaw, band, rng);
       }
+    }
+
+    if (side.sign > 0 && o.landmark != "none") {
+      const double s0 = std::clamp(o.landmark_s_m, s_lo, s_hi);
+      const int tile = static_cast<int>(std::floor((s0 - s_lo) / kTileM)) * 2 + side_i;
+      LandmarkSite site{[&](double s, double e) { return pointAt(s, e); }, [&](double s, double e) { return groundZ(s, e); },
+                        [&](Material m) -> Mesh& { return meshFor(tile, m, false); }, side.sign};
+      addLandmark(o.landmark, s0, site, rng);
     }
 
     // ---- far strip: out to the ridges, coarse, with a smoothed normal ----

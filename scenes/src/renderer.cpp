@@ -33,6 +33,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -49,6 +50,21 @@ using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
+
+/// CPU time of the process (all threads), ms.
+double processCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+
+/// Wall and process-CPU time of one stage.
+struct Stopwatch {
+  Clock::time_point wall0 = Clock::now();
+  double cpu0 = processCpuMs();
+  double wall() const { return msSince(wall0); }
+  double cpu() const { return processCpuMs() - cpu0; }
+};
 
 /// cv BGR image (row 0 at the top) -> VTK RGB image data (row 0 at the bottom).
 vtkSmartPointer<vtkImageData> toVtkImage(const cv::Mat& bgr) {
@@ -547,10 +563,12 @@ RenderedFrame EstuaryRenderer::render(const Eigen::Isometry3d& T_world_cam, doub
 RenderedFrame EstuaryRenderer::render(const Eigen::Isometry3d& T_world_cam, double t_s, const Eigen::Isometry3d& T_start_end) {
   RenderedFrame out = renderIdeal(T_world_cam, t_s);
   if (sensor_) {
-    const auto t0 = Clock::now();
+    const Stopwatch t0;
     out.exposure = sensor_->expose(out, t_s, T_start_end);
-    out.timing.sensor_ms = msSince(t0);
+    out.timing.sensor_ms = t0.wall();
+    out.cpu.sensor_ms = t0.cpu();
     out.timing.total_ms += out.timing.sensor_ms;
+    out.cpu.total_ms += out.cpu.sensor_ms;
   }
   return out;
 }
@@ -559,12 +577,12 @@ RenderedFrame EstuaryRenderer::renderIdeal(const Eigen::Isometry3d& T_world_cam,
   Impl& I = *impl_;
   const SceneOptions& o = I.options;
   RenderedFrame out;
-  const auto t_start = Clock::now();
+  const Stopwatch t_start;
   if (!T_world_cam.matrix().allFinite()) throw std::invalid_argument("EstuaryRenderer::render: pose is not finite");
   I.ctx->makeCurrent();
 
   // ---- camera ----
-  auto t0 = Clock::now();
+  Stopwatch t0;
   const Eigen::Matrix3d R = T_world_cam.linear();
   const Eigen::Vector3d p = T_world_cam.translation();
   vtkCamera* cam = I.renderer->GetActiveCamera();
@@ -573,11 +591,12 @@ RenderedFrame EstuaryRenderer::renderIdeal(const Eigen::Isometry3d& T_world_cam,
   cam->SetFocalPoint(fp.x(), fp.y(), fp.z());
   cam->SetViewUp(up.x(), up.y(), up.z());
   cam->SetClippingRange(o.near_clip_m, o.far_clip_m);
-  out.timing.scene_ms = msSince(t0);
+  out.timing.scene_ms = t0.wall();
+  out.cpu.scene_ms = t0.cpu();
 
   // ---- mirror pass: the world reflected about z = 0, drawn at reflection_scale ----
   if (o.reflections) {
-    t0 = Clock::now();
+    t0 = Stopwatch();
     out.triangles_drawn += cullActors(I.actors, T_world_cam, true, o, I.cfx, I.cfy, I.ccx, I.ccy, I.cw, I.ch);
     I.water_actor->SetVisibility(false);
     I.skybox->SetVisibility(false);
@@ -606,38 +625,45 @@ RenderedFrame EstuaryRenderer::renderIdeal(const Eigen::Isometry3d& T_world_cam,
     I.renderer->SetBackgroundAlpha(1.0);
     I.water_actor->SetVisibility(true);
     I.skybox->SetVisibility(true);
-    out.timing.reflection_ms = msSince(t0);
+    out.timing.reflection_ms = t0.wall();
+  out.cpu.reflection_ms = t0.cpu();
   }
 
   // ---- level of detail, frustum culling ----
-  t0 = Clock::now();
+  t0 = Stopwatch();
   out.triangles_drawn += cullActors(I.actors, T_world_cam, false, o, I.cfx, I.cfy, I.ccx, I.ccy, I.cw, I.ch);
-  out.timing.scene_ms += msSince(t0);
+  out.timing.scene_ms += t0.wall();
+  out.cpu.scene_ms += t0.cpu();
 
   // ---- water mesh from the surface function ----
-  t0 = Clock::now();
+  t0 = Stopwatch();
   updateWater(T_world_cam, t_s);
   out.triangles_drawn += static_cast<std::size_t>(2 * (I.ring_r.size() - 1) * I.sectors);
-  out.timing.water_ms = msSince(t0);
+  out.timing.water_ms = t0.wall();
+  out.cpu.water_ms = t0.cpu();
 
   // ---- draw ----
-  t0 = Clock::now();
+  t0 = Stopwatch();
   I.window->Render();
   glFinish();
-  out.timing.draw_ms = msSince(t0);
+  out.timing.draw_ms = t0.wall();
+  out.cpu.draw_ms = t0.cpu();
 
   // ---- read back ----
-  t0 = Clock::now();
+  t0 = Stopwatch();
   I.window->GetZbufferData(0, 0, I.cw - 1, I.ch - 1, I.depth_raw.data());
   const cv::Mat rgba(I.ch, I.cw, CV_8UC4, const_cast<std::uint8_t*>(I.ctx->rgba().data()));
   const cv::Mat zraw(I.ch, I.cw, CV_32F, I.depth_raw.data());
-  out.timing.readback_ms = msSince(t0);
+  out.timing.readback_ms = t0.wall();
+  out.cpu.readback_ms = t0.cpu();
 
   // ---- distortion warp, metric depth, labels, grey ----
-  t0 = Clock::now();
+  t0 = Stopwatch();
   postProcess(rgba, zraw, out);
-  out.timing.post_ms = msSince(t0);
-  out.timing.total_ms = msSince(t_start);
+  out.timing.post_ms = t0.wall();
+  out.cpu.post_ms = t0.cpu();
+  out.timing.total_ms = t_start.wall();
+  out.cpu.total_ms = t_start.cpu();
   return out;
 }
 

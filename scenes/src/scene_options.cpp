@@ -46,6 +46,13 @@ void SceneOptions::validate() const {
     bad("boats_per_km/buildings_per_km/trees_per_km", "too dense (limits 200/200/2000)");
   fraction(reeds_fraction, "reeds_fraction");
   non_neg(hill_height_max_m, "hill_height_max_m");
+  non_neg(valley_height_min_m, "valley_height_min_m");
+  if (!(valley_height_max_m >= valley_height_min_m && valley_height_max_m <= 400.0))
+    bad("valley_height_max_m", "must be in [valley_height_min_m, 400]");
+  if (landmark != "none" && landmark != "viaduct" && landmark != "cotehele_quay" && landmark != "lime_kilns" &&
+      landmark != "wooded_bends")
+    bad("landmark", "must be none, viaduct, cotehele_quay, lime_kilns or wooded_bends, not '" + landmark + "'");
+  if (!std::isfinite(landmark_s_m)) bad("landmark_s_m", "must be finite");
   finite_pos(hill_distance_min_m, "hill_distance_min_m");
   if (!(hill_distance_max_m > hill_distance_min_m)) bad("hill_distance_max_m", "must be > hill_distance_min_m");
   if (!(sun_elevation_deg > 0.0 && sun_elevation_deg <= 90.0)) bad("sun_elevation_deg", "must be in (0, 90]");
@@ -104,6 +111,10 @@ SceneOptions loadSceneOptions(const YAML::Node& node, const std::string& where) 
   num("water_wave_range_m", o.water_wave_range_m);
   integer("water_rings", o.water_rings);
   integer("water_sectors", o.water_sectors);
+  num("valley_height_min_m", o.valley_height_min_m);
+  num("valley_height_max_m", o.valley_height_max_m);
+  num("landmark_s_m", o.landmark_s_m);
+  setters["landmark"] = [&o](const YAML::Node& v) { o.landmark = v.as<std::string>(); };
   num("reflection_scale", o.reflection_scale);
   num("reflection_distortion", o.reflection_distortion);
   setters["reflections"] = [&o](const YAML::Node& v) { o.reflections = v.as<bool>(); };

@@ -133,27 +133,60 @@ cv::Mat bark(std::mt19937_64& rng) {
 }
 
 cv::Mat stone(std::mt19937_64& rng) {
-  // 512 px = 3 m; six courses of 0.5 m blocks 0.5-1.2 m long.
-  const int n = 512, courses = 6, ch = n / courses;
-  cv::Mat img(n, n, CV_8UC3, cv::Scalar(48, 52, 56));  // mortar
+  // 512 px = 3 m of rubble granite: courses 0.25-0.7 m high (summing to the tile), blocks
+  // 0.3-1.1 m long with jittered corners, grey speckled stone in dark mortar. Tileable.
+  const int n = 512;
+  cv::Mat img(n, n, CV_8UC3, cv::Scalar(44, 47, 50));  // mortar
   const cv::Mat grain = fbm(rng, n, n, 8, 4);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  const cv::Scalar base = jitter(cv::Scalar(130, 142, 150), 0.1, rng);
-  for (int c = 0; c < courses; ++c) {
+  const cv::Scalar base = jitter(cv::Scalar(128, 134, 138), 0.08, rng);
+  std::vector<double> heights;
+  double total = 0.0;
+  while (total < n) heights.push_back(n * (0.08 + 0.15 * u(rng))), total += heights.back();
+  for (auto& h : heights) h *= n / total;
+  double y = 0.0;
+  for (const double h : heights) {
     double x = u(rng) * n;
     const double x_end = x + n;
     while (x < x_end - 1) {
-      const double w = std::min(x_end - x, n * (0.17 + 0.23 * u(rng)));
-      const cv::Rect r(static_cast<int>(x) + 2, c * ch + 2, static_cast<int>(w) - 4, ch - 4);
-      wrapRect(img, r, jitter(base, 0.22, rng));
+      const double w = std::min(x_end - x, n * (0.1 + 0.27 * u(rng)));
+      auto j = [&](double v) { return v + (u(rng) - 0.5) * 0.18 * std::min(w, h); };
+      std::vector<cv::Point> poly = {{static_cast<int>(j(x + 2)), static_cast<int>(j(y + 2))},
+                                     {static_cast<int>(j(x + w - 2)), static_cast<int>(j(y + 2))},
+                                     {static_cast<int>(j(x + w - 2)), static_cast<int>(j(y + h - 2))},
+                                     {static_cast<int>(j(x + 2)), static_cast<int>(j(y + h - 2))}};
+      const cv::Scalar c = jitter(base, 0.25, rng);
+      for (int dx : {-n, 0, n}) {  // wrap horizontally
+        std::vector<cv::Point> q = poly;
+        for (auto& p : q) p.x += dx;
+        cv::fillConvexPoly(img, q, c, cv::LINE_AA);
+      }
       x += w;
     }
+    y += h;
   }
-  cv::Mat g3;
+  cv::Mat speckle(n, n, CV_8UC1);
+  {  // seeded from the texture's own generator (never cv::theRNG)
+    cv::RNG r(rng());
+    r.fill(speckle, cv::RNG::UNIFORM, 0, 255);
+  }
+  cv::Mat sp;
+  speckle.convertTo(sp, CV_32F, 0.35 / 255.0, 0.82);
+  cv::Mat g3, s3;
   cv::cvtColor(grain, g3, cv::COLOR_GRAY2BGR);
+  cv::cvtColor(sp, s3, cv::COLOR_GRAY2BGR);
   cv::Mat f;
   img.convertTo(f, CV_32FC3);
-  f = f.mul(g3 * 0.6 + cv::Scalar::all(0.7));  // all three channels (a bare 0.7 would add to the first only)
+  f = f.mul(g3 * 0.6 + cv::Scalar::all(0.7)).mul(s3);  // all three channels
+  f.convertTo(img, CV_8UC3);
+  return img;
+}
+
+/// A foliage texture recoloured for another species (BGR gains).
+cv::Mat tinted(cv::Mat img, const cv::Scalar& gains) {
+  cv::Mat f;
+  img.convertTo(f, CV_32FC3);
+  cv::multiply(f, gains, f);
   f.convertTo(img, CV_8UC3);
   return img;
 }
@@ -300,6 +333,8 @@ cv::Mat makeTexture(Material m, std::uint64_t seed) {
     case Material::kMud: return mud(rng);
     case Material::kMeadow: return meadow(rng);
     case Material::kFoliage: return foliage(rng);
+    case Material::kConifer: return tinted(foliage(rng), cv::Scalar(0.95, 0.72, 0.55));
+    case Material::kFoliageLight: return tinted(foliage(rng), cv::Scalar(0.7, 1.2, 1.25));
     case Material::kBark: return bark(rng);
     case Material::kStone: return stone(rng);
     case Material::kBrick: return brick(rng);

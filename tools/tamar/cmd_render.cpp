@@ -45,6 +45,46 @@ double routeLength(const std::vector<Eigen::Vector2d>& route) {
   return L;
 }
 
+/// Issue 16's mirror check: per column, the waterline is the first water pixel of labels below
+/// land or structures; the band of `band` rows above it, flipped, is paired with the band below.
+/// Returns the Pearson correlation of the grey levels over all such pairs (NaN: no waterline).
+double mirrorCorrelation(const cv::Mat& grey, const cv::Mat& labels, int band = 30) {
+  double n = 0, sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
+  for (int u = 0; u < labels.cols; ++u) {
+    int w = -1;
+    for (int v = 1; v < labels.rows; ++v) {
+      const int above = labels.at<std::uint8_t>(v - 1, u), here = labels.at<std::uint8_t>(v, u);
+      if (here == scenes::kLabelWater && (above == scenes::kLabelLand || above == scenes::kLabelStructure)) {
+        w = v;
+        break;
+      }
+    }
+    if (w < band || w + band > labels.rows) continue;
+    for (int k = 0; k < band; ++k) {
+      if (labels.at<std::uint8_t>(w + k, u) != scenes::kLabelWater) break;
+      const double a = grey.at<std::uint8_t>(w - 1 - k, u), b = grey.at<std::uint8_t>(w + k, u);
+      n += 1, sa += a, sb += b, saa += a * a, sbb += b * b, sab += a * b;
+    }
+  }
+  if (n < 100) return std::numeric_limits<double>::quiet_NaN();
+  const double cov = sab / n - sa / n * sb / n, va = saa / n - sa / n * sa / n, vb = sbb / n - sb / n * sb / n;
+  return cov / std::sqrt(std::max(va * vb, 1e-12));
+}
+
+/// Standard deviation of the grey image minus its 5 x 5 box mean over the sky (labels 0, 4 px
+/// away from anything else): the sensor's noise where the scene is smooth.
+double skyHighPassStd(const cv::Mat& grey, const cv::Mat& labels) {
+  cv::Mat sky = labels == scenes::kLabelSky, inner, g, mean, hp;
+  cv::erode(sky, inner, cv::Mat(), cv::Point(-1, -1), 4);
+  if (cv::countNonZero(inner) < 100) return std::numeric_limits<double>::quiet_NaN();
+  grey.convertTo(g, CV_32F);
+  cv::blur(g, mean, cv::Size(5, 5));
+  hp = g - mean;
+  cv::Scalar m, sd;
+  cv::meanStdDev(hp, m, sd, inner);
+  return sd[0];
+}
+
 /// Columns x rows of an 8 x 6 grid over the image that hold at least one corner.
 std::pair<int, int> cornerSpread(const std::vector<cv::Point2f>& corners, cv::Size size) {
   bool col[8] = {}, row[6] = {};
@@ -136,6 +176,9 @@ int runRender(const RenderRequest& req) {
   stats["corners"] = corners.size();
   const auto [spread_cols, spread_rows] = cornerSpread(corners, f.grey.size());
   stats["corner_spread"] = {{"grid", "8x6"}, {"columns", spread_cols}, {"rows", spread_rows}};
+  auto finiteOrNull = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  stats["mirror_correlation"] = finiteOrNull(mirrorCorrelation(f.grey, f.labels));
+  stats["sky_highpass_std"] = finiteOrNull(skyHighPassStd(f.grey, f.labels));
   stats["labels_png"] = "0 sky, 1 water, 2 land and vegetation, 3 structures, 4 boats";
   stats["sensor"] = {{"enabled", scenario.camera.sensor.enabled}, {"gain", f.exposure.gain},
                      {"motion_blur_max_px", f.exposure.blur_max_px}};

@@ -19,9 +19,11 @@ enum class Material {
   kMud, kMeadow, kFoliage, kBark, kStone, kBrick, kRoof, kHull, kCabin, kReeds, kHills,
   kTestWhite,  ///< unlit white, for tests (projection and depth targets)
   kTestChecker, ///< unlit black/white checker, for tests
-  kTestBlack    ///< unlit black, for tests (backdrops)
+  kTestBlack,   ///< unlit black, for tests (backdrops)
+  kConifer,     ///< dark blue-green needles (pines, firs)
+  kFoliageLight ///< yellow-green leaves (birch, willow, ash)
 };
-constexpr int kMaterialCount = 14;
+constexpr int kMaterialCount = 16;
 std::string toString(Material m);
 
 struct Mesh {

@@ -51,7 +51,8 @@ struct RenderedFrame {
   cv::Mat depth_m;  ///< CV_32F, z along the optical axis (m); +inf where nothing but sky
   cv::Mat labels;   ///< CV_8U, kLabelSky .. kLabelBoat per pixel (nearest, like depth)
   std::size_t triangles_drawn = 0;  ///< after level of detail and frustum culling
-  RenderTiming timing;
+  RenderTiming timing;      ///< wall clock per stage
+  RenderTiming cpu;         ///< CPU time of the whole process per stage (every thread: llvmpipe's, OpenCV's)
   ExposureReport exposure;  ///< what the sensor did (gain 1, no blur when there is no sensor)
 };
 

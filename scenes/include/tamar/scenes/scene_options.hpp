@@ -37,7 +37,14 @@ struct SceneOptions {
   double buildings_per_km = 18.0;      ///< buildings per km of bank (behind quays mostly)
   double trees_per_km = 320.0;         ///< trees per km of bank on the wooded slopes
   double reeds_fraction = 0.5;         ///< fraction of the natural bank edged with reeds
-  double hill_height_max_m = 260.0;    ///< tallest ridge
+  double valley_height_min_m = 30.0;   ///< the valley sides rise this much from the banks ...
+  double valley_height_max_m = 80.0;   ///< ... up to this (seeded, varying along the river)
+  /// A landmark on the port bank at arc length landmark_s_m of the route: none, viaduct
+  /// (Calstock's railway viaduct), cotehele_quay (quay and its buildings), lime_kilns (Halton
+  /// Quay), wooded_bends (Bohetherick: dense woods down to the water).
+  std::string landmark = "none";
+  double landmark_s_m = 100.0;
+  double hill_height_max_m = 400.0;    ///< tallest ridge (Kit Hill, 334 m, stands 4 km from Calstock)
   double hill_distance_min_m = 1000.0; ///< ridges start this far from the channel
   double hill_distance_max_m = 5000.0; ///< and end this far (the far ring of the scene)
 
