@@ -7,8 +7,11 @@
 //       tracker: {max_features: 300}
 //       mlesac: {cutoff_deg: 5}
 //       refiner: {rotation_prior_sigma_rad: 3e-3}
-//     peers:                       # PeerOptions shared by essential5pt and opengv2pt
+//     peers:                       # PeerOptions shared by essential5pt and opengv2pt (docs/peers.md)
+//       scale: map                 # or sog
 //       tracker: {max_features: 300}
+//       vo: {keyframe_parallax_deg: 1.5, window_keyframes: 8, bundle_adjustment: {huber_px: 1.5}}
+//     (the peers take the paper's front end and water mask: exactly as informed as ours)
 //
 // Every key is checked: an unknown key or a wrong type is an error naming the file, the dotted
 // key and the known keys. `--set estimator.paper.motion_prior_sigma_m=0.2` overrides any of them.
@@ -18,6 +21,7 @@
 
 #include <string>
 
+#include "tamar/estimator/dead_reckoning.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
 #include "tamar/peers/peer_odometry.hpp"
 #include "tamar/sim/scenario.hpp"
@@ -28,7 +32,13 @@ namespace tamar::tools {
 struct EstimatorConfig {
   VoOptions paper;           ///< camera, R_cam_imu and R_body_imu are set by the wiring, not YAML
   peers::PeerOptions peers;  ///< idem
+  /// The dead-reckoning baseline: its front end takes the `paper` section's front-end settings
+  /// (smoothing, timeouts, gyro bias), so that it is exactly the paper's motion prior alone.
+  DeadReckoningOptions deadreckoning;
 };
+
+/// The front-end part of the paper's options (what the dead-reckoning baseline shares with it).
+FrontEndOptions frontEndOptionsOf(const VoOptions& paper);
 
 /// Applies `node` (the scenario's `estimator:` section; null or {} = defaults) onto `base`.
 /// `where` names the file for messages. Throws std::invalid_argument.
@@ -37,5 +47,11 @@ EstimatorConfig loadEstimatorConfig(const YAML::Node& node, const std::string& w
 /// What `tamar run` gives the estimators for a scenario: its `estimator:` section over the
 /// defaults, then the simulated camera's intrinsics and mounting (R_cam_imu, R_body_imu).
 EstimatorConfig estimatorConfigFor(const sim::Scenario& scenario, const sim::Simulator& simulator);
+
+/// `config` with a camera's intrinsics and mounting (T_body_cam, T_body_imu) set for every
+/// estimator, validated: what estimatorConfigFor does with the simulator's, and replay with a
+/// dataset's sensor.yaml.
+EstimatorConfig withCalibration(EstimatorConfig config, const PinholeRadtan& camera, const Eigen::Isometry3d& T_body_cam,
+                                const Eigen::Isometry3d& T_body_imu);
 
 }  // namespace tamar::tools
