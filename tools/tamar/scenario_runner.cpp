@@ -92,6 +92,7 @@ hil::GroundTruthRow groundTruthOf(const sim::BoatState& s, const sim::Simulator&
 
 }  // namespace
 
+
 std::unique_ptr<Odometry> makeEstimator(const std::string& name, const EstimatorConfig& config) {
   if (name == "paper") return std::make_unique<VisualOdometry>(config.paper);
   if (name == "deadreckoning") return std::make_unique<DeadReckoning>(config.deadreckoning);
@@ -99,6 +100,8 @@ std::unique_ptr<Odometry> makeEstimator(const std::string& name, const Estimator
   if (name == "opengv2pt") return std::make_unique<peers::PeerOdometry>(peers::PeerMethod::kOpengv2pt, config.peers);
   throw std::invalid_argument("unknown estimator '" + name + "' (known: " + knownEstimatorList() + ")");
 }
+
+namespace {
 
 /// The world at the boat, from the simulator's truth (100 Hz by default).
 struct WorldSample {
