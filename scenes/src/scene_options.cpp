@@ -49,6 +49,13 @@ void SceneOptions::validate() const {
     bad("boats_per_km/buildings_per_km/trees_per_km", "too dense (limits 200/200/2000)");
   fraction(reeds_fraction, "reeds_fraction");
   non_neg(hill_height_max_m, "hill_height_max_m");
+  non_neg(valley_height_min_m, "valley_height_min_m");
+  if (!(valley_height_max_m >= valley_height_min_m && valley_height_max_m <= 400.0))
+    bad("valley_height_max_m", "must be in [valley_height_min_m, 400]");
+  if (landmark != "none" && landmark != "viaduct" && landmark != "cotehele_quay" && landmark != "lime_kilns" &&
+      landmark != "wooded_bends")
+    bad("landmark", "must be none, viaduct, cotehele_quay, lime_kilns or wooded_bends, not '" + landmark + "'");
+  if (!std::isfinite(landmark_s_m)) bad("landmark_s_m", "must be finite");
   finite_pos(hill_distance_min_m, "hill_distance_min_m");
   if (!(hill_distance_max_m > hill_distance_min_m)) bad("hill_distance_max_m", "must be > hill_distance_min_m");
   if (!(sun_elevation_deg > 0.0 && sun_elevation_deg <= 90.0)) bad("sun_elevation_deg", "must be in (0, 90]");
@@ -63,6 +70,9 @@ void SceneOptions::validate() const {
   if (water_rings < 4 || water_rings > 400) bad("water_rings", "must be in 4..400");
   if (water_sectors < 4 || water_sectors > 400) bad("water_sectors", "must be in 4..400");
   non_neg(water_wave_range_m, "water_wave_range_m");
+  if (!(reflection_scale >= 0.1 && reflection_scale <= 1.0)) bad("reflection_scale", "must be in [0.1, 1]");
+  if (!(reflection_distortion >= 0.0 && reflection_distortion <= 10.0))
+    bad("reflection_distortion", "must be in [0, 10]");
 }
 
 SceneOptions loadSceneOptions(const YAML::Node& node, const std::string& where) {
@@ -104,6 +114,13 @@ SceneOptions loadSceneOptions(const YAML::Node& node, const std::string& where) 
   num("water_wave_range_m", o.water_wave_range_m);
   integer("water_rings", o.water_rings);
   integer("water_sectors", o.water_sectors);
+  num("valley_height_min_m", o.valley_height_min_m);
+  num("valley_height_max_m", o.valley_height_max_m);
+  num("landmark_s_m", o.landmark_s_m);
+  setters["landmark"] = [&o](const YAML::Node& v) { o.landmark = v.as<std::string>(); };
+  num("reflection_scale", o.reflection_scale);
+  num("reflection_distortion", o.reflection_distortion);
+  setters["reflections"] = [&o](const YAML::Node& v) { o.reflections = v.as<bool>(); };
   setters["depth_mode"] = [&o](const YAML::Node& v) { o.depth_mode = depthModeFromString(v.as<std::string>()); };
 
   for (const auto& kv : node) {

@@ -68,6 +68,14 @@ double percentile(std::vector<double> v, double q) {
 
 nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
+/// The frame's pixel classes beside its image: DIR/mav0/cam0/labels/<t_ns>.png (docs/rendering.md).
+void writeLabels(const std::filesystem::path& log_dir, std::int64_t t_ns, const cv::Mat& labels) {
+  const std::filesystem::path dir = log_dir / "mav0/cam0/labels";
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path p = dir / (std::to_string(t_ns) + ".png");
+  if (!cv::imwrite(p.string(), labels)) throw std::runtime_error("run: cannot write '" + p.string() + "'");
+}
+
 /// The truth a EuRoC dataset states: the IMU's pose and velocity in the world, the IMU model's biases.
 hil::GroundTruthRow groundTruthOf(const sim::BoatState& s, const sim::Simulator& sim) {
   const Eigen::Isometry3d T_body_imu = sim.T_body_imu();
@@ -84,6 +92,7 @@ hil::GroundTruthRow groundTruthOf(const sim::BoatState& s, const sim::Simulator&
 }
 
 }  // namespace
+
 
 std::unique_ptr<Odometry> makeEstimator(const std::string& name, const EstimatorConfig& config) {
   if (name == "paper") return std::make_unique<VisualOdometry>(config.paper);
@@ -202,7 +211,8 @@ RunOutcome runScenario(const RunRequest& req) {
   const scenes::Estuary estuary = estuaryFor(scenario);
   sim::Simulator sim(scenario);
   const EstimatorConfig estimator_config = estimatorConfigFor(scenario, sim);
-  scenes::EstuaryRenderer renderer(estuary, sim.intrinsics(), scenes::surfaceOf(sim.waves()));
+  const std::unique_ptr<scenes::EstuaryRenderer> renderer_ptr = cameraRendererFor(scenario, estuary, sim);
+  scenes::EstuaryRenderer& renderer = *renderer_ptr;
 
   std::vector<EstimatorRun> runs;
   for (const auto& name : req.estimators) {
@@ -276,7 +286,8 @@ RunOutcome runScenario(const RunRequest& req) {
                    },
                    [&](const sim::CameraEvent& e) {
                      double render_ms = 0.0;
-                     const CameraFrame frame = renderCameraFrame(renderer, e, &render_ms);
+                     cv::Mat labels;
+                     const CameraFrame frame = renderCameraFrame(renderer, e, &render_ms, &labels);
                      render_ms_total += render_ms;
                      if (figures && outage_start_ns >= 0) {
                        history.push(frame, e.T_world_cam.linear());
@@ -288,7 +299,10 @@ RunOutcome runScenario(const RunRequest& req) {
                        }
                      }
                      truth.poses.push_back(toStamped(e.t_ns, e.T_world_cam));
-                     if (recorder && req.log_frames) recorder->writeFrame(frame);
+                     if (recorder && req.log_frames) {
+                       recorder->writeFrame(frame);
+                       writeLabels(req.out_dir / "log", frame.t_ns, labels);
+                     }
                      for (auto& r : runs) {
                        const auto t0 = std::chrono::steady_clock::now();
                        const PoseEstimate pose = r.odometry->addFrame(frame);
