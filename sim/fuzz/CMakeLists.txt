@@ -31,11 +31,11 @@ endforeach()
 
 tamar_add_fuzzer(fuzz_sim_scenario
   SOURCES fuzz_scenario.cpp ../src/scenario.cpp ../src/boat.cpp ../src/sensors.cpp ../src/clock.cpp ../src/geodesy.cpp
-          ../src/wave_field.cpp ../src/siimu02.cpp ../src/nmea.cpp
+          ../src/wave_field.cpp ../src/siimu02.cpp ../src/nmea.cpp ${CMAKE_SOURCE_DIR}/estimator/src/camera_model.cpp
   LIBS yaml-cpp PkgConfig::FUZZ_GEOGRAPHICLIB PkgConfig::FUZZ_BULLET64)
 target_compile_definitions(fuzz_sim_scenario PRIVATE TAMAR_SCENARIO_DIR="${CMAKE_SOURCE_DIR}/scenes/scenarios")
 
 tamar_add_fuzzer(fuzz_eval_trajectory_io
   SOURCES fuzz_trajectory_io.cpp ${CMAKE_SOURCE_DIR}/estimator/eval/src/io.cpp
-          ${CMAKE_SOURCE_DIR}/estimator/eval/src/trajectory.cpp
-  LIBS PkgConfig::FUZZ_GEOGRAPHICLIB)
+          ${CMAKE_SOURCE_DIR}/estimator/eval/src/trajectory.cpp ${CMAKE_SOURCE_DIR}/estimator/src/messages.cpp
+  LIBS PkgConfig::FUZZ_GEOGRAPHICLIB opencv_core)
