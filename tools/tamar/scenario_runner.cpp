@@ -14,7 +14,9 @@
 
 #include "estimator_config.hpp"
 #include "report.hpp"
+#include "report_figures.hpp"
 #include "scenario_setup.hpp"
+#include "tamar/estimator/dead_reckoning.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
 #include "tamar/eval/io.hpp"
 #include "tamar/hil/recording.hpp"
@@ -63,18 +65,112 @@ double percentile(std::vector<double> v, double q) {
   return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
-std::unique_ptr<Odometry> makeEstimator(const std::string& name, const EstimatorConfig& config) {
-  if (name == "paper") return std::make_unique<VisualOdometry>(config.paper);
-  if (name == "essential5pt") return std::make_unique<peers::PeerOdometry>(peers::PeerMethod::kEssential5pt, config.peers);
-  if (name == "opengv2pt") return std::make_unique<peers::PeerOdometry>(peers::PeerMethod::kOpengv2pt, config.peers);
-  throw std::invalid_argument("unknown estimator '" + name + "' (known: paper, essential5pt, opengv2pt)");
-}
-
 nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+/// The truth a EuRoC dataset states: the IMU's pose and velocity in the world, the IMU model's biases.
+hil::GroundTruthRow groundTruthOf(const sim::BoatState& s, const sim::Simulator& sim) {
+  const Eigen::Isometry3d T_body_imu = sim.T_body_imu();
+  hil::GroundTruthRow g;
+  g.t_ns = s.t_ns;
+  const Eigen::Isometry3d T_world_imu = s.T_world_body * T_body_imu;
+  g.p_imu_in_world_m = T_world_imu.translation();
+  g.q_world_imu = Eigen::Quaterniond(T_world_imu.linear());
+  g.v_imu_in_world_mps =
+      s.v_body_in_world_mps + s.T_world_body.linear() * s.omega_body_radps.cross(T_body_imu.translation());
+  g.gyro_bias_radps = sim.imuModel().gyroBias();
+  g.accel_bias_mps2 = sim.imuModel().accelBias();
+  return g;
+}
 
 }  // namespace
 
-std::vector<std::string> knownEstimators() { return {"paper", "essential5pt", "opengv2pt"}; }
+std::unique_ptr<Odometry> makeEstimator(const std::string& name, const EstimatorConfig& config) {
+  if (name == "paper") return std::make_unique<VisualOdometry>(config.paper);
+  if (name == "deadreckoning") return std::make_unique<DeadReckoning>(config.deadreckoning);
+  if (name == "essential5pt") return std::make_unique<peers::PeerOdometry>(peers::PeerMethod::kEssential5pt, config.peers);
+  if (name == "opengv2pt") return std::make_unique<peers::PeerOdometry>(peers::PeerMethod::kOpengv2pt, config.peers);
+  throw std::invalid_argument("unknown estimator '" + name + "' (known: " + knownEstimatorList() + ")");
+}
+
+/// The world at the boat, from the simulator's truth (100 Hz by default).
+struct WorldSample {
+  TimeNs t_ns;
+  Eigen::Vector2d p_body_m;
+  double heading_rad;
+  Eigen::Vector2d current_mps, wind_mps, v_water_mps;
+  double crab_rad;
+};
+
+/// metrics.json `world`: over the outage, speed over ground and crab angle (course minus
+/// heading) as 5 s means (windows every second), the mean stream and wind at the boat.
+nlohmann::json worldFigures(const std::vector<WorldSample>& w, TimeNs begin_ns, TimeNs end_ns) {
+  constexpr TimeNs kWindow = 5 * kNsPerSecond;
+  double sog_min = INFINITY, sog_max = -INFINITY, crab_min = INFINITY, crab_max = -INFINITY;
+  double current = 0.0, wind = 0.0;
+  std::size_t n = 0;
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    if (w[i].t_ns < begin_ns || w[i].t_ns > end_ns) continue;
+    current += w[i].current_mps.norm();
+    wind += w[i].wind_mps.norm();
+    ++n;
+    // Windows start on whole seconds after begin.
+    if ((w[i].t_ns - begin_ns) % kNsPerSecond >= 10'000'000 || w[i].t_ns + kWindow > end_ns) continue;
+    j = std::max(j, i);
+    while (j < w.size() && w[j].t_ns < w[i].t_ns + kWindow) ++j;
+    if (j >= w.size()) break;
+    const Eigen::Vector2d d = w[j].p_body_m - w[i].p_body_m;
+    const double dt = nsToSeconds(w[j].t_ns - w[i].t_ns);
+    double sx = 0.0, sy = 0.0;
+    for (std::size_t k = i; k <= j; ++k) {
+      sx += std::cos(w[k].heading_rad);
+      sy += std::sin(w[k].heading_rad);
+    }
+    const double sog = d.norm() / dt;
+    sog_min = std::min(sog_min, sog);
+    sog_max = std::max(sog_max, sog);
+    if (sog < 0.3) continue;  // no course
+    const double crab = std::remainder(std::atan2(d.y(), d.x()) - std::atan2(sy, sx), 2.0 * M_PI) * 180.0 / M_PI;
+    crab_min = std::min(crab_min, crab);
+    crab_max = std::max(crab_max, crab);
+  }
+  nlohmann::json j_out = {{"sog_min_mps", num(sog_min)},   {"sog_max_mps", num(sog_max)},
+                          {"crab_deg_min", num(crab_min)}, {"crab_deg_max", num(crab_max)},
+                          {"current_mean_mps", num(n ? current / static_cast<double>(n) : NAN)},
+                          {"wind_mean_mps", num(n ? wind / static_cast<double>(n) : NAN)}};
+  j_out["sog_ratio"] = num(sog_max / sog_min);
+  j_out["crab_range_deg"] = num(crab_max - crab_min);
+  return j_out;
+}
+
+void writeWorldCsv(const std::vector<WorldSample>& w, const std::filesystem::path& path) {
+  std::FILE* f = std::fopen(path.string().c_str(), "w");
+  if (!f) throw std::runtime_error("cannot write " + path.string());
+  std::fprintf(f, "# t_ns,x_m,y_m,heading_deg,crab_deg,current_e_mps,current_n_mps,wind_e_mps,wind_n_mps,"
+                  "water_e_mps,water_n_mps\n");
+  for (const auto& s : w)
+    std::fprintf(f, "%lld,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n", static_cast<long long>(s.t_ns),
+                 s.p_body_m.x(), s.p_body_m.y(), s.heading_rad * 180.0 / M_PI, s.crab_rad * 180.0 / M_PI,
+                 s.current_mps.x(), s.current_mps.y(), s.wind_mps.x(), s.wind_mps.y(), s.v_water_mps.x(),
+                 s.v_water_mps.y());
+  std::fclose(f);
+}
+
+}  // namespace
+std::filesystem::path defaultRunDir(const std::filesystem::path& root, const std::string& scenario, std::uint64_t seed) {
+  for (int n = 1;; ++n) {
+    const auto d = root / (scenario + "-s" + std::to_string(seed) + "-" + std::to_string(n));
+    if (!std::filesystem::exists(d)) return d;
+  }
+}
+
+std::vector<std::string> knownEstimators() { return {"paper", "essential5pt", "opengv2pt", "deadreckoning"}; }
+
+std::string knownEstimatorList() {
+  std::string s;
+  for (const auto& e : knownEstimators()) s += (s.empty() ? "" : ", ") + e;
+  return s;
+}
 
 void RunRequest::validate() const {
   if (scenario.empty()) throw std::invalid_argument("run: scenario must not be empty");
@@ -82,7 +178,7 @@ void RunRequest::validate() const {
   const auto known = knownEstimators();
   for (const auto& e : estimators)
     if (std::find(known.begin(), known.end(), e) == known.end())
-      throw std::invalid_argument("run: unknown estimator '" + e + "' (known: paper, essential5pt, opengv2pt)");
+      throw std::invalid_argument("run: unknown estimator '" + e + "' (known: " + knownEstimatorList() + ")");
 }
 
 std::filesystem::path resolveScenario(const std::string& s) {
@@ -114,13 +210,30 @@ RunOutcome runScenario(const RunRequest& req) {
   // The sensor log in EuRoC layout (imu0, gps0 extension, cam0 with --frames) plus the raw
   // SiIMU02 bytes and NMEA text, exactly as the HIL bench records them: it replays with
   // `tamar replay DIR/log`.
+  std::filesystem::path out_dir = req.out_dir;
+  if (out_dir.empty() && !req.out_root.empty()) out_dir = defaultRunDir(req.out_root, scenario.name, scenario.seed);
+  // ... and a dataset EuRoC readers accept: sensor.yaml with its noise model, ground truth, the
+  // Kalibr files, and the estimators' tuning, so that `tamar replay --calib` needs no scenario.
   std::unique_ptr<hil::Recorder> recorder;
-  if (!req.out_dir.empty()) recorder = std::make_unique<hil::Recorder>(req.out_dir / "log");
+  if (!out_dir.empty()) {
+    recorder = std::make_unique<hil::Recorder>(out_dir / "log");
+    recorder->setWorldOrigin(scenario.origin);
+    recorder->writeCalibration(sim.intrinsics(), scenario.camera.timing.rate_hz, sim.T_body_cam(), sim.T_body_imu(),
+                               imuNoiseOf(scenario));
+    recorder->writeEstimatorOptions(YAML::Dump(scenario.estimator));
+  }
+  // Sample frames for the report: the few frames up to the outage start and to its end.
+  const bool figures = !out_dir.empty() && req.plots;
+  FrameHistory history(figures ? static_cast<std::size_t>(estimator_config.paper.tracker.max_track_frames) : 0);
+  std::vector<SampleFrames> samples;
+  const TimeNs outage_start_ns = scenario.outage.enabled ? secondsToNs(scenario.outage.start_s) : -1;
+  const TimeNs outage_end_ns = scenario.outage.enabled ? secondsToNs(scenario.outage.end_s) : -1;
 
   eval::Trajectory truth, gps;
   truth.source = "truth";
   gps.source = "gps";
   gps.has_orientation = false;
+  std::vector<WorldSample> world;
   std::size_t frames = 0;
   double render_ms_total = 0.0;
   const double duration_s = scenario.duration_s;
@@ -148,10 +261,27 @@ RunOutcome runScenario(const RunRequest& req) {
                                               e.t_arrival_ns);
                      }
                    },
+                   [&](const sim::TruthEvent& e) {
+                     if (recorder) recorder->writeGroundTruth(groundTruthOf(e.state, sim));
+                     const auto& st = e.state;
+                     const Eigen::Matrix3d& R = st.T_world_body.linear();
+                     world.push_back({st.t_ns, st.T_world_body.translation().head<2>(), std::atan2(R(1, 0), R(0, 0)),
+                                      st.current_in_world_mps.head<2>(), st.wind_in_world_mps.head<2>(),
+                                      st.v_water_in_world_mps.head<2>(), st.crab_rad});
+                   },
                    [&](const sim::CameraEvent& e) {
                      double render_ms = 0.0;
                      const CameraFrame frame = renderCameraFrame(renderer, e, &render_ms);
                      render_ms_total += render_ms;
+                     if (figures && outage_start_ns >= 0) {
+                       history.push(frame, e.T_world_cam.linear());
+                       if (samples.empty() && e.t_ns >= outage_start_ns)
+                         samples.push_back(history.snapshot("outage_start", "GPS lost"));
+                       if (e.t_ns <= outage_end_ns && !samples.empty()) {
+                         if (samples.size() < 2) samples.push_back({});
+                         samples[1] = history.snapshot("outage_end", "last frame of the outage");
+                       }
+                     }
                      truth.poses.push_back(toStamped(e.t_ns, e.T_world_cam));
                      if (recorder && req.log_frames) recorder->writeFrame(frame);
                      for (auto& r : runs) {
@@ -199,12 +329,15 @@ RunOutcome runScenario(const RunRequest& req) {
   m["wall_s"] = wall_s;
   m["realtime_factor"] = duration_s / wall_s;
   m["render_ms_mean"] = render_ms_total / static_cast<double>(frames);
+  // The world the outage was sailed in, from the truth (docs/scenarios.md, "The world").
+  m["world"] = worldFigures(world, window.begin_ns, window.end_ns);
 
   // The floor of the paper's metric: the true camera track scored against the noisy GPS fixes
   // it is compared with. No estimator can do much better than this (the reference is the noise).
+  std::optional<eval::PaperMetricResult> floor_result;
   try {
-    const auto fr = eval::evaluatePaperMetric(gps, truth, eval::PaperMetricOptions{},
-                                              have_outage ? std::optional(window) : std::nullopt);
+    const auto& fr = floor_result.emplace(eval::evaluatePaperMetric(
+        gps, truth, eval::PaperMetricOptions{}, have_outage ? std::optional(window) : std::nullopt));
     m["paper_floor"] = {{"max_m", num(fr.stats.max)}, {"mean_m", num(fr.stats.mean)}, {"rmse_m", num(fr.stats.rmse)}};
   } catch (const std::exception& ex) {
     m["paper_floor"] = {{"error", ex.what()}};
@@ -217,6 +350,14 @@ RunOutcome runScenario(const RunRequest& req) {
     nlohmann::json e;
     e["statuses"] = r.status_counts;
     e["timing"] = {{"median_ms", percentile(r.frame_ms, 0.5)}, {"p99_ms", percentile(r.frame_ms, 0.99)}};
+    if (const auto* peer = dynamic_cast<const peers::PeerOdometry*>(r.odometry.get())) {
+      // The peers' map: keyframes, points, losses and the similarity scale (docs/peers.md).
+      const peers::PeerStats ps = peer->stats();
+      e["map"] = {{"keyframes", ps.keyframes},       {"map_points", ps.map_points},
+                  {"map_points_created", ps.map_points_created}, {"map_losses", ps.map_losses},
+                  {"registrations", ps.registrations}, {"scale", num(ps.scale)},
+                  {"vo_statuses", ps.vo_statuses}};
+    }
     std::string status = "ok";
     try {
       eval::TruthOptions to;
@@ -236,7 +377,7 @@ RunOutcome runScenario(const RunRequest& req) {
     try {
       eval::PaperMetricOptions po;
       const auto pr = eval::evaluatePaperMetric(gps, r.trajectory, po, have_outage ? std::optional(window) : std::nullopt);
-      e["paper"] = {{"max_m", num(pr.stats.max)},
+      e["paper_metric"] = {{"max_m", num(pr.stats.max)},
                     {"mean_m", num(pr.stats.mean)},
                     {"rmse_m", num(pr.stats.rmse)},
                     {"median_m", num(pr.stats.median)},
@@ -246,52 +387,66 @@ RunOutcome runScenario(const RunRequest& req) {
       if (status == "ok") status = std::string("paper evaluation failed: ") + ex.what();
     }
     e["status"] = status;
+    e["health"] = assessHealth(e);
     m["estimators"][name] = e;
   }
 
-  if (!req.out_dir.empty()) {
-    std::filesystem::create_directories(req.out_dir);
-    eval::writeTum(truth, req.out_dir / "truth.tum");
-    eval::writeTum(gps, req.out_dir / "gps.tum");
-    for (const auto& r : runs) eval::writeTum(r.trajectory, req.out_dir / (r.odometry->name() + ".tum"));
-    std::vector<ReportFigure> figures;
-    if (req.plots) {
-      const auto cap = eval::probePlotting();
-      if (!cap.available) {
-        spdlog::warn("plots skipped: {}", cap.detail);
-        m["plots"] = "skipped: " + cap.detail;
-      } else {
-        const scenes::MapImage map = scenes::renderMap(estuary);
-        const auto map_png = req.out_dir / "map.png";
-        cv::imwrite(map_png.string(), map.bgr);
-        eval::MapBackground bg{map_png, map.extent_m.min().x(), map.extent_m.max().x(), map.extent_m.min().y(),
-                               map.extent_m.max().y()};
-        for (const auto& r : runs) {
-          const std::string name = r.odometry->name();
-          eval::RunPlotInput in;
-          in.title = scenario.name + " - " + name;
-          in.background = bg;
-          if (auto it = paper_results.find(name); it != paper_results.end()) in.paper = &it->second;
-          if (auto it = truth_results.find(name); it != truth_results.end()) in.truth = &it->second;
-          try {
-            for (const auto& png : eval::plotRun(in, req.out_dir / "plots" / name))
-              figures.push_back({name + ": " + png.stem().string(),
-                                 std::filesystem::relative(png, req.out_dir).string()});
-          } catch (const std::exception& ex) {
-            spdlog::warn("plots for {} failed: {}", name, ex.what());
-          }
-        }
-      }
+  // What the images earn: dead reckoning's truth error over each other estimator's (> 1: better).
+  if (const auto dr = truth_results.find("deadreckoning"); dr != truth_results.end()) {
+    for (const auto& [name, tr] : truth_results) {
+      if (name == "deadreckoning") continue;
+      m["estimators"][name]["vision_gain"] = {{"final", num(dr->second.final_error_m / tr.final_error_m)},
+                                              {"rmse", num(dr->second.stats.rmse / tr.stats.rmse)}};
     }
-    {
-      std::ofstream f(req.out_dir / "metrics.json");
-      if (!f) throw std::runtime_error("cannot write " + (req.out_dir / "metrics.json").string());
+  }
+
+  if (!out_dir.empty()) {
+    std::filesystem::create_directories(out_dir);
+    eval::writeTum(truth, out_dir / "truth.tum");
+    eval::writeTum(gps, out_dir / "gps.tum");
+    writeWorldCsv(world, out_dir / "truth_world.csv");
+    for (const auto& r : runs) eval::writeTum(r.trajectory, out_dir / (r.odometry->name() + ".tum"));
+    RunFigureInput fig;
+    if (figures) {
+      const scenes::MapImage map = scenes::renderMap(estuary);
+      cv::imwrite((out_dir / "map.png").string(), map.bgr);
+      fig.background = eval::MapBackground{out_dir / "map.png", map.extent_m.min().x(), map.extent_m.max().x(),
+                                           map.extent_m.min().y(), map.extent_m.max().y()};
+      m["map"] = {{"image", "map.png"},
+                  {"x_min_m", map.extent_m.min().x()},
+                  {"x_max_m", map.extent_m.max().x()},
+                  {"y_min_m", map.extent_m.min().y()},
+                  {"y_max_m", map.extent_m.max().y()}};
+    }
+    m["route_enu_m"] = nlohmann::json::array();
+    for (const auto& w : scenario.route.waypoints_enu_m) m["route_enu_m"].push_back({w.x(), w.y()});
+    const auto write_metrics = [&] {
+      std::ofstream f(out_dir / "metrics.json");
+      if (!f) throw std::runtime_error("cannot write " + (out_dir / "metrics.json").string());
       f << m.dump(2) << "\n";
+    };
+    write_metrics();  // the overview plots read it
+    if (figures) {
+      fig.out_dir = out_dir;
+      fig.title = scenario.name;
+      for (const auto& r : runs) fig.estimators.push_back(r.odometry->name());
+      for (const auto& [name, tr] : truth_results) fig.truth[name] = &tr;
+      for (const auto& [name, pr] : paper_results) fig.paper[name] = &pr;
+      if (floor_result) fig.paper_floor = &*floor_result;
+      fig.samples = samples;
+      fig.features = {estimator_config.paper.camera, estimator_config.paper.tracker,
+                      estimator_config.paper.water_mask_below_horizon_deg};
+      const RunReport report = drawRunFigures(fig, m);
+      if (!report.plots_note.empty()) {
+        m["plots"] = report.plots_note;
+        write_metrics();
+      }
+      writeReport(out_dir, report);
     }
-    if (req.plots) writeReport(req.out_dir, m, figures);
   }
   RunOutcome out;
   out.metrics = m;
+  out.out_dir = out_dir;
   for (const auto& [name, pr] : paper_results) out.paper_errors_m[name] = pr.error_m;
   return out;
 }

@@ -72,10 +72,15 @@ class Simulator {
 
   const Scenario& scenario() const { return scenario_; }
   const WaveField& waves() const { return *waves_; }
+  /// The tidal stream and the wind the boat sails in (zero fields in still water and calm air).
+  const TidalStream& current() const { return *current_; }
+  const Wind& wind() const { return *wind_; }
   const LocalTangentPlane& plane() const { return plane_; }
   const PinholeRadtan& intrinsics() const { return scenario_.camera.intrinsics; }
   Eigen::Isometry3d T_body_cam() const { return scenario_.camera.T_body_cam(); }
   Eigen::Isometry3d T_body_imu() const { return imu_->T_body_imu(); }
+  /// The IMU model (its current biases are the ground truth a dataset states).
+  const ImuModel& imuModel() const { return *imu_; }
   /// Truth at the latest physics step.
   const BoatState& physicsState() const { return boat_->state(); }
   /// NMEA options the GPS sentences are encoded with (talker, UTC at time 0, geoid separation).
@@ -87,6 +92,8 @@ class Simulator {
   Scenario scenario_;
   LocalTangentPlane plane_;
   std::unique_ptr<WaveField> waves_;
+  std::unique_ptr<TidalStream> current_;
+  std::unique_ptr<Wind> wind_;
   std::unique_ptr<Boat> boat_;
   std::unique_ptr<ImuModel> imu_;
   std::unique_ptr<GpsModel> gps_;
