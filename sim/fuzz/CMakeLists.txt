@@ -30,7 +30,7 @@ foreach(name siimu02 nmea)
 endforeach()
 
 tamar_add_fuzzer(fuzz_sim_scenario
-  SOURCES fuzz_scenario.cpp ../src/scenario.cpp ../src/boat.cpp ../src/sensors.cpp ../src/clock.cpp ../src/geodesy.cpp
+  SOURCES fuzz_scenario.cpp ../src/scenario.cpp ../src/world.cpp ../src/boat.cpp ../src/sensors.cpp ../src/clock.cpp ../src/geodesy.cpp
           ../src/wave_field.cpp ../src/siimu02.cpp ../src/nmea.cpp ${CMAKE_SOURCE_DIR}/estimator/src/camera_model.cpp
   LIBS yaml-cpp PkgConfig::FUZZ_GEOGRAPHICLIB PkgConfig::FUZZ_BULLET64)
 target_compile_definitions(fuzz_sim_scenario PRIVATE TAMAR_SCENARIO_DIR="${CMAKE_SOURCE_DIR}/scenes/scenarios")

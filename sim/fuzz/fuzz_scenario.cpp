@@ -38,6 +38,8 @@ const std::vector<Section>& sections() {
                "dropout_rate_per_hour", "dropout_mean_length_s", "antenna"}},
       {"outage", {"enabled", "start_s", "end_s"}},
       {"camera", {"rate_hz", "exposure_s", "intrinsics", "mounting"}},
+      {"current", {"speed_mps", "direction_deg", "bogus"}},
+      {"wind", {"speed_mps", "direction_deg", "bogus"}},
   };
   return s;
 }
