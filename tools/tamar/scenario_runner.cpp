@@ -92,6 +92,8 @@ std::unique_ptr<Odometry> makeEstimator(const std::string& name, const Estimator
   throw std::invalid_argument("unknown estimator '" + name + "' (known: " + knownEstimatorList() + ")");
 }
 
+namespace {
+
 /// The world at the boat, from the simulator's truth (100 Hz by default).
 struct WorldSample {
   TimeNs t_ns;
