@@ -118,9 +118,8 @@ TEST(Scenario, RangesBoundTheWorld) {
   // Hostile routes and rates: a far waypoint (it used to crash the estuary generator), a route
   // too long to build, a waypoint that is not finite, and a run that asks for more messages
   // than a machine holds. Each is an error naming the key, never a hang.
-  auto err = [](const std::vector<std::string>& o) {
-    return errorOf([&] { loadScenario(builtinScenarioPath("calstock"), o); });
-  };
+  const auto base = writeTemp("bounds", "name: x\nroute:\n  waypoints_enu_m: [[0, 0], [50, 0]]\n");
+  auto err = [&](const std::vector<std::string>& o) { return errorOf([&] { loadScenario(base, o); }); };
   for (const char* far : {"route.waypoints_enu_m=[[0,0],[1e15,0]]", "route.waypoints_enu_m=[[0,0],[0,-60000]]",
                           "route.waypoints_enu_m=[[0,0],[.inf,0]]", "route.waypoints_enu_m=[[0,0],[.nan,0]]"}) {
     const std::string e = err({far, "duration_s=2"});
