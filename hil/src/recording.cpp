@@ -412,12 +412,15 @@ EurocLog loadEurocLog(const fs::path& dir) {
   log.has_groundtruth = fs::exists(mav / "state_groundtruth_estimate0/data.csv");
   readCsv(mav / "state_groundtruth_estimate0/data.csv", 17, [&](const std::vector<std::string>& c, int) {
     GroundTruthRow g;
-    g.t_ns = std::stoll(c[0]);
-    g.p_imu_in_world_m = {std::stod(c[1]), std::stod(c[2]), std::stod(c[3])};
-    g.q_world_imu = Eigen::Quaterniond(std::stod(c[4]), std::stod(c[5]), std::stod(c[6]), std::stod(c[7]));
-    g.v_imu_in_world_mps = {std::stod(c[8]), std::stod(c[9]), std::stod(c[10])};
-    g.gyro_bias_radps = {std::stod(c[11]), std::stod(c[12]), std::stod(c[13])};
-    g.accel_bias_mps2 = {std::stod(c[14]), std::stod(c[15]), std::stod(c[16])};
+    g.t_ns = integer(c[0]);
+    g.p_imu_in_world_m = {number(c[1]), number(c[2]), number(c[3])};
+    g.q_world_imu = Eigen::Quaterniond(number(c[4]), number(c[5]), number(c[6]), number(c[7]));
+    g.v_imu_in_world_mps = {number(c[8]), number(c[9]), number(c[10])};
+    g.gyro_bias_radps = {number(c[11]), number(c[12]), number(c[13])};
+    g.accel_bias_mps2 = {number(c[14]), number(c[15]), number(c[16])};
+    if (!g.p_imu_in_world_m.allFinite() || !g.q_world_imu.coeffs().allFinite() || !g.v_imu_in_world_mps.allFinite() ||
+        !g.gyro_bias_radps.allFinite() || !g.accel_bias_mps2.allFinite())
+      throw std::invalid_argument("a value is not finite");
     log.groundtruth.push_back(g);
   });
   readCsv(dir / "arrival.csv", 2, [&](const std::vector<std::string>& c, int) {

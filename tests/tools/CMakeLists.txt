@@ -13,7 +13,6 @@ tamar_add_gtest(NAME test_tools_estimator_config SOURCES test_estimator_config.c
 tamar_add_gtest(NAME test_tools_report_dataset SOURCES test_report_dataset.cpp LIBS nlohmann_json::nlohmann_json
   LABELS integration TIMEOUT 600)
 add_dependencies(test_tools_report_dataset tamar)
-
 # The hostile-input corpus (tests/hostile/) through the `tamar` command line.
 tamar_add_gtest(NAME test_tools_hostile SOURCES test_hostile.cpp LIBS nlohmann_json::nlohmann_json
   LABELS integration TIMEOUT 300)

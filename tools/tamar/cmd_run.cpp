@@ -59,14 +59,15 @@ void printRunSummary(const nlohmann::json& m) {
 
 Command runCommand() {
   auto req = std::make_shared<RunRequest>();
-  auto estimators = std::make_shared<std::string>("tamar,paper,essential5pt,opengv2pt,deadreckoning");
+  auto estimators = std::make_shared<std::string>("paper,essential5pt,opengv2pt,deadreckoning");
   auto seed = std::make_shared<std::int64_t>(-1);
   auto no_plots = std::make_shared<bool>(false);
   Command c;
   c.add = [=](CLI::App& app) {
     auto* sub = app.add_subcommand("run", "Run a scenario: simulate, render, estimate, evaluate, report");
     sub->add_option("scenario", req->scenario, "Built-in scenario name or YAML file")->capture_default_str();
-    sub->add_option("--out", req->out_dir, "Run folder to write (default: runs/<scenario>-s<seed>-<n>/)")->check(nonEmpty());
+    sub->add_option("--out", req->out_dir, "Run folder to write (default: runs/<scenario>-s<seed>-<n>/)")
+        ->check(nonEmpty());
     sub->add_option("--seed", *seed, "Seed (replaces the scenario's)");
     sub->add_option("--estimators", *estimators, "Comma-separated: " + knownEstimatorList())
         ->capture_default_str();

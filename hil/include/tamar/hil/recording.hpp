@@ -58,6 +58,18 @@ class RawStreamWriter {
   std::uint64_t offset_ = 0, chunks_ = 0;
 };
 
+/// One row of a raw stream's index: `length` bytes at `offset` of the data file, read at `arrival_ns`.
+struct RawChunk {
+  TimeNs arrival_ns = 0;
+  std::size_t offset = 0, length = 0;
+};
+
+/// Reads `idx_path` (as RawStreamWriter writes it) as untrusted input: every row must be three
+/// signed decimal integers, offset and length >= 0, inside a data file of `data_bytes`, chunks in
+/// file order without overlap, arrival times >= 0 and non-decreasing. Throws std::runtime_error
+/// naming the file, the line and what is wrong; never reads outside the data.
+std::vector<RawChunk> readRawStreamIndex(const std::filesystem::path& idx_path, std::uint64_t data_bytes);
+
 /// The IMU's noise model, as EuRoC's imu0/sensor.yaml and Kalibr's imu.yaml state it.
 struct ImuNoiseModel {
   double rate_hz = 0.0;
@@ -76,18 +88,6 @@ struct GroundTruthRow {
   Eigen::Vector3d gyro_bias_radps = Eigen::Vector3d::Zero();   ///< imu frame
   Eigen::Vector3d accel_bias_mps2 = Eigen::Vector3d::Zero();   ///< imu frame
 };
-
-/// One row of a raw stream's index: `length` bytes at `offset` of the data file, read at `arrival_ns`.
-struct RawChunk {
-  TimeNs arrival_ns = 0;
-  std::size_t offset = 0, length = 0;
-};
-
-/// Reads `idx_path` (as RawStreamWriter writes it) as untrusted input: every row must be three
-/// signed decimal integers, offset and length >= 0, inside a data file of `data_bytes`, chunks in
-/// file order without overlap, arrival times >= 0 and non-decreasing. Throws std::runtime_error
-/// naming the file, the line and what is wrong; never reads outside the data.
-std::vector<RawChunk> readRawStreamIndex(const std::filesystem::path& idx_path, std::uint64_t data_bytes);
 
 class Recorder {
  public:
