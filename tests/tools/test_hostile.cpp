@@ -49,8 +49,8 @@ TEST(Hostile, ArcLengthOfAFarOffFixFinishes) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   // The far fix is in the answer, not hidden: two ~5800 km chords to (0, 0) and back.
-  EXPECT_GT(j["paper"]["reference_length_m"].get<double>(), 1.16e7);
-  EXPECT_GT(j["paper"]["max_m"].get<double>(), 1e6);
+  EXPECT_GT(j["paper_metric"]["reference_length_m"].get<double>(), 1.16e7);
+  EXPECT_GT(j["paper_metric"]["max_m"].get<double>(), 1e6);
 }
 
 TEST(Hostile, FarWaypointIsAnErrorNamingTheKey) {
