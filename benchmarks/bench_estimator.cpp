@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <memory>
 #include <numeric>
 #include <opencv2/core/utility.hpp>
@@ -17,7 +16,6 @@
 #include <opengv/sac_problems/relative_pose/TranslationOnlySacProblem.hpp>
 
 #include "tamar/estimator/mlesac.hpp"
-#include "tamar/estimator/tamar_odometry.hpp"
 #include "tamar/peers/peer_odometry.hpp"
 #include "tamar/synthetic/bank_sequence.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
@@ -27,13 +25,6 @@
 namespace {
 
 using namespace tamar;
-
-/// This thread's CPU time (ms): on a loaded shared machine wall-clock medians measure the load.
-double threadCpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
 
 const synthetic::PlaneSequence& sequence() {
   static const synthetic::PlaneSequence seq = [] {
@@ -99,70 +90,15 @@ void BM_VoPerFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_VoPerFrame)->Unit(benchmark::kMillisecond)->Iterations(2);
 
-// Ours ("tamar") over the same images in an ENU world (the filter needs world z up); GPS for the
-// first 2 s, then vision only. Per-frame figures over the vision-only frames.
-void BM_TamarPerFrame(benchmark::State& state) {
-  static const synthetic::PlaneSequence seq = [] {
-    synthetic::PlaneSequenceOptions o;
-    o.duration_s = 4.0;
-    o.seed = 11;
-    o.world_enu = true;
-    return synthetic::makePlaneSequence(o);
-  }();
-  std::vector<double> total, cpu;
-  for (auto _ : state) {
-    TamarOptions opt;
-    opt.camera = seq.camera;
-    opt.front_end.R_world_imu_initial = seq.R_world_cam.front();
-    opt.water_mask_below_horizon_deg = 0.0;
-    TamarOdometry vo(opt);
-    std::size_t i_imu = 0, i_gps = 0;
-    for (const auto& frame : seq.frames) {
-      while (i_imu < seq.imu.size() && seq.imu[i_imu].t_ns <= frame.t_ns) vo.addImu(seq.imu[i_imu++]);
-      while (i_gps < seq.gps_t_ns.size() && seq.gps_t_ns[i_gps] <= frame.t_ns) {
-        GpsFix fix;
-        fix.t_ns = seq.gps_t_ns[i_gps];
-        fix.fix_valid = nsToSeconds(fix.t_ns) < 2.0;
-        fix.quality = fix.fix_valid ? GpsQuality::kGps : GpsQuality::kNoFix;
-        fix.speed_over_ground_mps = seq.gps_speed_mps[i_gps];
-        fix.course_over_ground_deg = seq.gps_course_deg[i_gps];
-        fix.hdop = 1.0;
-        fix.satellites = 9;
-        vo.addGps(fix, seq.gps_p_in_world[i_gps]);
-        ++i_gps;
-      }
-      const auto t0 = std::chrono::steady_clock::now();
-      const double c0 = threadCpuMs();
-      const auto pose = vo.addFrame(frame);
-      const double c1 = threadCpuMs();
-      const auto t1 = std::chrono::steady_clock::now();
-      benchmark::DoNotOptimize(pose);
-      if (pose.status != TrackingStatus::kTracking) continue;
-      total.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-      cpu.push_back(c1 - c0);
-    }
-  }
-  if (total.empty()) {
-    state.SkipWithError("no tracking frames");
-    return;
-  }
-  state.counters["frame_cpu_median_ms"] = percentile(cpu, 0.5);
-  state.counters["frame_median_ms"] = percentile(total, 0.5);
-  state.counters["frame_p99_ms"] = percentile(total, 0.99);
-  state.counters["frames"] = static_cast<double>(total.size());
-}
-BENCHMARK(BM_TamarPerFrame)->Unit(benchmark::kMillisecond)->Iterations(2);
-
 // KLT alone: pyramids + forward calcOpticalFlowPyrLK of 300 corners between consecutive frames.
 void BM_KltAlone(benchmark::State& state) {
   const auto& seq = sequence();
-  std::vector<double> per, cpu;
+  std::vector<double> per;
   for (auto _ : state) {
     for (std::size_t f = 1; f < seq.frames.size(); ++f) {
       std::vector<cv::Point2f> p0;
       cv::goodFeaturesToTrack(seq.frames[f - 1].image, p0, 300, 0.01, 12.0);  // not timed below
       const auto t0 = std::chrono::steady_clock::now();
-      const double c0 = threadCpuMs();
       std::vector<cv::Mat> a, b;
       cv::buildOpticalFlowPyramid(seq.frames[f - 1].image, a, cv::Size(21, 21), 3);
       cv::buildOpticalFlowPyramid(seq.frames[f].image, b, cv::Size(21, 21), 3);
@@ -170,14 +106,11 @@ void BM_KltAlone(benchmark::State& state) {
       std::vector<uchar> st;
       std::vector<float> err;
       cv::calcOpticalFlowPyrLK(a, b, p0, p1, st, err, cv::Size(21, 21), 3);
-      const double c1 = threadCpuMs();
       const auto t1 = std::chrono::steady_clock::now();
       benchmark::DoNotOptimize(p1.data());
       per.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-      cpu.push_back(c1 - c0);
     }
   }
-  state.counters["klt_cpu_median_ms"] = percentile(cpu, 0.5);
   state.counters["klt_median_ms"] = percentile(per, 0.5);
   state.counters["klt_p99_ms"] = percentile(per, 0.99);
 }

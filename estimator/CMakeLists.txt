@@ -17,7 +17,6 @@ tamar_add_library(NAME estimator
     src/front_end.cpp
     src/dead_reckoning.cpp
     src/visual_odometry.cpp
-    src/tamar_odometry.cpp
   PUBLIC_DEPS Eigen3::Eigen opencv_core opencv_imgproc opencv_video opencv_calib3d
   PRIVATE_DEPS)
 target_compile_definitions(tamar_estimator PRIVATE TAMAR_VERSION="${PROJECT_VERSION}")

@@ -7,5 +7,4 @@ tamar_add_gtest(NAME test_estimator_refiner SOURCES test_refiner.cpp LIBS tamar:
 tamar_add_gtest(NAME test_estimator_tracker SOURCES test_tracker.cpp LIBS tamar::estimator tamar::synthetic opencv_imgcodecs)
 tamar_add_gtest(NAME test_estimator_visual_odometry SOURCES test_visual_odometry.cpp LIBS tamar::estimator tamar::synthetic opencv_imgcodecs)
 tamar_add_gtest(NAME test_estimator_euroc_orientation SOURCES test_euroc_orientation.cpp LIBS tamar::estimator)
-tamar_add_gtest(NAME test_estimator_tamar_odometry SOURCES test_tamar_odometry.cpp LIBS tamar::estimator tamar::synthetic)
 tamar_add_gtest(NAME test_estimator_front_end SOURCES test_front_end.cpp LIBS tamar::estimator)

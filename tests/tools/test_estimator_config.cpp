@@ -64,11 +64,6 @@ TEST(EstimatorConfig, UnknownKeysAndWrongTypesNameTheDottedKey) {
   EXPECT_NE(errorOf("peers: {scale: gps}").find("estimator.peers.scale"), std::string::npos);
   EXPECT_NE(errorOf("peers: {vo: {window: 3}}").find("estimator.peers.vo.window"), std::string::npos);
   EXPECT_NE(errorOf("peers: {gps_timeout_s: 2}").find("estimator.peers.gps_timeout_s"), std::string::npos);  // the front end is ours
-  // Ours: strict keys, its front end is the paper section's, values validated.
-  EXPECT_EQ(errorOf("tamar: {accel_sigma_mps2: 0.5, tracker: {max_track_frames: 30}}"), "");
-  EXPECT_NE(errorOf("tamar: {accel_sigma: 0.5}").find("estimator.tamar.accel_sigma"), std::string::npos);
-  EXPECT_NE(errorOf("tamar: {gps_timeout_s: 2}").find("estimator.tamar.gps_timeout_s"), std::string::npos);
-  EXPECT_NE(errorOf("tamar: {accel_sigma_mps2: -1}").find("accel_sigma_mps2"), std::string::npos);
 }
 
 TEST(EstimatorConfig, ValuesAreValidatedWithTheFileNamed) {

@@ -25,8 +25,8 @@ TEST(ScenarioRun, ShortRunWritesFilesFiniteMetricsAndIsDeterministic) {
   const auto a = tempDir("a"), b = tempDir("b");
   const auto ra = tamar::test::runTamar(std::string("run ") + kShort + " --out " + a.string());
   ASSERT_EQ(ra.exit_code, 0) << ra.output;
-  for (const char* f : {"metrics.json", "truth.tum", "gps.tum", "tamar.tum", "paper.tum", "essential5pt.tum",
-                        "opengv2pt.tum", "deadreckoning.tum", "truth_world.csv"})
+  for (const char* f : {"metrics.json", "truth.tum", "gps.tum", "paper.tum", "essential5pt.tum", "opengv2pt.tum",
+                        "deadreckoning.tum", "truth_world.csv"})
     EXPECT_TRUE(fs::exists(a / f)) << f;
   // The sensor log, EuRoC layout with the gps0 extension, and the raw streams.
   for (const char* f : {"log/mav0/imu0/data.csv", "log/mav0/gps0/data.csv", "log/raw/siimu02.bin", "log/raw/nmea.txt",
@@ -42,7 +42,7 @@ TEST(ScenarioRun, ShortRunWritesFilesFiniteMetricsAndIsDeterministic) {
   // The metric's floor (truth against the noisy GPS): GPS noise of 1.5 m never scores 0.
   ASSERT_TRUE(m["paper_floor"]["max_m"].is_number()) << m["paper_floor"].dump();
   EXPECT_GT(m["paper_floor"]["max_m"].get<double>(), 0.05);
-  for (const char* est : {"tamar", "paper", "essential5pt", "opengv2pt"}) {
+  for (const char* est : {"paper", "essential5pt", "opengv2pt"}) {
     const auto& e = m["estimators"][est];
     ASSERT_TRUE(e.contains("truth")) << est << ": " << e.dump();
     for (const char* k : {"max_m", "rmse_m", "final_m", "final_pct"})
@@ -57,14 +57,6 @@ TEST(ScenarioRun, ShortRunWritesFilesFiniteMetricsAndIsDeterministic) {
     EXPECT_NEAR(e["vision_gain"]["rmse"].get<double>(),
                 m["estimators"]["deadreckoning"]["truth"]["rmse_m"].get<double>() / e["truth"]["rmse_m"].get<double>(), 1e-9);
   }
-  // Ours reports its information budget (shares in [0, 1]) and its yaw-rate bias.
-  for (const char* k : {"info_images_along_track_all", "info_images_cross_track_all", "info_images_heading_all"}) {
-    const auto& d = m["estimators"]["tamar"]["diagnostics"][k];
-    ASSERT_TRUE(d.is_number()) << k << ": " << m["estimators"]["tamar"].dump();
-    EXPECT_GE(d.get<double>(), 0.0) << k;
-    EXPECT_LE(d.get<double>(), 1.0) << k;
-  }
-  EXPECT_TRUE(m["estimators"]["tamar"]["diagnostics"]["yaw_bias_radps"].is_number());
   ASSERT_TRUE(m["estimators"].contains("deadreckoning")) << m["estimators"].dump();
   EXPECT_TRUE(m["estimators"]["deadreckoning"]["truth"]["final_m"].is_number());
   EXPECT_FALSE(m["estimators"]["deadreckoning"].contains("vision_gain"));
@@ -78,11 +70,11 @@ TEST(ScenarioRun, ShortRunWritesFilesFiniteMetricsAndIsDeterministic) {
 
   const auto rb = tamar::test::runTamar(std::string("run ") + kShort + " --out " + b.string());
   ASSERT_EQ(rb.exit_code, 0) << rb.output;
-  for (const char* f : {"truth.tum", "gps.tum", "tamar.tum", "paper.tum", "essential5pt.tum", "opengv2pt.tum", "deadreckoning.tum",
+  for (const char* f : {"truth.tum", "gps.tum", "paper.tum", "essential5pt.tum", "opengv2pt.tum", "deadreckoning.tum",
                         "truth_world.csv", "log/mav0/imu0/data.csv", "log/mav0/gps0/data.csv", "log/raw/siimu02.bin"})
     EXPECT_EQ(tamar::test::readFile((a / f).string()), tamar::test::readFile((b / f).string())) << f;
   auto mb = nlohmann::json::parse(tamar::test::readFile((b / "metrics.json").string()));
-  for (const char* est : {"tamar", "paper", "essential5pt", "opengv2pt"}) {
+  for (const char* est : {"paper", "essential5pt", "opengv2pt"}) {
     EXPECT_EQ(m["estimators"][est]["truth"], mb["estimators"][est]["truth"]) << est;
     EXPECT_EQ(m["estimators"][est]["paper_metric"], mb["estimators"][est]["paper_metric"]) << est;
   }

@@ -18,7 +18,6 @@
 #include "commands.hpp"
 #include "estimator_config.hpp"
 #include "scenario_setup.hpp"
-#include "tamar/estimator/tamar_odometry.hpp"
 #include "tamar/estimator/dead_reckoning.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
 #include "tamar/hil/gps_sources.hpp"
@@ -66,7 +65,6 @@ extern "C" void onSigint(int) { g_stop = true; }
 
 struct HilArgs {
   std::string camera, imu, gps, out, calib, aravis_interfaces = "USB3Vision", camera_trigger;
-  std::string estimator = "tamar";
   double duration_s = 0, camera_rate_hz = 15.0, sim_start_delay_s = 1.0, gps_latency_ms = -1.0;
   int idle_ms = 5000;
   bool quiet = false;
@@ -162,19 +160,7 @@ int runHil(const HilArgs& a) {
     s->setRawTap([&rec](const std::uint8_t* d, std::size_t n, TimeNs t) { rec.writeRawImu(d, n, t); });
   if (auto* s = dynamic_cast<hil::NmeaSerialSource*>(gps.get()))
     s->setRawTap([&rec](const std::uint8_t* d, std::size_t n, TimeNs t) { rec.writeRawNmea(d, n, t); });
-  // Ours by default; "paper" for the method as published. Both take the calibration's front end.
-  std::unique_ptr<Odometry> estimator;
-  if (a.estimator == "tamar") {
-    TamarOptions t;
-    t.camera = vo_options.camera;
-    t.front_end = frontEndOptionsOf(vo_options);
-    estimator = std::make_unique<TamarOdometry>(t);
-  } else if (a.estimator == "paper") {
-    estimator = std::make_unique<VisualOdometry>(vo_options);
-  } else {
-    throw std::invalid_argument("tamar hil: --estimator must be tamar or paper, not '" + a.estimator + "'");
-  }
-  Odometry& vo = *estimator;
+  VisualOdometry vo(vo_options);
   hil::SessionOptions so;
   so.duration_s = a.duration_s;
   so.idle_timeout_ms = a.idle_ms;
@@ -247,7 +233,6 @@ Command hilCommand() {
                     "The GPS receiver's epoch-to-output latency, to order fixes among frames (default: from "
                     "--calib sim:, else fixes go by arrival)")
         ->check(nonNegativeFinite());
-    sub->add_option("--estimator", a->estimator, "tamar (ours) or paper (the method as published)")->capture_default_str();
     sub->add_flag("--quiet", a->quiet, "No live status line");
     return sub;
   };

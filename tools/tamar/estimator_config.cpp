@@ -199,38 +199,29 @@ void applyPeers(const YAML::Node& n, const std::string& where, const std::string
   s.apply(n);
 }
 
-void applyTamar(const YAML::Node& n, const std::string& where, const std::string& path, TamarOptions& o) {
-  Section s(where, path);
-  s.num("water_mask_below_horizon_deg", o.water_mask_below_horizon_deg);
-  s.num("bearing_sigma_rad", o.bearing_sigma_rad);
-  s.num("gps_velocity_sigma_mps", o.gps_velocity_sigma_mps);
-  s.num("gps_position_sigma_m", o.gps_position_sigma_m);
-  s.num("accel_sigma_mps2", o.accel_sigma_mps2);
-  s.num("vertical_accel_sigma_mps2", o.vertical_accel_sigma_mps2);
-  s.num("height_sigma_m", o.height_sigma_m);
-  s.num("heading_sigma_rad", o.heading_sigma_rad);
-  s.num("heading_random_walk_rad_rts", o.heading_random_walk_rad_rts);
-  s.num("yaw_bias_sigma_radps", o.yaw_bias_sigma_radps);
-  s.num("yaw_bias_random_walk_radps_rts", o.yaw_bias_random_walk_radps_rts);
-  s.flag("estimate_yaw_bias", o.estimate_yaw_bias);
-  s.num("min_triangulation_baseline_m", o.min_triangulation_baseline_m);
-  s.num("freeze_baseline_m", o.freeze_baseline_m);
-  s.num("gate_sigma", o.gate_sigma);
-  s.integer("iterations", o.iterations);
-  s.integer("min_rows", o.min_rows);
-  s.sub("tracker", [&](const YAML::Node& v, const std::string& p) { applyTracker(v, where, p, o.tracker); });
-  s.apply(n);
-}
-
 }  // namespace
 
-FrontEndOptions frontEndOptionsOf(const VoOptions& v) { return v.frontEnd(); }
+FrontEndOptions frontEndOptionsOf(const VoOptions& v) {
+  FrontEndOptions f;
+  f.orientation = v.orientation;
+  f.R_world_imu_initial = v.R_world_imu_initial;
+  f.R_body_imu = v.R_body_imu;
+  f.min_heading_speed_mps = v.min_heading_speed_mps;
+  f.gps_timeout_s = v.gps_timeout_s;
+  f.velocity_smoothing_fixes = v.velocity_smoothing_fixes;
+  f.gps_smoothing_fixes = v.gps_smoothing_fixes;
+  f.gps_smoothing_window_s = v.gps_smoothing_window_s;
+  f.estimate_gyro_bias = v.estimate_gyro_bias;
+  f.static_window_s = v.static_window_s;
+  f.static_gyro_std_radps = v.static_gyro_std_radps;
+  f.static_accel_std_mps2 = v.static_accel_std_mps2;
+  return f;
+}
 
 EstimatorConfig loadEstimatorConfig(const YAML::Node& node, const std::string& where, EstimatorConfig c) {
   Section top(where, "estimator");
   top.sub("paper", [&](const YAML::Node& v, const std::string& p) { applyPaper(v, where, p, c.paper); });
   top.sub("peers", [&](const YAML::Node& v, const std::string& p) { applyPeers(v, where, p, c.peers); });
-  top.sub("tamar", [&](const YAML::Node& v, const std::string& p) { applyTamar(v, where, p, c.tamar); });
   top.apply(node);
   try {
     c.paper.validate();
@@ -241,11 +232,6 @@ EstimatorConfig loadEstimatorConfig(const YAML::Node& node, const std::string& w
     c.peers.validate();
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(where + ": estimator.peers: " + e.what());
-  }
-  try {
-    c.tamar.validate();
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(where + ": estimator.tamar: " + e.what());
   }
   return c;
 }
@@ -271,9 +257,6 @@ EstimatorConfig withCalibration(EstimatorConfig c, const PinholeRadtan& camera, 
   c.paper.validate();
   c.peers.validate();
   c.deadreckoning.validate();
-  c.tamar.camera = camera;
-  c.tamar.front_end = frontEndOptionsOf(c.paper);
-  c.tamar.validate();
   return c;
 }
 

@@ -22,7 +22,6 @@
 #include <string>
 
 #include "tamar/estimator/dead_reckoning.hpp"
-#include "tamar/estimator/tamar_odometry.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
 #include "tamar/peers/peer_odometry.hpp"
 #include "tamar/sim/scenario.hpp"
@@ -36,9 +35,6 @@ struct EstimatorConfig {
   /// The dead-reckoning baseline: its front end takes the `paper` section's front-end settings
   /// (smoothing, timeouts, gyro bias), so that it is exactly the paper's motion prior alone.
   DeadReckoningOptions deadreckoning;
-  /// Ours: its filter and tracker from the `tamar:` section; its front end is the `paper`
-  /// section's front-end settings (as the dead-reckoning baseline's), camera and extrinsics wired.
-  TamarOptions tamar;
 };
 
 /// The front-end part of the paper's options (what the dead-reckoning baseline shares with it).

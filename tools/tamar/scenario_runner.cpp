@@ -17,7 +17,6 @@
 #include "report_figures.hpp"
 #include "scenario_setup.hpp"
 #include "tamar/estimator/dead_reckoning.hpp"
-#include "tamar/estimator/tamar_odometry.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
 #include "tamar/eval/io.hpp"
 #include "tamar/hil/recording.hpp"
@@ -97,7 +96,6 @@ hil::GroundTruthRow groundTruthOf(const sim::BoatState& s, const sim::Simulator&
 std::unique_ptr<Odometry> makeEstimator(const std::string& name, const EstimatorConfig& config) {
   if (name == "paper") return std::make_unique<VisualOdometry>(config.paper);
   if (name == "deadreckoning") return std::make_unique<DeadReckoning>(config.deadreckoning);
-  if (name == "tamar") return std::make_unique<TamarOdometry>(config.tamar);
   if (name == "essential5pt") return std::make_unique<peers::PeerOdometry>(peers::PeerMethod::kEssential5pt, config.peers);
   if (name == "opengv2pt") return std::make_unique<peers::PeerOdometry>(peers::PeerMethod::kOpengv2pt, config.peers);
   throw std::invalid_argument("unknown estimator '" + name + "' (known: " + knownEstimatorList() + ")");
@@ -178,7 +176,7 @@ std::filesystem::path defaultRunDir(const std::filesystem::path& root, const std
   }
 }
 
-std::vector<std::string> knownEstimators() { return {"tamar", "paper", "essential5pt", "opengv2pt", "deadreckoning"}; }
+std::vector<std::string> knownEstimators() { return {"paper", "essential5pt", "opengv2pt", "deadreckoning"}; }
 
 std::string knownEstimatorList() {
   std::string s;
@@ -369,8 +367,6 @@ RunOutcome runScenario(const RunRequest& req) {
     nlohmann::json e;
     e["statuses"] = r.status_counts;
     e["timing"] = {{"median_ms", percentile(r.frame_ms, 0.5)}, {"p99_ms", percentile(r.frame_ms, 0.99)}};
-    // The estimator's own figures (for tamar: the information budget, the yaw-rate bias).
-    for (const auto& [k, v] : r.odometry->diagnostics()) e["diagnostics"][k] = num(v);
     if (const auto* peer = dynamic_cast<const peers::PeerOdometry*>(r.odometry.get())) {
       // The peers' map: keyframes, points, losses and the similarity scale (docs/peers.md).
       const peers::PeerStats ps = peer->stats();

@@ -20,10 +20,6 @@ void PlaneSequenceOptions::validate() const {
   for (double d : plane_depths_m)
     if (!(d > 1.0)) bad("plane_depths_m", "each depth must be > 1 m");
   if (!(image_noise_grey >= 0.0)) bad("image_noise_grey", "must be >= 0");
-  if (!(change_duration_s >= 0.0) || !(change_start_s >= 0.0)) bad("change_start_s/change_duration_s", "must be >= 0");
-  if (!(speed_factor > 0.0)) bad("speed_factor", "must be > 0");
-  if (!(std::abs(crab_change_deg) < 60.0)) bad("crab_change_deg", "must be within +-60");
-  if (!gyro_bias_radps.allFinite()) bad("gyro_bias_radps", "must be finite");
   camera.validate();
 }
 
@@ -35,43 +31,9 @@ Eigen::Matrix3d planeSequenceRotation(const PlaneSequenceOptions& o, double t) {
   return so3Exp(rv);
 }
 
-namespace {
-/// Smooth 0 -> 1 over the change window (raised cosine).
-double ramp(const PlaneSequenceOptions& o, double t) {
-  if (t <= o.change_start_s) return 0.0;
-  if (t >= o.change_start_s + o.change_duration_s) return 1.0;
-  return 0.5 - 0.5 * std::cos(M_PI * (t - o.change_start_s) / o.change_duration_s);
-}
-
-/// Horizontal velocity (generator frame: x along the track, z towards the scene).
-Eigen::Vector3d travelVelocity(const PlaneSequenceOptions& o, double t) {
-  const double r = ramp(o, t);
-  const double speed = o.speed_mps * (1.0 + (o.speed_factor - 1.0) * r);
-  const double crab = o.crab_change_deg * M_PI / 180.0 * r;
-  return {speed * std::cos(crab), 0.0, -speed * std::sin(crab)};
-}
-
-/// Integral of travelVelocity from 0 to t (Simpson, 5 ms steps; closed form when constant).
-Eigen::Vector3d travel(const PlaneSequenceOptions& o, double t) {
-  if (!o.hasVelocityChange() || t <= o.change_start_s) return {o.speed_mps * t, 0.0, 0.0};
-  const double t0 = o.change_start_s;
-  const int n = 2 * std::max(1, static_cast<int>(std::ceil((t - t0) / 0.01)));
-  const double h = (t - t0) / n;
-  Eigen::Vector3d sum = travelVelocity(o, t0) + travelVelocity(o, t);
-  for (int i = 1; i < n; ++i) sum += (i % 2 ? 4.0 : 2.0) * travelVelocity(o, t0 + i * h);
-  return Eigen::Vector3d(o.speed_mps * t0, 0.0, 0.0) + sum * h / 3.0;
-}
-}  // namespace
-
 Eigen::Vector3d planeSequencePosition(const PlaneSequenceOptions& o, double t) {
-  return travel(o, t) + Eigen::Vector3d(0.0, o.heave_amplitude_m * std::sin(2.0 * M_PI * 0.27 * t),
-                                        0.3 * o.heave_amplitude_m * std::sin(2.0 * M_PI * 0.13 * t + 0.5));
-}
-
-Eigen::Matrix3d planeSequenceWorldFromGenerator(const PlaneSequenceOptions& o) {
-  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-  if (o.world_enu) R << 1, 0, 0, 0, 0, 1, 0, -1, 0;  // x east, z forward -> north, y down -> -up
-  return R;
+  return {o.speed_mps * t, o.heave_amplitude_m * std::sin(2.0 * M_PI * 0.27 * t),
+          0.3 * o.heave_amplitude_m * std::sin(2.0 * M_PI * 0.13 * t + 0.5)};
 }
 
 
@@ -92,26 +54,16 @@ PlaneSequence makePlaneSequence(const PlaneSequenceOptions& o) {
   };
   std::vector<Plane> planes;
   const int nb = static_cast<int>(o.plane_depths_m.size());
-  // The path's extent (x along the track, z towards the scene) decides how much texture is seen.
-  double x_end = 0.0, z_min = 0.0, z_max = 0.0;
-  for (double t = 0.0; t <= o.duration_s + 0.05; t += 0.05) {
-    const Eigen::Vector3d q = travel(o, t);
-    x_end = std::max(x_end, q.x());
-    z_min = std::min(z_min, q.z());
-    z_max = std::max(z_max, q.z());
-  }
-  const double travel_m = o.hasVelocityChange() ? x_end : o.speed_mps * o.duration_s;
+  const double travel = o.speed_mps * o.duration_s;
   for (int k = 0; k < nb; ++k) {
     Plane p;
     p.depth = o.plane_depths_m[static_cast<std::size_t>(k)];
-    if (!(p.depth > z_max + 2.0)) throw std::invalid_argument("PlaneSequenceOptions: the path reaches a plane");
     p.scale = p.depth / cam.fx_px;
-    const double far = p.depth - z_min;  // largest distance to the plane along the path
     const double r0 = static_cast<double>(k) * cam.height_px / nb - 40.0, r1 = static_cast<double>(k + 1) * cam.height_px / nb + 40.0;
-    p.y0 = (r0 - cam.cy_px) / cam.fy_px * (r0 < cam.cy_px ? far : p.depth);
-    const double y1 = (r1 - cam.cy_px) / cam.fy_px * (r1 > cam.cy_px ? far : p.depth);
-    p.x0 = (-60.0 - cam.cx_px) / cam.fx_px * far;
-    const double x1 = (cam.width_px + 60.0 - cam.cx_px) / cam.fx_px * far + travel_m + 1.0;
+    p.y0 = (r0 - cam.cy_px) / cam.fy_px * p.depth;
+    const double y1 = (r1 - cam.cy_px) / cam.fy_px * p.depth;
+    p.x0 = (-60.0 - cam.cx_px) / cam.fx_px * p.depth;
+    const double x1 = (cam.width_px + 60.0 - cam.cx_px) / cam.fx_px * p.depth + travel + 1.0;
     const int w = static_cast<int>(std::ceil((x1 - p.x0) / p.scale));
     const int h = static_cast<int>(std::ceil((y1 - p.y0) / p.scale));
     cv::Mat noise(h, w, CV_32FC1);
@@ -124,7 +76,6 @@ PlaneSequence makePlaneSequence(const PlaneSequenceOptions& o) {
     planes.push_back(p);
   }
 
-  const Eigen::Matrix3d R_out = planeSequenceWorldFromGenerator(o);
   const int n_frames = static_cast<int>(std::floor(o.duration_s * o.frame_rate_hz)) + 1;
   // Image noise: one seeded Gaussian field drawn once, read at a fresh seeded offset per frame
   // (drawing 480k normals per frame would dominate the generator's cost).
@@ -169,8 +120,8 @@ PlaneSequence makePlaneSequence(const PlaneSequenceOptions& o) {
     fr.frame_id = static_cast<std::uint64_t>(f);
     fr.image = img;
     seq.frames.push_back(fr);
-    seq.R_world_cam.push_back(R_out * R_wc);
-    seq.p_cam_in_world.push_back(R_out * p_wc);
+    seq.R_world_cam.push_back(R_wc);
+    seq.p_cam_in_world.push_back(p_wc);
   }
   // Gyro: w_imu = Log(R_world_imu(t - h)^T R_world_imu(t + h)) / 2h, R_world_imu = R_world_cam R_cam_imu.
   const int n_imu = static_cast<int>(std::floor(o.duration_s * o.imu_rate_hz)) + 1;
@@ -181,7 +132,7 @@ PlaneSequence makePlaneSequence(const PlaneSequenceOptions& o) {
     const Eigen::Matrix3d Rb = planeSequenceRotation(o, t + h) * o.R_cam_imu;
     ImuSample s;
     s.t_ns = secondsToNs(t);
-    s.gyro_radps = so3Log(Ra.transpose() * Rb) / (2.0 * h) + o.gyro_bias_radps;
+    s.gyro_radps = so3Log(Ra.transpose() * Rb) / (2.0 * h);
     // Generator world: y down, so gravity specific force points along world -y.
     s.accel_mps2 = (planeSequenceRotation(o, t) * o.R_cam_imu).transpose() * Eigen::Vector3d(0, -9.80665, 0);
     s.sequence = static_cast<std::uint32_t>(i);
@@ -191,8 +142,8 @@ PlaneSequence makePlaneSequence(const PlaneSequenceOptions& o) {
   for (int i = 0; i < n_gps; ++i) {
     const double t = i / o.gps_rate_hz;
     seq.gps_t_ns.push_back(secondsToNs(t));
-    seq.gps_p_in_world.push_back(R_out * planeSequencePosition(o, t));
-    const Eigen::Vector3d v = R_out * (planeSequencePosition(o, t + 1e-3) - planeSequencePosition(o, t - 1e-3)) / 2e-3;
+    seq.gps_p_in_world.push_back(planeSequencePosition(o, t));
+    const Eigen::Vector3d v = (planeSequencePosition(o, t + 1e-3) - planeSequencePosition(o, t - 1e-3)) / 2e-3;
     seq.gps_speed_mps.push_back(v.head<2>().norm());
     // Course over ground: clockwise from north, ENU x east, y north, in [0, 360).
     double course = std::atan2(v.x(), v.y()) * 180.0 / M_PI;

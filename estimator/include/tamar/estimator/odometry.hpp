@@ -3,7 +3,6 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <map>
 #include <optional>
 #include <string>
 
@@ -28,10 +27,6 @@ class Odometry {
 
   /// One camera frame; returns the pose of the camera at the frame's time.
   virtual PoseEstimate addFrame(const CameraFrame& frame) = 0;
-
-  /// Named figures about the run so far (counters, the information budget, estimated biases),
-  /// for metrics.json; empty by default.
-  virtual std::map<std::string, double> diagnostics() const { return {}; }
 };
 
 }  // namespace tamar

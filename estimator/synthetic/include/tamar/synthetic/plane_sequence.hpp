@@ -3,14 +3,7 @@
 // with gyro samples from the same motion and GPS positions of the camera.
 //
 // World frame of this generator: the camera's initial axes (x right, y down, z into the scene);
-// the camera moves along +x at `speed_mps` with sinusoidal sway, heave and wave rotation. With
-// `world_enu` every output is in an ENU world instead (x east = image right, y north = the
-// optical axis, z up), so that GPS course and gravity mean what they mean on a boat.
-// Beyond a constant velocity: a ramp (`change_start_s`, `change_duration_s`) over which the
-// speed is multiplied by `speed_factor` and the direction of travel turns by `crab_change_deg`
-// (positive: away from the scene) while the camera keeps its heading: a changing crab angle and
-// speed, as a tidal stream or a throttle change gives. `gyro_bias_radps` is added to every gyro
-// sample (imu frame).
+// the camera moves along +x at `speed_mps` with sinusoidal sway, heave and wave rotation.
 #pragma once
 
 #include <Eigen/Core>
@@ -42,14 +35,7 @@ struct PlaneSequenceOptions {
     return c;
   }();
   std::uint64_t seed = 1;
-  bool world_enu = false;
-  double change_start_s = 0.0;
-  double change_duration_s = 0.0;               ///< 0: no change
-  double speed_factor = 1.0;
-  double crab_change_deg = 0.0;
-  Eigen::Vector3d gyro_bias_radps = Eigen::Vector3d::Zero();
 
-  bool hasVelocityChange() const { return change_duration_s > 0.0 && (speed_factor != 1.0 || crab_change_deg != 0.0); }
   void validate() const;  ///< throws std::invalid_argument naming the field
 };
 
@@ -68,11 +54,8 @@ struct PlaneSequence {
 
 PlaneSequence makePlaneSequence(const PlaneSequenceOptions& options);
 
-/// The true motion of the generator (also used by makePlaneSequence), in the generator's own
-/// frame (x right, y down, z forward), whatever `world_enu` says.
+/// The true motion of the generator (also used by makePlaneSequence).
 Eigen::Matrix3d planeSequenceRotation(const PlaneSequenceOptions& o, double t_s);
 Eigen::Vector3d planeSequencePosition(const PlaneSequenceOptions& o, double t_s);
-/// Rotation of the output world from the generator's frame (identity unless world_enu).
-Eigen::Matrix3d planeSequenceWorldFromGenerator(const PlaneSequenceOptions& o);
 
 }  // namespace tamar::synthetic
