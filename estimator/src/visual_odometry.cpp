@@ -63,121 +63,48 @@ void VoOptions::validate() const {
   if (!(max_map_depth_m > 0.0)) bad("max_map_depth_m", "must be > 0");
 }
 
+FrontEndOptions VoOptions::frontEnd() const {
+  FrontEndOptions f;
+  f.orientation = orientation;
+  f.R_world_imu_initial = R_world_imu_initial;
+  f.R_body_imu = R_body_imu;
+  f.min_heading_speed_mps = min_heading_speed_mps;
+  f.gps_timeout_s = gps_timeout_s;
+  f.velocity_smoothing_fixes = velocity_smoothing_fixes;
+  f.gps_smoothing_fixes = gps_smoothing_fixes;
+  f.gps_smoothing_window_s = gps_smoothing_window_s;
+  f.estimate_gyro_bias = estimate_gyro_bias;
+  f.static_window_s = static_window_s;
+  f.static_gyro_std_radps = static_gyro_std_radps;
+  f.static_accel_std_mps2 = static_accel_std_mps2;
+  return f;
+}
+
 VisualOdometry::VisualOdometry(VoOptions options)
     : options_((options.validate(), options)),
-      integrator_(options_.orientation),
+      front_(options_.frontEnd()),
       tracker_(options_.camera, options_.tracker),
       mlesac_(options_.mlesac),
       refiner_(options_.refiner) {}
 
-void VisualOdometry::addImu(const ImuSample& s) {
-  if (s.frame != ImuFrame::kImuBody)
-    throw std::invalid_argument("VisualOdometry::addImu: sample in the raw SiIMU02 frame; apply M upstream");
-  if (!s.valid()) {
-    ++stats_.invalid_imu;
-    return;
-  }
-  if (s.t_ns <= last_imu_t_) {
-    ++stats_.out_of_order;
-    return;
-  }
-  last_imu_t_ = s.t_ns;
-  if (!attitude_set_) {
-    Eigen::Matrix3d R0;
-    if (options_.R_world_imu_initial) {
-      R0 = *options_.R_world_imu_initial;
-      heading_aligned_ = true;
-    } else {
-      // Roll and pitch from gravity: the specific force of a static IMU points up (world +z).
-      const Eigen::Vector3d a = s.accel_mps2.norm() > 1.0 ? s.accel_mps2.normalized() : Eigen::Vector3d::UnitZ();
-      R0 = Eigen::Quaterniond::FromTwoVectors(a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    }
-    integrator_.setInitialOrientation(R0);
-    attitude_set_ = true;
-  }
-  integrator_.integrate(s);
-  if (options_.estimate_gyro_bias) updateBias(s);
+VoStats VisualOdometry::stats() const {
+  VoStats s = stats_;
+  const FrontEndStats& f = front_.stats();
+  s.invalid_imu = f.invalid_imu;
+  s.out_of_order += f.imu_out_of_order + f.gps_out_of_order;
+  s.gps_invalid = f.gps_invalid;
+  s.bias_updates = f.bias_updates;
+  return s;
 }
 
-void VisualOdometry::updateBias(const ImuSample& s) {
-  static_window_.push_back(s);
-  const TimeNs span = secondsToNs(options_.static_window_s);
-  while (!static_window_.empty() && static_window_.front().t_ns < s.t_ns - span) static_window_.pop_front();
-  if (static_window_.size() < 10 || s.t_ns - static_window_.front().t_ns < span * 9 / 10) return;
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  double an = 0.0;
-  for (const auto& x : static_window_) {
-    mean += x.gyro_radps;
-    an += x.accel_mps2.norm();
-  }
-  const double n = static_cast<double>(static_window_.size());
-  mean /= n;
-  an /= n;
-  Eigen::Vector3d var = Eigen::Vector3d::Zero();
-  double avar = 0.0;
-  for (const auto& x : static_window_) {
-    var += (x.gyro_radps - mean).cwiseAbs2();
-    avar += (x.accel_mps2.norm() - an) * (x.accel_mps2.norm() - an);
-  }
-  const double gstd = std::sqrt(var.maxCoeff() / n), astd = std::sqrt(avar / n);
-  if (gstd < options_.static_gyro_std_radps && astd < options_.static_accel_std_mps2 &&
-      mean.norm() < 0.2 /* MEMS biases reach ~0.1 rad/s; more is a slow turn, not bias */) {
-    integrator_.setGyroBias(mean);
-    ++stats_.bias_updates;
-    static_window_.clear();  // the next estimate uses fresh samples
-  }
-}
-
-void VisualOdometry::alignHeading(const GpsFix& fix) {
-  if (heading_aligned_ || !attitude_set_ || fix.speed_over_ground_mps < options_.min_heading_speed_mps) return;
-  const auto R = integrator_.orientationAt(integrator_.lastTime());
-  if (!R) return;
-  const Eigen::Vector3d x_body = *R * options_.R_body_imu.transpose() * Eigen::Vector3d::UnitX();
-  if (std::hypot(x_body.x(), x_body.y()) < 0.3) return;  // body x near vertical: no heading
-  const double heading = std::atan2(x_body.y(), x_body.x());  // ENU, from east, counter-clockwise
-  const double wanted = (90.0 - fix.course_over_ground_deg) * kDeg;
-  integrator_.rotateWorld(Eigen::AngleAxisd(wanted - heading, Eigen::Vector3d::UnitZ()).toRotationMatrix());
-  heading_aligned_ = true;
-  views_.clear();  // orientations stored before the alignment are in the old world
-  tracker_.reset();
-  prev_R_world_cam_.reset();
-}
+void VisualOdometry::addImu(const ImuSample& s) { front_.addImu(s); }
 
 void VisualOdometry::addGps(const GpsFix& fix, const Eigen::Vector3d& p) {
-  if (fix.t_ns < last_gps_t_) {
-    ++stats_.out_of_order;
-    return;
+  if (front_.addGps(fix, p).heading_aligned) {
+    views_.clear();  // orientations stored before the alignment are in the old world
+    tracker_.reset();
+    prev_R_world_cam_.reset();
   }
-  last_gps_t_ = fix.t_ns;
-  if (!fix.fix_valid || !fix.valid() || !p.allFinite()) {
-    ++stats_.gps_invalid;
-    gps_valid_ = false;  // the outage begins: VO carries on from the last fix
-    return;
-  }
-  alignHeading(fix);
-  fixes_.push_back({fix.t_ns, p});
-  while (fixes_.size() > static_cast<std::size_t>(options_.gps_smoothing_fixes)) fixes_.pop_front();
-  gps_valid_ = true;
-  // The scale of the outage (paper: the last reading; beyond it, the mean of the last fixes).
-  sog_mps_.push_back(fix.speed_over_ground_mps);
-  while (sog_mps_.size() > static_cast<std::size_t>(options_.velocity_smoothing_fixes)) sog_mps_.pop_front();
-  last_sog_mps_ = 0.0;
-  for (double v : sog_mps_) last_sog_mps_ += v;
-  last_sog_mps_ /= static_cast<double>(sog_mps_.size());
-  gps_velocity_world_ = gpsVelocityWorld(fix, options_.min_heading_speed_mps);
-  if (heading_aligned_ && gps_velocity_world_.norm() > 0.0) {
-    if (const auto R = integrator_.cameraOrientationAt(fix.t_ns)) {
-      if (const auto h = opticalAxisHeadingRad(*R)) {
-        crab_rad_.push_back(wrapAngleRad(std::atan2(gps_velocity_world_.y(), gps_velocity_world_.x()) - *h));
-        while (crab_rad_.size() > static_cast<std::size_t>(options_.velocity_smoothing_fixes)) crab_rad_.pop_front();
-      }
-    }
-  }
-}
-
-std::optional<Eigen::Vector3d> VisualOdometry::gpsPositionAt(TimeNs t) const {
-  if (!gps_valid_) return std::nullopt;
-  return gpsAnchorPosition(fixes_, gps_velocity_world_, t, options_.gps_timeout_s, options_.gps_smoothing_window_s);
 }
 
 PoseEstimate VisualOdometry::emit(TimeNs t, const Eigen::Matrix3d& R, const Eigen::Vector3d& p, TrackingStatus st,
@@ -214,8 +141,8 @@ PoseEstimate VisualOdometry::addFrame(const CameraFrame& frame) {
   if (frame.image.channels() == 3) cv::cvtColor(frame.image, grey, cv::COLOR_BGR2GRAY);
   else grey = frame.image;
 
-  const auto R_opt = integrator_.cameraOrientationAt(t);
-  if (!R_opt || !heading_aligned_) {
+  const auto R_opt = front_.cameraOrientationAt(t);
+  if (!R_opt || !front_.ready()) {
     tracker_.reset();
     views_.clear();
     prev_R_world_cam_.reset();
@@ -269,35 +196,26 @@ PoseEstimate VisualOdometry::addFrame(const CameraFrame& frame) {
   TrackingStatus status = TrackingStatus::kTracking;
   std::vector<char> inlier(corrs.size(), 0);
 
-  // Constant-velocity prediction; its speed is the last GPS speed over ground (the paper's scale),
-  // its direction the GPS course, turned by the gyro heading once the GPS is lost.
+  // Constant-velocity prediction (the shared front end's dead-reckoned motion prior): its speed
+  // is the GPS speed over ground (the paper's scale), its direction the gyro heading plus the
+  // crab angle of the last fixes. Steps of the VO itself are not fed back: one bad frame would
+  // otherwise turn the prior and every later frame with it.
   Eigen::Vector3d p_pred = views_.empty() ? p_last : views_.back().p_cam_in_world;
+  bool hold_height = false;
   if (views_.size() >= 2) {
     const View& b = views_.back();
-    // Beyond the paper: the direction of travel is the camera's heading from the gyro plus the
-    // crab angle (GPS course minus heading) averaged over the last fixes, frozen when the GPS is
-    // lost. Fallback (no crab angle yet, or a near-vertical optical axis): the last anchored GPS
-    // course turned by the yaw of the camera's rotation since then. Steps of the VO itself are
-    // not fed back: one bad frame would otherwise turn the prior and every later frame with it.
-    if (b.gps_anchored && gps_velocity_world_.norm() > 0.0) {
-      v_dir_anchor_ = gps_velocity_world_.normalized();
-      R_world_cam_at_anchor_ = R_wc;
-    }
-    const auto heading = opticalAxisHeadingRad(R_wc);
-    if (!crab_rad_.empty() && heading) {
-      // The heading plus the mean crab angle of the last fixes.
-      const double a = *heading + circularMeanRad(crab_rad_);
-      v_dir_world_ = Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
-    } else if (v_dir_anchor_) {
-      // The yaw (about world z) of the camera's rotation since the anchor: the heading change.
-      const Eigen::Matrix3d R_delta = R_wc * R_world_cam_at_anchor_.transpose();
-      const double dyaw = std::atan2(R_delta(1, 0), R_delta(0, 0));
-      v_dir_world_ = Eigen::AngleAxisd(dyaw, Eigen::Vector3d::UnitZ()) * *v_dir_anchor_;
-    }
-    if (v_dir_world_) p_pred += *v_dir_world_ * last_sog_mps_ * nsToSeconds(t - b.t_ns);
+    MotionPriorInput in;
+    in.p_prev_cam_in_world = b.p_cam_in_world;
+    in.t_prev_ns = b.t_ns;
+    in.prev_gps_anchored = b.gps_anchored;
+    in.t_ns = t;
+    in.R_world_cam = R_wc;
+    in.hold_height = options_.height_sigma_m > 0.0;
+    const MotionPrior mp = front_.predict(in);
+    p_pred = mp.p_pred_cam_in_world;
+    if (mp.v_dir_world) v_dir_world_ = mp.v_dir_world;
+    hold_height = mp.height_held;
   }
-  const bool hold_height = options_.height_sigma_m > 0.0 && z_anchor_m_ && v_dir_world_;
-  if (hold_height) p_pred.z() = *z_anchor_m_;
   const PositionPrior prior =
       !v_dir_world_ ? PositionPrior::isotropic(p_pred, options_.motion_prior_sigma_m)
       : hold_height ? PositionPrior::boat(p_pred, *v_dir_world_, options_.along_track_sigma_m,
@@ -305,7 +223,7 @@ PoseEstimate VisualOdometry::addFrame(const CameraFrame& frame) {
                     : PositionPrior::alongTrack(p_pred, *v_dir_world_, options_.along_track_sigma_m,
                                                 options_.motion_prior_sigma_m);
 
-  if (const auto gps_p = gpsPositionAt(t)) {
+  if (const auto gps_p = front_.anchor(t)) {
     if (had_vo_only_frames_) {
       ++stats_.reanchors;
       stats_.last_reanchor_jump_m = (*gps_p - p_pred).norm();
@@ -313,7 +231,6 @@ PoseEstimate VisualOdometry::addFrame(const CameraFrame& frame) {
     }
     cur.p_cam_in_world = *gps_p;
     cur.gps_anchored = true;
-    z_anchor_m_ = gps_p->z();
     status = TrackingStatus::kGpsAnchored;
     // Quality: how many features agree with the anchored pose (eq. 15 angle below the cut-off).
     for (std::size_t i = 0; i < corrs.size(); ++i) {
@@ -350,7 +267,7 @@ PoseEstimate VisualOdometry::addFrame(const CameraFrame& frame) {
       const int h = corrs.front().home;
       const View& hv = views_[static_cast<std::size_t>(h)];
       res = mlesac_.estimateDirection(hv.R_world_cam.transpose() * R_wc, corrs, options_.min_parallax_deg * kDeg);
-      const double len = last_sog_mps_ * nsToSeconds(t - hv.t_ns);
+      const double len = front_.speedOverGroundMps() * nsToSeconds(t - hv.t_ns);
       if (res.ok && len > 0.0) cur.p_cam_in_world = hv.p_cam_in_world + hv.R_world_cam * res.b_home_unit * len;
       else res.ok = false;
     } else {

@@ -23,6 +23,7 @@
 
 #include "tamar/estimator/camera_model.hpp"
 #include "tamar/estimator/feature_tracker.hpp"
+#include "tamar/estimator/front_end.hpp"
 #include "tamar/estimator/gps_anchor.hpp"
 #include "tamar/estimator/mlesac.hpp"
 #include "tamar/estimator/odometry.hpp"
@@ -86,6 +87,8 @@ struct VoOptions {
   double max_map_depth_m = 2000.0;
 
   void validate() const;  ///< throws std::invalid_argument naming the field
+  /// The shared front end's part of these options (also what `deadreckoning` and `tamar` take).
+  FrontEndOptions frontEnd() const;
 };
 
 /// Counters of recoveries and events (nothing is dropped silently).
@@ -118,9 +121,10 @@ class VisualOdometry : public Odometry {
   void addGps(const GpsFix& fix, const Eigen::Vector3d& p_gps_in_world_m) override;
   PoseEstimate addFrame(const CameraFrame& frame) override;
 
-  const VoStats& stats() const { return stats_; }
+  /// The counters, with the front end's (invalid IMU, out-of-order, invalid GPS, bias updates).
+  VoStats stats() const;
   const VoTimings& lastTimings() const { return timings_; }
-  const Eigen::Vector3d& gyroBias() const { return integrator_.gyroBias(); }
+  const Eigen::Vector3d& gyroBias() const { return front_.gyroBias(); }
   const std::vector<Eigen::Vector3d>& mapPoints() const { return map_points_; }
   const FeatureTracker& tracker() const { return tracker_; }
   const VoOptions& options() const { return options_; }
@@ -139,39 +143,22 @@ class VisualOdometry : public Odometry {
     bool gps_anchored = false;
   };
 
-  void updateBias(const ImuSample& s);
-  void alignHeading(const GpsFix& fix);
-  std::optional<Eigen::Vector3d> gpsPositionAt(TimeNs t) const;
   PoseEstimate emit(TimeNs t, const Eigen::Matrix3d& R_world_cam, const Eigen::Vector3d& p, TrackingStatus st,
                     const PoseQuality& q);
 
   VoOptions options_;
-  OrientationIntegrator integrator_;
+  FrontEnd front_;  ///< attitude, gyro, heading alignment, anchoring, speed and crab (shared)
   FeatureTracker tracker_;
   TranslationMlesac mlesac_;
   WindowRefiner refiner_;
 
-  bool attitude_set_ = false;
-  bool heading_aligned_ = false;
-  std::deque<ImuSample> static_window_;
-  std::deque<AnchorFix> fixes_;    ///< the last gps_smoothing_fixes valid fixes
-  bool gps_valid_ = false;
-  double last_sog_mps_ = 0.0;
   bool had_vo_only_frames_ = false;
   std::deque<View> views_;         ///< the last max_track_frames views
   TimeNs last_frame_t_ = -1;
-  TimeNs last_imu_t_ = -1;
-  TimeNs last_gps_t_ = -1;
   PoseEstimate last_pose_;
   bool have_pose_ = false;
   std::optional<Eigen::Matrix3d> prev_R_world_cam_;  ///< of the last tracked frame
-  std::optional<Eigen::Vector3d> v_dir_world_;       ///< unit direction of travel (GPS, then VO)
-  Eigen::Vector3d gps_velocity_world_ = Eigen::Vector3d::Zero();  ///< from the last fix's SOG and COG (m/s)
-  std::optional<Eigen::Vector3d> v_dir_anchor_;  ///< GPS course at the last anchored view
-  Eigen::Matrix3d R_world_cam_at_anchor_ = Eigen::Matrix3d::Identity();  ///< attitude then
-  std::optional<double> z_anchor_m_;
-  std::deque<double> crab_rad_;      ///< GPS course minus optical-axis heading, last fixes
-  std::deque<double> sog_mps_;       ///< speed over ground, last fixes  ///< camera height (world z) at the last anchored view
+  std::optional<Eigen::Vector3d> v_dir_world_;       ///< unit direction of travel of the motion prior
   std::vector<Eigen::Vector3d> map_points_;
   VoStats stats_;
   VoTimings timings_;
