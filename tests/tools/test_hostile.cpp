@@ -119,6 +119,9 @@ TEST(Hostile, CommandLineNumbersAreValidated) {
       {"emit imu --from sim:calstock --drop -1", "--drop"},
       {"hil --gps sim:calstock --out ''", "--out"},
       {"hil --gps sim:calstock --out /tmp/x --idle-ms 0", "--idle-ms"},
+      {"run --seed -1 --out /tmp/tamar-hostile-run", "--seed"},
+      {"emit imu --from sim:calstock --seed -2", "--seed"},
+      {"hil --gps sim:calstock --seed -1 --out /tmp/x", "--seed"},
       {"eval --reference " + hostile("null_island_reference.tum") + " --estimate " + hostile("null_island_estimate.tum") +
            " --offset inf",
        "--offset"},

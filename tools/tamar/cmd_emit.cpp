@@ -245,7 +245,8 @@ Command emitCommand() {
     sub->add_option("--corrupt", a->faults.corrupt_probability, "imu: probability of a corrupted message")->check(probability());
     sub->add_option("--drop", a->faults.drop_probability, "imu: probability of a dropped message")->check(probability());
     sub->add_option("--split", a->faults.split_probability, "imu: probability of a split write")->check(probability());
-    sub->add_option("--seed", a->seed, "sim: the scenario's seed; otherwise the fault seed (default 1)");
+    sub->add_option("--seed", a->seed, "sim: the scenario's seed; otherwise the fault seed (default 1)")
+        ->check(CLI::NonNegativeNumber);
     return sub;
   };
   c.run = [a]() { return runEmit(*a); };

@@ -211,7 +211,8 @@ Command hilCommand() {
     sub->add_option("--calib", a->calib,
                     "sim:SCENARIO (the options and world origin tamar run uses; the default with sim: sources) or a "
                     "EuRoC-style folder whose mav0/*/sensor.yaml give intrinsics and extrinsics");
-    sub->add_option("--seed", a->seed, "sim: and --calib sim: the scenario's seed");
+    sub->add_option("--seed", a->seed, "sim: and --calib sim: the scenario's seed")
+        ->check(CLI::NonNegativeNumber);
     sub->add_option("--set", a->overrides, "sim: and --calib sim: override a scenario key: dotted.key=value (repeatable)");
     sub->add_option("--duration", a->duration_s, "Stop after this many seconds (0 = until the sources end or Ctrl-C)")
         ->check(nonNegativeFinite());

@@ -68,7 +68,8 @@ Command runCommand() {
     sub->add_option("scenario", req->scenario, "Built-in scenario name or YAML file")->capture_default_str();
     sub->add_option("--out", req->out_dir, "Run folder to write (default: runs/<scenario>-s<seed>-<n>/)")
         ->check(nonEmpty());
-    sub->add_option("--seed", *seed, "Seed (replaces the scenario's)");
+    sub->add_option("--seed", *seed, "Seed (replaces the scenario's)")
+        ->check(CLI::NonNegativeNumber);
     sub->add_option("--estimators", *estimators, "Comma-separated: " + knownEstimatorList())
         ->capture_default_str();
     sub->add_option("--set", req->overrides, "Override a scenario key: dotted.key=value (repeatable)");
