@@ -604,13 +604,13 @@ RenderedFrame EstuaryRenderer::renderIdeal(const Eigen::Isometry3d& T_world_cam,
     mirror->SetElement(2, 2, -1.0);
     cam->SetModelTransformMatrix(mirror);
     I.clip_plane->SetOrigin(0.0, 0.0, 0.0);
-    const Eigen::Vector3d sun = sunDirection(o);
-    I.light->SetPosition(sun.x() * 1e4, sun.y() * 1e4, -sun.z() * 1e4);  // lit as the world it mirrors
     I.renderer->SetViewport(0.0, 0.0, static_cast<double>(I.rw) / I.cw, static_cast<double>(I.rh) / I.ch);
     I.renderer->SetBackground(0.8, 0.84, 0.88);
     I.renderer->SetBackgroundAlpha(0.0);
+    glFrontFace(GL_CW);
     I.window->Render();
     glFinish();
+    glFrontFace(GL_CCW);
     const std::uint8_t* src = I.ctx->rgba().data();
     auto* dst = static_cast<std::uint8_t*>(I.refl_image->GetScalarPointer());
     for (int r = 0; r < I.rh; ++r)
@@ -620,7 +620,6 @@ RenderedFrame EstuaryRenderer::renderIdeal(const Eigen::Isometry3d& T_world_cam,
     vtkNew<vtkMatrix4x4> identity;
     cam->SetModelTransformMatrix(identity);
     I.clip_plane->SetOrigin(0.0, 0.0, -1e5);
-    I.light->SetPosition(sun.x() * 1e4, sun.y() * 1e4, sun.z() * 1e4);
     I.renderer->SetViewport(0.0, 0.0, 1.0, 1.0);
     I.renderer->SetBackgroundAlpha(1.0);
     I.water_actor->SetVisibility(true);
