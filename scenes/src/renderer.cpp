@@ -244,6 +244,41 @@ std::string waterReflectionShader(int cw, int ch) {
   return buf;
 }
 
+/// Edge padding of the mirror image (RGBA, GL rows bottom-up, alpha 0 where it drew nothing).
+/// 1. The mirrored world ends, in each column, at the farthest waterline below the horizon (its
+///    top edge); the water just in front of that waterline looks it up at the edge, where the
+///    coarse mirror (reflection_scale) cannot place it to a texel and the bilinear lookup would
+///    read half nothing (the sky reflection: a bright line at the foot of every bank). The top
+///    texel of each column is repeated kUp texels upwards; the main pass hides those rows (they
+///    lie behind the object standing on that waterline), so nothing else reads them.
+/// 2. Every other empty texel next to a drawn one (8-neighbourhood) takes that texel's colour,
+///    its alpha staying 0: the bilinear lookup at the edges of the mirror image then blends the
+///    world's colour with its fading alpha, never the clear colour.
+void padMirrorEdges(std::uint8_t* rgba, int w, int h) {
+  constexpr int kUp = 2;
+  auto at = [&](int r, int c) { return rgba + 4 * (static_cast<std::size_t>(r) * static_cast<std::size_t>(w) + static_cast<std::size_t>(c)); };
+  for (int c = 0; c < w; ++c) {
+    int top = h - 1;
+    while (top >= 0 && at(top, c)[3] == 0) --top;
+    if (top < 0) continue;
+    for (int r = top + 1; r <= std::min(h - 1, top + kUp); ++r) std::copy_n(at(top, c), 4, at(r, c));
+  }
+  static constexpr int kDr[8] = {-1, 1, 0, 0, -1, -1, 1, 1}, kDc[8] = {0, 0, -1, 1, -1, 1, -1, 1};
+  for (int r = 0; r < h; ++r)
+    for (int c = 0; c < w; ++c) {
+      std::uint8_t* q = at(r, c);
+      if (q[3] != 0) continue;
+      for (int k = 0; k < 8; ++k) {
+        const int rr = r + kDr[k], cc = c + kDc[k];
+        if (rr < 0 || rr >= h || cc < 0 || cc >= w) continue;
+        const std::uint8_t* p = at(rr, cc);
+        if (p[3] == 0) continue;
+        q[0] = p[0], q[1] = p[1], q[2] = p[2];
+        break;
+      }
+    }
+}
+
 void configureWindow(vtkGenericOpenGLRenderWindow* window, int w, int h) {
   window->SetSize(w, h);
   window->SetMultiSamples(0);
@@ -284,6 +319,7 @@ struct EstuaryRenderer::Impl {
   // Reflection (mirror pass about the mean water plane z = 0).
   vtkSmartPointer<vtkPlane> clip_plane;
   vtkSmartPointer<vtkImageData> refl_image;  ///< rw x rh RGBA, GL rows (bottom-up)
+  std::vector<float> refl_depth;             ///< rw x rh window depth of the mirror pass, GL rows
   int rw = 0, rh = 0;
 };
 
@@ -459,6 +495,7 @@ EstuaryRenderer::EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& ca
       I.refl_image->SetDimensions(I.rw, I.rh, 1);
       I.refl_image->AllocateScalars(VTK_UNSIGNED_CHAR, 4);
       std::fill_n(static_cast<unsigned char*>(I.refl_image->GetScalarPointer()), 4 * I.rw * I.rh, 0);
+      I.refl_depth.assign(static_cast<std::size_t>(I.rw) * static_cast<std::size_t>(I.rh), 1.0f);
       auto tex = vtkSmartPointer<vtkTexture>::New();
       tex->SetInputData(I.refl_image);
       tex->InterpolateOn();
@@ -611,11 +648,14 @@ RenderedFrame EstuaryRenderer::renderIdeal(const Eigen::Isometry3d& T_world_cam,
     I.window->Render();
     glFinish();
     glFrontFace(GL_CCW);
+    // Its depth: how far beyond the water each reflected object lies (updateWater).
+    I.window->GetZbufferData(0, 0, I.rw - 1, I.rh - 1, I.refl_depth.data());
     const std::uint8_t* src = I.ctx->rgba().data();
     auto* dst = static_cast<std::uint8_t*>(I.refl_image->GetScalarPointer());
     for (int r = 0; r < I.rh; ++r)
       std::copy_n(src + static_cast<std::size_t>(r) * I.cw * 4, static_cast<std::size_t>(I.rw) * 4,
                   dst + static_cast<std::size_t>(r) * I.rw * 4);
+    padMirrorEdges(dst, I.rw, I.rh);
     I.refl_image->Modified();
     vtkNew<vtkMatrix4x4> identity;
     cam->SetModelTransformMatrix(identity);
@@ -693,6 +733,23 @@ void EstuaryRenderer::updateWater(const Eigen::Isometry3d& T_world_cam, double t
     const double z = std::max(d_cam.z(), 0.05 * d_cam.norm());
     return Eigen::Vector2d(I.cfx * d_cam.x() / z + I.ccx, I.cfy * d_cam.y() / z + I.ccy);
   };
+  // Metric depth (along the optical axis) of what the mirror pass drew at canvas pixel px
+  // (OpenCV rows) or, where it drew nothing there, in the nearest texel below it within
+  // kMirrorSearch texels: a water vertex hidden behind a bank (or in front of the bank at the
+  // mirror's coarser resolution) sees no mirrored geometry, the mirrored world ending at the
+  // waterline, while the bank that its triangles reflect lies just below; +inf (sky) if none.
+  constexpr int kMirrorSearch = 6;
+  const double near_m = o.near_clip_m, far_m = o.far_clip_m, log_fn = std::log(far_m / near_m);
+  auto mirrorDepth = [&](const Eigen::Vector2d& px) {
+    const int x = std::clamp(static_cast<int>(std::floor((px.x() + 0.5) * I.rw / I.cw)), 0, I.rw - 1);
+    const int y0 = std::clamp(static_cast<int>(std::floor((I.ch - 0.5 - px.y()) * I.rh / I.ch)), 0, I.rh - 1);
+    double d = 1.0;
+    for (int y = y0; y >= std::max(0, y0 - kMirrorSearch) && d >= 0.99999994; --y)  // GL rows: down the image
+      d = I.refl_depth[static_cast<std::size_t>(y) * static_cast<std::size_t>(I.rw) + static_cast<std::size_t>(x)];
+    if (d >= 0.99999994) return std::numeric_limits<double>::infinity();
+    return o.depth_mode == DepthMode::kLogarithmic ? near_m * std::exp(d * log_fn)
+                                                   : 2.0 * far_m * near_m / (2.0 * far_m - 2.0 * (far_m - near_m) * d);
+  };
   cv::parallel_for_(cv::Range(0, rings), [&](const cv::Range& range) {
     for (int i = range.start; i < range.end; ++i) {
       const double r = I.ring_r[static_cast<std::size_t>(i)];
@@ -721,10 +778,23 @@ void EstuaryRenderer::updateWater(const Eigen::Isometry3d& T_world_cam, double t
         Eigen::Vector3d refl = view - 2.0 * view.dot(n) * n;
         if (tc) {
           // The world's mirror image is drawn where the flat-water reflection lands (the mirror
-          // pass): a tilted facet looks at the image where the mirror of its reflected ray
-          // points instead (exact for distant scenery). Offset in canvas units, GL rows.
-          const Eigen::Vector3d m_refl(refl.x(), refl.y(), -refl.z());
-          const Eigen::Vector2d d = o.reflection_distortion * (pixelOf(R_cam_world * m_refl) - pixelOf(R_cam_world * view));
+          // pass): a tilted facet turns the reflected ray, so it sees the object that the mirror
+          // image shows towards the mirror of its reflected ray. An object D beyond the water
+          // point (along the ray) moves by that angle x D / (d_cam + D), d_cam the camera's
+          // distance to the water point; d_cam + D is the mirror pass's depth at the vertex's
+          // pixel (both along the same ray, so the ratio of optical-axis depths). The sky takes
+          // the whole angle; an object standing in the water keeps its reflection touching it.
+          // A ray reflected below the horizontal would meet the water again (the back of the
+          // next wave, which hides such facets from a camera at grazing angles): clamped to the
+          // horizontal it sees the foot of the object, the edge of its mirror image.
+          // Offset in canvas units, GL rows.
+          const Eigen::Vector3d m_refl(refl.x(), refl.y(), -std::max(refl.z(), 0.0));
+          Eigen::Vector2d d = o.reflection_distortion * (pixelOf(R_cam_world * m_refl) - pixelOf(R_cam_world * view));
+          const Eigen::Vector3d v_cam = R_cam_world * (v - p);
+          if (v_cam.z() > near_m) {
+            const double z_mirror = mirrorDepth(pixelOf(v_cam));
+            if (std::isfinite(z_mirror)) d *= std::clamp(1.0 - v_cam.z() / z_mirror, 0.0, 1.0);
+          }
           tc[2 * k] = static_cast<float>(std::clamp(d.x() / I.cw, -0.2, 0.2));
           tc[2 * k + 1] = static_cast<float>(std::clamp(-d.y() / I.ch, -0.2, 0.2));
         }
