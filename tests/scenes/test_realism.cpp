@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <numbers>
 #include <opencv2/imgproc.hpp>
 
 #include "tamar/scenes/camera_sensor.hpp"
@@ -11,6 +12,7 @@
 #include "tamar/scenes/renderer.hpp"
 #include "tamar/scenes/scene_options.hpp"
 #include "tamar/sim/scenario.hpp"
+#include "tamar/sim/wave_field.hpp"
 #include "tamar/test/data.hpp"
 
 namespace tamar::scenes {
@@ -24,6 +26,11 @@ Eigen::Isometry3d northCamera(double h) {
   T.linear().col(2) = Eigen::Vector3d(0, 1, 0);
   T.translation() = Eigen::Vector3d(0, 0, h);
   return T;
+}
+
+/// Image column of the world point (x, y, 0) seen by camera T.
+double at_u(const PinholeRadtan& cam, const Eigen::Isometry3d& T, double x, double y) {
+  return (*cam.project((T.inverse() * Eigen::Vector3d(x, y, 0)).eval())).x();
 }
 
 TEST(Realism, CalmWaterMirrorsAKnownObject) {
@@ -62,6 +69,85 @@ TEST(Realism, CalmWaterMirrorsAKnownObject) {
   up.convertTo(up_f, CV_32F);
   down.convertTo(down_f, CV_32F);
   EXPECT_GT(cv::mean(down_f)[0], 0.25 * cv::mean(up_f)[0]);
+}
+
+TEST(Realism, CalmWaterMirrorsTheShadingOfLitFaces) {
+  // A lit (diffuse) box 40 m north, turned 45 degrees: the camera sees its south-west face, lit
+  // by the default sun (azimuth 210, elevation 32), and its south-east face, lit at a grazing
+  // angle. A planar mirror keeps their radiance, times the water's Fresnel reflectance F (the
+  // same for both at the same incidence), so the contrast of the two faces in the mirror is
+  // 0.9 F (the renderer's reflectance of the mirror term) times their contrast seen directly.
+  Estuary e;
+  e.route_m = {{-10, 0}, {10, 0}};
+  e.options.haze_visibility_m = 0.0;
+  e.meshes.push_back(makeBox({0, 40, 3}, {6, 6, 6}, std::numbers::pi / 4, Material::kCabin, 400.0));
+  const Eigen::Isometry3d T = northCamera(1.5);
+  const PinholeRadtan cam = flea3Default();
+  EstuaryRenderer renderer(e, cam);
+  const RenderedFrame f = renderer.render(T, 0.0);
+  auto at = [&](const Eigen::Vector3d& p) { return (*cam.project((T.inverse() * p).eval())); };
+  auto grey = [&](const Eigen::Vector2d& p) {
+    return cv::mean(f.grey(cv::Rect(static_cast<int>(p.x()) - 3, static_cast<int>(p.y()) - 3, 7, 7)))[0];
+  };
+  // Face centres (the box's corners toward the camera at (0, 40 - 4.24)), at heights 3 and -3.
+  const double r = 3.0 * std::sqrt(2.0);
+  const Eigen::Vector3d sw(-r / 2, 40 - r / 2, 3), se(r / 2, 40 - r / 2, 3);
+  const Eigen::Vector3d sw_m(sw.x(), sw.y(), -3), se_m(se.x(), se.y(), -3);
+  const double d_sw = grey(at(sw)), d_se = grey(at(se)), m_sw = grey(at(sw_m)), m_se = grey(at(se_m));
+  ASSERT_EQ(f.labels.at<std::uint8_t>(static_cast<int>(at(sw_m).y()), static_cast<int>(at(sw_m).x())), kLabelWater);
+  ASSERT_GT(d_sw, d_se + 30.0) << "the sun lights the south-west face more";
+  // Schlick at the reflection point of the faces' mirror middles.
+  const Eigen::Vector3d view = (sw_m - T.translation()).normalized();
+  const double F = 0.02 + 0.98 * std::pow(1.0 - std::abs(view.z()), 5.0);
+  const double ratio = (m_sw - m_se) / (d_sw - d_se);
+  EXPECT_NEAR(ratio, 0.9 * F, 0.25 * 0.9 * F) << "direct " << d_sw << " / " << d_se << ", mirror " << m_sw << " / " << m_se
+                                              << ", F " << F;
+}
+
+TEST(Realism, ReflectionTouchesWhatStandsInTheWater) {
+  // A black box standing in the water 120 m north, the camera 0.6 m up (the routes' camera
+  // height): its mirror image starts at its waterline, 3 px below the horizon, which the
+  // half-resolution mirror pass cannot place to a pixel. The water rows just under the
+  // waterline must read the box's dark mirror image, not the bright sky reflection beside it —
+  // on flat water and on calm water with ripples (Hs 2 cm), whose tilted facets near the box
+  // see the box itself, at most its foot.
+  Estuary e;
+  e.route_m = {{-10, 0}, {10, 0}};
+  e.options.haze_visibility_m = 0.0;
+  e.meshes.push_back(makeBox({0, 120, 3}, {60, 4, 6}, 0.0, Material::kTestBlack));
+  const Eigen::Isometry3d T = northCamera(0.6);
+  const PinholeRadtan cam = flea3Default();
+  sim::WaveOptions calm;
+  calm.significant_height_m = 0.02;
+  const sim::WaveField ripples(calm, 5);
+  for (const bool waves : {false, true}) {
+    EstuaryRenderer renderer(e, cam, waves ? surfaceOf(ripples) : SurfaceSampler{});
+    for (const double t_s : {0.0, 1.3, 2.9}) {
+      const RenderedFrame f = renderer.render(T, t_s);
+      // Columns across the box's middle 40 m; the waterline from the labels.
+      const int u0 = static_cast<int>(at_u(cam, T, -20.0, 120.0)), u1 = static_cast<int>(at_u(cam, T, 20.0, 120.0));
+      double near_sum = 0.0, deep_sum = 0.0;
+      int n = 0;
+      for (int u = u0; u <= u1; ++u) {
+        int w = -1;
+        for (int v = 1; v < f.labels.rows && w < 0; ++v)
+          if (f.labels.at<std::uint8_t>(v, u) == kLabelWater && f.labels.at<std::uint8_t>(v - 1, u) == kLabelStructure) w = v;
+        ASSERT_GT(w, 0) << "column " << u;
+        near_sum += 0.5 * (f.grey.at<std::uint8_t>(w, u) + f.grey.at<std::uint8_t>(w + 1, u));
+        deep_sum += 0.2 * (f.grey.at<std::uint8_t>(w + 4, u) + f.grey.at<std::uint8_t>(w + 5, u) + f.grey.at<std::uint8_t>(w + 6, u) +
+                           f.grey.at<std::uint8_t>(w + 7, u) + f.grey.at<std::uint8_t>(w + 8, u));
+        ++n;
+      }
+      const double near = near_sum / n, deep = deep_sum / n;
+      // The sky reflection beside the box, at the same rows.
+      const int w_mid = static_cast<int>(std::lround((*cam.project((T.inverse() * Eigen::Vector3d(0, 120, 0)).eval())).y()));
+      const int u_side = static_cast<int>(at_u(cam, T, 45.0, 120.0));
+      const double beside = cv::mean(f.grey(cv::Rect(u_side - 3, w_mid, 7, 6)))[0];
+      EXPECT_GT(beside, deep + 40.0) << "waves " << waves << " t " << t_s;
+      EXPECT_LT(std::abs(near - deep), 0.2 * (beside - deep))
+          << "waves " << waves << " t " << t_s << ": under the waterline " << near << ", deeper " << deep << ", sky " << beside;
+    }
+  }
 }
 
 RenderedFrame flatFrame(const PinholeRadtan& cam, int level) {
