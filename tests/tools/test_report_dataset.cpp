@@ -118,9 +118,30 @@ TEST(RunFolder, DefaultFolderReportDatasetAndReplay) {
                         "frames/outage_start.png", "frames/outage_end.png", "plots/paper/trajectories.png"})
     EXPECT_TRUE(fs::exists(dir / f)) << f;
 
+  // The overview map draws only the fixes the estimators were given as GPS fixes; those withheld
+  // in the outage (from 2.5 s) are drawn apart, labelled withheld.
+  auto stamps = [](const fs::path& tum) {
+    std::vector<double> t;
+    std::istringstream in(tamar::test::readFile(tum.string()));
+    for (std::string line; std::getline(in, line);)
+      if (!line.empty() && line[0] != '#') t.push_back(std::stod(line));
+    return t;
+  };
+  const auto all = stamps(dir / "gps.tum"), given = stamps(dir / "gps_received.tum");
+  const auto in_outage = std::count_if(all.begin(), all.end(), [](double t) { return t >= 2.5; });
+  EXPECT_GE(in_outage, 2);  // 1 Hz
+  for (double t : given) EXPECT_LT(t, 2.5) << "a fix given to the estimators in the outage";
+  EXPECT_GE(given.size(), 2u);
+  const auto map = nlohmann::json::parse(tamar::test::readFile((dir / "overview_map.json").string()));
+  EXPECT_EQ(map["gps_received"].get<std::size_t>(), given.size());
+  EXPECT_EQ(map["gps_withheld"].get<std::size_t>(), all.size() - given.size());
+  EXPECT_GE(map["gps_withheld"].get<long>(), in_outage);
+  EXPECT_EQ(map["gps_received_source"], "gps_received.tum");
+
   // The report speaks of what the paper metric hides.
   const std::string html = tamar::test::readFile((dir / "report.html").string());
-  for (const char* s : {"affine_scale", "paper_floor", "frames gps_anchored", "health", "healthy"})
+  for (const char* s : {"affine_scale", "paper_floor", "frames gps_anchored", "health", "healthy", "withheld",
+                        "gps_received.tum"})
     EXPECT_NE(html.find(s), std::string::npos) << s;
   const auto m = nlohmann::json::parse(tamar::test::readFile((dir / "metrics.json").string()));
   for (const auto& [name, e] : m["estimators"].items()) {

@@ -1,15 +1,18 @@
 #!/usr/bin/python3
 """A run's overview figures, every estimator side by side (the run report's first section):
 
-  overview_map.png            truth, GPS fixes, planned route, the outage start and end and every
-                              estimator UNALIGNED, over the top-down map; left the whole run, right
-                              the outage
+  overview_map.png            truth, the GPS fixes given to the estimators, those withheld from
+                              them (outage, dropouts; drawn apart and labelled "withheld"), planned
+                              route, the outage start and end and every estimator UNALIGNED, over
+                              the top-down map; left the whole run, right the outage
+  overview_map.json           what the map drew: counts of received and withheld fixes
   truth_error_overlay.png     unaligned error against truth vs distance travelled in the outage
   paper_metric_overlay.png    the paper's metric (affine-aligned, sec. IV-A) vs distance, with its
                               floor (the true track scored against the noisy GPS)
 
 Input: the run folder as tamar run writes it: metrics.json (outage, map, route), truth.tum,
-gps.tum, <estimator>.tum, plots/<estimator>/{truth,paper}_samples.csv and
+gps.tum (every epoch's measurement), gps_received.tum (the fixes the estimators were given; when
+absent, those outside the outage window), <estimator>.tum, plots/<estimator>/{truth,paper}_samples.csv and
 plots/paper_floor/paper_samples.csv (those present). --estimators gives the order (ours first);
 --baseline names the dead-reckoning baseline, drawn dashed.
 
@@ -87,9 +90,14 @@ def draw_map(ax, meta, run, names, baseline, tracks, truth, gps, window, zoom):
                 label="planned route")
     tt, tx, ty = truth
     ax.plot(tx, ty, color="k", lw=2.6, zorder=2, label="truth")
-    gt, gx, gy = gps
-    if gx:
-        ax.plot(gx, gy, "o", color="white", mec="k", mew=0.5, ms=4, alpha=0.8, zorder=3, label="GPS fixes")
+    (rt, rx, ry), (wt, wx, wy) = gps
+    gx, gy = rx + wx, ry + wy
+    if rx:
+        ax.plot(rx, ry, "o", color="white", mec="k", mew=0.5, ms=4, alpha=0.8, zorder=3,
+                label="GPS fixes (to the estimators)")
+    if wx:
+        ax.plot(wx, wy, "x", color="0.45", mew=1.0, ms=4, alpha=0.9, zorder=3,
+                label="GPS withheld (not given to the estimators)")
     for i, n in enumerate(names):
         t, x, y = tracks[n]
         if x:
@@ -120,16 +128,38 @@ def draw_map(ax, meta, run, names, baseline, tracks, truth, gps, window, zoom):
     ax.grid(True, alpha=0.3)
 
 
+def split_gps(run, window):
+    """(received, withheld) fixes, each (t, x, y): received are those in gps_received.tum (what the
+    estimators were given), withheld the other epochs of gps.tum; without gps_received.tum (older
+    runs), withheld are the epochs inside the outage window."""
+    t, x, y = read_tum(os.path.join(run, "gps.tum"))
+    received_path = os.path.join(run, "gps_received.tum")
+    if os.path.exists(received_path):
+        given = set(round(s, 6) for s in read_tum(received_path)[0])
+        keep = [round(s, 6) in given for s in t]
+    else:
+        keep = [not (window and window[0] <= s < window[1]) for s in t]
+    pick = lambda k: ([a for a, m in zip(t, keep) if m == k], [a for a, m in zip(x, keep) if m == k],
+                      [a for a, m in zip(y, keep) if m == k])
+    return pick(True), pick(False)
+
+
 def overview_map(run, meta, names, baseline, out):
     tracks = {n: read_tum(os.path.join(run, n + ".tum")) for n in names}
     truth = read_tum(os.path.join(run, "truth.tum"))
-    gps = read_tum(os.path.join(run, "gps.tum"))
     if not truth[0]:
         c.fail(f"{run}/truth.tum: missing or empty")
     o = meta.get("outage", {})
     window = None
     if o.get("distance_m", 0) and o.get("distance_m", 0) > 0:
         window = (o["start_s"], o["end_s"])  # TUM stamps are simulation seconds, as the outage
+    gps = split_gps(run, window)
+    received, withheld = gps
+    with open(os.path.splitext(out)[0] + ".json", "w") as f:
+        json.dump({"gps_received": len(received[0]), "gps_withheld": len(withheld[0]),
+                   "gps_withheld_t_s": [min(withheld[0]), max(withheld[0])] if withheld[0] else None,
+                   "gps_received_source": "gps_received.tum" if os.path.exists(os.path.join(run, "gps_received.tum"))
+                   else "gps.tum outside the outage window"}, f, indent=1)
     fig, (a1, a2) = c.plt.subplots(1, 2, figsize=(15, 7.2))
     draw_map(a1, meta, run, names, baseline, tracks, truth, gps, window, zoom=False)
     a1.set_title("whole run, every estimator unaligned")

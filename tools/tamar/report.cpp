@@ -342,8 +342,9 @@ std::string renderReportHtml(const RunReport& r) {
   if (r.frames.empty()) h << "<p class=\"note\">No sample frames (no outage, or figures not drawn).</p>\n";
   figures(h, r.frames, "half");
   worldSection(h, m);
-  h << "<h2 id=\"files\">Files</h2>\n<p class=\"note\">metrics.json (every figure above), truth.tum, gps.tum, "
-       "&lt;estimator&gt;.tum (TUM: t x y z qx qy qz qw, camera in world ENU), plots/ (each estimator's plot "
+  h << "<h2 id=\"files\">Files</h2>\n<p class=\"note\">metrics.json (every figure above), truth.tum, gps.tum (every GPS "
+       "epoch's measurement, the reference of the paper metric), gps_received.tum (the fixes the estimators were "
+       "given: none in the outage), &lt;estimator&gt;.tum (TUM: t x y z qx qy qz qw, camera in world ENU), plots/ (each estimator's plot "
        "input as CSV), log/ (the sensor log: a EuRoC dataset with ground truth and Kalibr calibration, "
        "docs/hil.md).</p>\n</body></html>\n";
   return h.str();

@@ -120,8 +120,10 @@ RunReport drawRunFigures(const RunFigureInput& in, const nlohmann::json& metrics
     try {
       const auto order = orderedEstimators(in.estimators);
       const char* captions[] = {
-          "Truth (black), GPS fixes (white dots), the planned route (yellow dashes) and every estimator unaligned; "
-          "left the whole run, right the outage. Yellow triangle: GPS lost; green triangle: end of the outage.",
+          "Truth (black), the GPS fixes given to the estimators (white dots), the fixes withheld from them in the "
+          "outage or a dropout (grey crosses, \"withheld\"), the planned route (yellow dashes) and every estimator "
+          "unaligned; left the whole run, right the outage. Yellow triangle: GPS lost; green triangle: end of the "
+          "outage.",
           "Unaligned error against truth over the outage, every estimator (log scale).",
           "The paper's metric over the outage, every estimator, and its floor (the true track scored against GPS)."};
       int k = 0;

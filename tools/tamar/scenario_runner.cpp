@@ -242,10 +242,12 @@ RunOutcome runScenario(const RunRequest& req) {
   const TimeNs outage_start_ns = scenario.outage.enabled ? secondsToNs(scenario.outage.start_s) : -1;
   const TimeNs outage_end_ns = scenario.outage.enabled ? secondsToNs(scenario.outage.end_s) : -1;
 
-  eval::Trajectory truth, gps;
+  eval::Trajectory truth, gps, gps_received;  // every epoch's measurement; the fixes the estimators could use
   truth.source = "truth";
   gps.source = "gps";
   gps.has_orientation = false;
+  gps_received.source = "gps_received";
+  gps_received.has_orientation = false;
   std::vector<WorldSample> world;
   std::size_t frames = 0;
   double render_ms_total = 0.0;
@@ -267,6 +269,9 @@ RunOutcome runScenario(const RunRequest& req) {
                      p.t_ns = e.measurement.fix.t_ns;
                      p.p_body_in_world_m = e.measurement.p_measured_in_world_m;
                      gps.poses.push_back(p);
+                     // The estimators drop fixes the receiver marks invalid (the scheduled outage,
+                     // random dropouts): FrontEnd::addGps.
+                     if (e.measurement.fix.fix_valid) gps_received.poses.push_back(p);
                      for (auto& r : runs) r.odometry->addGps(e.measurement.fix, e.measurement.p_measured_in_world_m);
                      if (recorder) {
                        recorder->writeGps(e.measurement.fix);
@@ -421,6 +426,7 @@ RunOutcome runScenario(const RunRequest& req) {
     std::filesystem::create_directories(out_dir);
     eval::writeTum(truth, out_dir / "truth.tum");
     eval::writeTum(gps, out_dir / "gps.tum");
+    eval::writeTum(gps_received, out_dir / "gps_received.tum");
     writeWorldCsv(world, out_dir / "truth_world.csv");
     for (const auto& r : runs) eval::writeTum(r.trajectory, out_dir / (r.odometry->name() + ".tum"));
     RunFigureInput fig;
