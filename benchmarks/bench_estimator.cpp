@@ -1,12 +1,16 @@
 // Estimator latency (one core): per-frame cost at 800x600 with ~300 tracks, split into tracking,
-// solving and refinement, beside the KLT call alone on the same frames; and the translation
-// solver and MLESAC beside OpenGV's on the same correspondences. Figures are printed as counters.
+// solving and refinement, beside the KLT call alone on the same frames; each estimator of `tamar
+// run` (paper, opengv2pt, essential5pt, deadreckoning) through its whole addFrame on the same
+// images, with its ratio to KLT alone under the tracker's own options (BM_EstimatorPerFrame); and
+// the translation solver and MLESAC beside OpenGV's on the same correspondences. Figures are
+// printed as counters.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <chrono>
 #include <memory>
 #include <numeric>
+#include <string>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
@@ -15,6 +19,7 @@
 #include <opengv/sac/Ransac.hpp>
 #include <opengv/sac_problems/relative_pose/TranslationOnlySacProblem.hpp>
 
+#include "tamar/estimator/dead_reckoning.hpp"
 #include "tamar/estimator/mlesac.hpp"
 #include "tamar/peers/peer_odometry.hpp"
 #include "tamar/synthetic/bank_sequence.hpp"
@@ -115,6 +120,118 @@ void BM_KltAlone(benchmark::State& state) {
   state.counters["klt_p99_ms"] = percentile(per, 0.99);
 }
 BENCHMARK(BM_KltAlone)->Unit(benchmark::kMillisecond)->Iterations(2);
+
+// Every estimator of `tamar run` on one image sequence (8 s at 15 Hz, GPS for the first 4 s, then
+// an outage), each through its whole addFrame (its own tracker included), options as the wiring
+// gives them (estimator_config.cpp: the peers and dead reckoning take the paper's front end).
+// Beside it, on the same frames and right after (same load): KLT alone with the tracker's own
+// options (TrackerOptions: window, levels, iterations, epsilon, max_features corners), the least
+// any KLT front end pays per frame: the current frame's pyramid and one forward
+// calcOpticalFlowPyrLK (the corners, detected beforehand, are not timed). klt_ratio = the
+// estimator's median over KLT's median.
+const synthetic::PlaneSequence& budgetSequence() {
+  static const synthetic::PlaneSequence seq = [] {
+    synthetic::PlaneSequenceOptions o;
+    o.duration_s = 8.0;
+    o.seed = 11;
+    return synthetic::makePlaneSequence(o);
+  }();
+  return seq;
+}
+constexpr double kBudgetGpsS = 4.0;
+
+std::unique_ptr<Odometry> makeEstimator(const std::string& name, const synthetic::PlaneSequence& seq) {
+  VoOptions paper;
+  paper.camera = seq.camera;
+  paper.R_world_imu_initial = seq.R_world_cam.front();
+  paper.validate();
+  if (name == "paper") return std::make_unique<VisualOdometry>(paper);
+  if (name == "deadreckoning") {
+    DeadReckoningOptions o;
+    o.front_end = paper.frontEnd();
+    o.hold_height = paper.height_sigma_m > 0.0;
+    return std::make_unique<DeadReckoning>(o);
+  }
+  peers::PeerOptions o;
+  o.camera = seq.camera;
+  o.vo.setFocal(o.camera.fx_px);
+  o.front_end = paper.frontEnd();
+  o.water_mask_below_horizon_deg = paper.water_mask_below_horizon_deg;
+  o.validate();
+  return std::make_unique<peers::PeerOdometry>(
+      name == "essential5pt" ? peers::PeerMethod::kEssential5pt : peers::PeerMethod::kOpengv2pt, o);
+}
+
+/// KLT alone under `t`'s options between consecutive frames: ms per frame.
+std::vector<double> kltAlonePerFrame(const synthetic::PlaneSequence& seq, const TrackerOptions& t) {
+  std::vector<double> per;
+  const cv::Size win(t.klt_window_px, t.klt_window_px);
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, t.klt_max_iterations, t.klt_epsilon);
+  std::vector<cv::Mat> prev;
+  cv::buildOpticalFlowPyramid(seq.frames.front().image, prev, win, t.klt_pyramid_levels);
+  for (std::size_t f = 1; f < seq.frames.size(); ++f) {
+    std::vector<cv::Point2f> p0;
+    cv::goodFeaturesToTrack(seq.frames[f - 1].image, p0, t.max_features, t.quality_level, t.min_distance_px, cv::noArray(),
+                            t.block_size);  // not timed
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<cv::Mat> cur;
+    cv::buildOpticalFlowPyramid(seq.frames[f].image, cur, win, t.klt_pyramid_levels);
+    std::vector<cv::Point2f> p1;
+    std::vector<uchar> st;
+    std::vector<float> err;
+    cv::calcOpticalFlowPyrLK(prev, cur, p0, p1, st, err, win, t.klt_pyramid_levels, crit);
+    const auto t1 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(p1.data());
+    per.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    prev = std::move(cur);
+  }
+  return per;
+}
+
+void BM_EstimatorPerFrame(benchmark::State& state, const std::string& name) {
+  const auto& seq = budgetSequence();
+  std::vector<double> all, outage, klt;
+  for (auto _ : state) {
+    auto est = makeEstimator(name, seq);
+    std::size_t i_imu = 0, i_gps = 0;
+    for (std::size_t k = 0; k < seq.frames.size(); ++k) {
+      const auto& frame = seq.frames[k];
+      while (i_imu < seq.imu.size() && seq.imu[i_imu].t_ns <= frame.t_ns) est->addImu(seq.imu[i_imu++]);
+      while (i_gps < seq.gps_t_ns.size() && seq.gps_t_ns[i_gps] <= frame.t_ns) {
+        GpsFix fix;
+        fix.t_ns = seq.gps_t_ns[i_gps];
+        fix.fix_valid = nsToSeconds(fix.t_ns) < kBudgetGpsS;
+        fix.quality = fix.fix_valid ? GpsQuality::kGps : GpsQuality::kNoFix;
+        fix.speed_over_ground_mps = seq.gps_speed_mps[i_gps];
+        fix.course_over_ground_deg = seq.gps_course_deg[i_gps];
+        fix.hdop = 1.0;
+        fix.satellites = 9;
+        est->addGps(fix, seq.gps_p_in_world[i_gps]);
+        ++i_gps;
+      }
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto pose = est->addFrame(frame);
+      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      benchmark::DoNotOptimize(pose);
+      if (k == 0) continue;  // the first frame only detects
+      all.push_back(ms);
+      if (nsToSeconds(frame.t_ns) >= kBudgetGpsS) outage.push_back(ms);
+    }
+    const auto per = kltAlonePerFrame(seq, TrackerOptions{});
+    klt.insert(klt.end(), per.begin(), per.end());
+  }
+  const double median = percentile(all, 0.5), klt_median = percentile(klt, 0.5);
+  state.counters["frame_median_ms"] = median;
+  state.counters["frame_p99_ms"] = percentile(all, 0.99);
+  state.counters["outage_median_ms"] = percentile(outage, 0.5);
+  state.counters["klt_median_ms"] = klt_median;
+  state.counters["klt_ratio"] = median / klt_median;
+  state.counters["frames"] = static_cast<double>(all.size());
+}
+BENCHMARK_CAPTURE(BM_EstimatorPerFrame, paper, std::string("paper"))->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK_CAPTURE(BM_EstimatorPerFrame, opengv2pt, std::string("opengv2pt"))->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK_CAPTURE(BM_EstimatorPerFrame, essential5pt, std::string("essential5pt"))->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK_CAPTURE(BM_EstimatorPerFrame, deadreckoning, std::string("deadreckoning"))->Unit(benchmark::kMillisecond)->Iterations(2);
 
 // Same correspondences for both robust estimators: 300 points 3 m - 5 km, 1 px, 20 % outliers.
 const synthetic::CorrespondenceScene& correspondences() {

@@ -25,10 +25,11 @@ function(tamar_add_library)
   tamar_project_options(tamar_${A_NAME})
 endfunction()
 
-# tamar_add_gtest(NAME <name> SOURCES ... LIBS ... LABELS unit|integration [TIMEOUT s] [ENVIRONMENT VAR=value ...])
+# tamar_add_gtest(NAME <name> SOURCES ... LIBS ... LABELS unit|integration [TIMEOUT s] [ENVIRONMENT VAR=value ...]
+#                 [RESOURCE_LOCK name])
 # Every test executable links the test support library (data paths, numeric Jacobians).
 function(tamar_add_gtest)
-  cmake_parse_arguments(A "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS;ENVIRONMENT" ${ARGN})
+  cmake_parse_arguments(A "" "NAME;TIMEOUT;RESOURCE_LOCK" "SOURCES;LIBS;LABELS;ENVIRONMENT" ${ARGN})
   add_executable(${A_NAME} ${A_SOURCES})
   tamar_use_offscreen_gl(${A_NAME})
   target_link_libraries(${A_NAME} PRIVATE ${A_LIBS} tamar::test_support GTest::gtest GTest::gtest_main)
@@ -39,9 +40,13 @@ function(tamar_add_gtest)
   if(NOT A_TIMEOUT)
     set(A_TIMEOUT 300)
   endif()
+  set(extra)
+  if(A_RESOURCE_LOCK)  # tests of this executable never run at the same time as others holding it
+    list(APPEND extra RESOURCE_LOCK ${A_RESOURCE_LOCK})
+  endif()
   gtest_discover_tests(${A_NAME}
     WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-    PROPERTIES LABELS "${A_LABELS}" TIMEOUT ${A_TIMEOUT} ENVIRONMENT "${A_ENVIRONMENT}"
+    PROPERTIES LABELS "${A_LABELS}" TIMEOUT ${A_TIMEOUT} ENVIRONMENT "${A_ENVIRONMENT}" ${extra}
     DISCOVERY_TIMEOUT 60)
 endfunction()
 

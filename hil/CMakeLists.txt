@@ -15,5 +15,6 @@ tamar_add_library(NAME hil
     src/source_spec.cpp
     src/session.cpp
     src/paced_sources.cpp
+    src/render_ahead.cpp
   PUBLIC_DEPS tamar::estimator tamar::sim tamar::scenes
   PRIVATE_DEPS PkgConfig::ARAVIS PkgConfig::LIBGPS util opencv_imgcodecs nlohmann_json::nlohmann_json)

@@ -473,27 +473,45 @@ GigeCameraEmitter::~GigeCameraEmitter() {
 std::string GigeCameraEmitter::deviceId() const { return options_.interface_address; }
 
 void GigeCameraEmitter::start(std::vector<PacedFrame> frames, TimeNs start_ns) {
-  if (impl_->thread.joinable()) throw std::logic_error("GigeCameraEmitter::start: already running");
   for (const auto& f : frames)
     if (f.frame.image.type() != CV_8UC1) throw std::invalid_argument("GigeCameraEmitter::start: frames must be CV_8UC1");
+  auto ring = std::make_shared<FrameRing>(std::max<std::size_t>(frames.size(), 1));
+  for (auto& f : frames) ring->push(std::move(f));
+  ring->finish();
+  start(std::move(ring), start_ns);
+}
+
+void GigeCameraEmitter::start(std::shared_ptr<FrameRing> ring, TimeNs start_ns, TimeNs device_offset_ns) {
+  if (impl_->thread.joinable()) throw std::logic_error("GigeCameraEmitter::start: already running");
+  if (!ring) throw std::invalid_argument("GigeCameraEmitter::start: no ring");
   stop_ = false;
   finished_ = false;
-  impl_->thread = std::thread([this, frames = std::move(frames), start_ns]() {
+  impl_->thread = std::thread([this, ring = std::move(ring), start_ns, device_offset_ns]() {
     FakeCameraFeeder& feeder = *impl_->feeder;
-    auto leadNs = [this](std::size_t i) {
+    auto leadNs = [this](std::uint64_t i) {
       return static_cast<TimeNs>(i == 0 ? options_.first_lead_ms : options_.lead_ms) * 1'000'000;
     };
-    std::size_t next = 0;
+    const TimeNs max_late_ns = static_cast<TimeNs>(options_.max_late_ms) * 1'000'000;
+    std::uint64_t next = 0;   // frames taken from the ring
     std::uint64_t armed = 0;  // triggers set; each one makes the camera call fill once
+    TimeNs armed_at = 0;      // when the last trigger was set
     for (;;) {
       if (stop_.load()) break;
       const TimeNs now = monotonicNowNs();
-      while (next < frames.size() && now >= start_ns + frames[next].due_ns - leadNs(next)) {
-        feeder.push(frames[next].frame, start_ns + frames[next].due_ns);
+      for (auto due = ring->frontDue(); due && now >= start_ns + *due - leadNs(next); due = ring->frontDue()) {
+        PacedFrame f;
+        if (!ring->pop(f)) break;
+        if (f.frame.image.type() != CV_8UC1) {  // the producer's error: counted, never sent
+          ++triggered_;
+          ++not_taken_;
+          continue;
+        }
+        f.frame.t_ns += device_offset_ns;
+        feeder.push(f.frame, start_ns + f.due_ns);
         ++next;
         ++triggered_;
       }
-      not_taken_ += feeder.dropDueBefore(now - static_cast<TimeNs>(options_.max_late_ms) * 1'000'000);
+      not_taken_ += feeder.dropDueBefore(now - max_late_ns);
       // One trigger per queued frame, set only when the camera has taken the previous one (the
       // register reads 0 from its acknowledgement, the fill count catches up when its fill runs).
       guint32 pending = 0;
@@ -501,11 +519,17 @@ void GigeCameraEmitter::start(std::vector<PacedFrame> frames, TimeNs start_ns) {
       if (pending == 0 && feeder.fills() >= armed && feeder.queued() > 0) {
         arv_fake_camera_write_register(impl_->fake, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, 1);
         armed = feeder.fills() + 1;
+        armed_at = now;
       }
-      if (next == frames.size() && feeder.queued() == 0 && feeder.fills() >= armed) break;
+      // A trigger nobody took (the client is not acquiring) does not hold the end.
+      const bool outstanding = feeder.fills() < armed && now - armed_at <= max_late_ns;
+      if (ring->ended() && feeder.queued() == 0 && !outstanding) {
+        if (feeder.fills() < armed) ++abandoned_;
+        break;
+      }
       // Sleep to the next arming instant, at most 2 ms (the camera may take its trigger any time).
       TimeNs wake = now + 2'000'000;
-      if (next < frames.size()) wake = std::min(wake, start_ns + frames[next].due_ns - leadNs(next));
+      if (const auto due = ring->frontDue()) wake = std::min(wake, start_ns + *due - leadNs(next));
       if (wake > now) {
         timespec ts{static_cast<time_t>(wake / kNsPerSecond), static_cast<long>(wake % kNsPerSecond)};
         clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
@@ -532,6 +556,7 @@ GigeCameraEmitter::Stats GigeCameraEmitter::stats() const {
   s.served = impl_->feeder->served();
   s.underruns = impl_->feeder->underruns();
   s.late = impl_->feeder->late();
+  s.triggers_abandoned = abandoned_.load();
   return s;
 }
 

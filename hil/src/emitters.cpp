@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <ctime>
 #include <fstream>
+#include <memory>
 #include <random>
 #include <stdexcept>
 
@@ -20,33 +21,57 @@ PacedWriter::~PacedWriter() {
 }
 
 void PacedWriter::start(int fd, std::vector<PacedChunk> chunks, TimeNs start_ns) {
+  auto all = std::make_shared<std::vector<PacedChunk>>(std::move(chunks));
+  start(
+      fd,
+      [all, i = std::size_t{0}](PacedChunk& out) mutable {
+        if (i >= all->size()) return false;
+        out = std::move((*all)[i++]);
+        return true;
+      },
+      start_ns);
+}
+
+void PacedWriter::start(int fd, ChunkSource next, TimeNs start_ns) {
   if (thread_.joinable()) throw std::logic_error("PacedWriter::start: already running");
+  if (!next) throw std::invalid_argument("PacedWriter::start: no chunk source");
   stop_ = false;
   finished_ = false;
+  error_.clear();
   if (start_ns == 0) start_ns = monotonicNowNs();
-  thread_ = std::thread([this, fd, chunks = std::move(chunks), start_ns]() {
+  thread_ = std::thread([this, fd, next = std::move(next), start_ns]() mutable {
     bool stalled = false;  // the reader stopped: try each chunk once instead of waiting 1 s for it
-    for (const auto& c : chunks) {
-      if (stop_.load()) break;
-      const TimeNs due = start_ns + c.due_ns;
-      timespec ts{static_cast<time_t>(due / kNsPerSecond), static_cast<long>(due % kNsPerSecond)};
-      // Absolute deadlines: sleeping late once does not shift every later message.
-      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    PacedChunk c;
+    try {
+      while (!stop_.load() && next(c)) {
+        const TimeNs due = start_ns + c.due_ns;
+        timespec ts{static_cast<time_t>(due / kNsPerSecond), static_cast<long>(due % kNsPerSecond)};
+        // Absolute deadlines: sleeping late once does not shift every later message.
+        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+        }
+        const TimeNs late_ns = monotonicNowNs() - due;
+        if (late_ns > 2'000'000) ++late_;
+        if (late_ns > max_late_ns_.load()) max_late_ns_ = late_ns;
+        std::size_t w = 0;
+        try {
+          w = writeAllWithTimeout(fd, c.bytes.data(), c.bytes.size(), stalled ? 0 : 1000);
+        } catch (const std::exception&) {
+          w = 0;
+        }
+        stalled = w < c.bytes.size();
+        ++chunks_;
+        if (stalled) ++chunks_unwritten_;
+        bytes_written_ += w;
+        unwritten_ += c.bytes.size() - w;
       }
-      if (monotonicNowNs() > due + 2'000'000) ++late_;
-      std::size_t w = 0;
-      try {
-        w = writeAllWithTimeout(fd, c.bytes.data(), c.bytes.size(), stalled ? 0 : 1000);
-      } catch (const std::exception&) {
-        w = 0;
-      }
-      stalled = w < c.bytes.size();
-      bytes_written_ += w;
-      unwritten_ += c.bytes.size() - w;
+    } catch (const std::exception& e) {
+      error_ = e.what();
     }
     finished_ = true;
   });
 }
+
+std::string PacedWriter::error() const { return finished_.load() ? error_ : std::string(); }
 
 void PacedWriter::join() {
   if (thread_.joinable()) thread_.join();
@@ -149,13 +174,20 @@ std::vector<PacedChunk> nmeaLogSchedule(const std::string& path, TimeNs period_n
   return out;
 }
 
+PacedChunk siimu02TimedChunk(TimeNs due_ns, const sim::Siimu02Message& message) {
+  const auto bytes = sim::encodeSiimu02(message);
+  return {due_ns, std::vector<std::uint8_t>(bytes.begin(), bytes.end())};
+}
+
+PacedChunk nmeaTimedChunk(TimeNs due_ns, const GpsFix& fix, const sim::NmeaEncodeOptions& options) {
+  const std::string s = sim::encodeGga(fix, options) + sim::encodeRmc(fix, options) + sim::encodeVtg(fix, options);
+  return {due_ns, std::vector<std::uint8_t>(s.begin(), s.end())};
+}
+
 std::vector<PacedChunk> siimu02TimedSchedule(const std::vector<std::pair<TimeNs, sim::Siimu02Message>>& messages) {
   std::vector<PacedChunk> out;
   out.reserve(messages.size());
-  for (const auto& [due, msg] : messages) {
-    const auto bytes = sim::encodeSiimu02(msg);
-    out.push_back({due, std::vector<std::uint8_t>(bytes.begin(), bytes.end())});
-  }
+  for (const auto& [due, msg] : messages) out.push_back(siimu02TimedChunk(due, msg));
   return out;
 }
 
@@ -164,10 +196,7 @@ std::vector<PacedChunk> nmeaTimedSchedule(const std::vector<std::pair<TimeNs, Gp
   options.validate();
   std::vector<PacedChunk> out;
   out.reserve(fixes.size());
-  for (const auto& [due, f] : fixes) {
-    const std::string s = sim::encodeGga(f, options) + sim::encodeRmc(f, options) + sim::encodeVtg(f, options);
-    out.push_back({due, std::vector<std::uint8_t>(s.begin(), s.end())});
-  }
+  for (const auto& [due, f] : fixes) out.push_back(nmeaTimedChunk(due, f, options));
   return out;
 }
 

@@ -282,4 +282,52 @@ TEST(HilEndToEnd, EmittedSensorsThroughRealInterfacesMatchTheOfflineRunAndReplay
   if (!HasFailure()) fs::remove_all(dir);
 }
 
+// Nobody reads the IMU pty, nobody acquires the camera: the streams keep their pacing, drop what
+// is not taken (counted, reported, exit code 2) and end on time; the frames were rendered ahead
+// through a ring of 8 that never held more.
+TEST(HilEndToEnd, EmitAllWithNobodyReadingFinishesOnTimeAndCountsTheDrops) {
+  const fs::path dir = fs::temp_directory_path() / ("tamar-test-hil-noreader-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string tamar = (tamar::test::binDir() / "tamar").string();
+  const double duration_s = 6.0;
+  Child emit({tamar, "emit", "all", "--from", "sim:halton_quay", "--set", "duration_s=6", "--seed", "1", "--ring-frames",
+              "8", "--start-delay", "0", "--linger", "0", "--summary", (dir / "summary.json").string()},
+             dir / "emit.log");
+  ASSERT_TRUE(emit.started());
+  std::vector<std::string> lines;
+  ASSERT_TRUE(emit.readUntil("ready", 120, lines)) << slurp(dir / "emit.log");
+  const auto ready = Clock::now();
+  // Due: the start instant is under 1 s away (a whole UTC second), the route lasts 6 s; the
+  // camera gives up a frame 1 s after its due time. 3.5 s of slack for a loaded machine.
+  ASSERT_TRUE(emit.wait(duration_s + 1.0 + 1.0 + 3.5)) << "emit all did not end on time:\n" << slurp(dir / "emit.log");
+  const double after_ready_s = std::chrono::duration<double>(Clock::now() - ready).count();
+  EXPECT_EQ(emit.code(), 2) << "frames nobody took must make the exit code 2:\n" << slurp(dir / "emit.log");
+  const auto j = nlohmann::json::parse(slurp(dir / "summary.json"));
+  std::printf("no reader: ended %.2f s after ready, %.2f s after the scenario; render %s; camera %s; imu %s\n",
+              after_ready_s, j["ended_after_scenario_s"].get<double>(), j["render"].dump().c_str(),
+              j["camera"].dump().c_str(), j["imu"].dump().c_str());
+  EXPECT_FALSE(j["complete"].get<bool>());
+  EXPECT_LT(j["ended_after_scenario_s"].get<double>(), 1.0 + 1.5);
+  const auto& r = j["render"];
+  EXPECT_EQ(r["ring_capacity"].get<int>(), 8);
+  EXPECT_LE(r["ring_max_occupancy"].get<int>(), 8);
+  EXPECT_EQ(r["rendered"].get<std::uint64_t>() + r["skipped"].get<std::uint64_t>(), r["events"].get<std::uint64_t>());
+  EXPECT_GE(r["events"].get<std::uint64_t>(), 100U);  // 6 s at 20 Hz
+  const auto& c = j["camera"];
+  EXPECT_EQ(c["sent"].get<std::uint64_t>(), 0U);  // nobody acquired
+  EXPECT_EQ(c["dropped_not_taken"].get<std::uint64_t>(), c["triggered"].get<std::uint64_t>());
+  EXPECT_EQ(c["triggered"].get<std::uint64_t>(), r["rendered"].get<std::uint64_t>());
+  // The IMU pty's buffer fills, then every write is counted as not accepted; the GPS pty is read
+  // by the private gpsd.
+  const auto& imu = j["imu"];
+  EXPECT_EQ(imu["writes"].get<std::uint64_t>(), 1500U);  // 6 s at 250 Hz
+  EXPECT_GT(imu["bytes_not_accepted"].get<std::uint64_t>(), 0U);
+  EXPECT_EQ(j["gps"]["bytes_not_accepted"].get<std::uint64_t>(), 0U);
+  const std::string log = slurp(dir / "emit.log");
+  EXPECT_NE(log.find("dropped (trigger not taken)"), std::string::npos) << log;
+  EXPECT_NE(log.find("render ahead:"), std::string::npos) << log;
+  if (!HasFailure()) fs::remove_all(dir);
+}
+
 }  // namespace

@@ -2,10 +2,14 @@
 // interface in real time — SiIMU02 bytes paced at 250 Hz (with optional faults), NMEA for a gpsd.
 // `tamar emit all --from sim:SCENARIO`: all three simulated sensors at once, from one start instant
 // on the host clock: SiIMU02 bytes on a pty, NMEA on a pty read by a private gpsd, and the
-// pre-rendered frames as a GigE Vision camera on loopback (docs/hil.md, "End-to-end bench").
+// frames, rendered ahead in a bounded ring, as a GigE Vision camera on loopback (docs/hil.md,
+// "End-to-end bench").
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
+#include <cmath>
+#include <fstream>
 #include <csignal>
 #include <cstdio>
 #include <fcntl.h>
@@ -14,6 +18,8 @@
 #include <optional>
 #include <variant>
 #include <thread>
+
+#include <nlohmann/json.hpp>
 
 #include "cli_checks.hpp"
 #include "commands.hpp"
@@ -41,6 +47,8 @@ struct EmitArgs {
   std::int64_t seed = -1;  ///< imu: fault seed (default 1); sim: scenario seed
   std::vector<std::string> overrides;
   std::string camera_address = "127.0.0.1";
+  std::size_t ring_frames = hil::RenderAheadOptions{}.ring_frames;
+  std::string summary;
 };
 
 std::optional<std::uint64_t> scenarioSeed(const EmitArgs& a) {
@@ -68,43 +76,57 @@ std::vector<hil::PacedChunk> simChunks(const EmitArgs& a, const std::string& sce
   return chunks;
 }
 
-/// `emit all`: every sensor of a simulated scenario through its real interface, one clock.
+/// `emit all`: every sensor of a simulated scenario through its real interface, one clock. The
+/// frames are rendered ahead into a bounded ring by a render thread (memory does not grow with
+/// the route); IMU and GPS are generated as they are written, each stream by its own simulator
+/// (same scenario and seed: the same events).
 int runEmitAll(const EmitArgs& a) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  auto wallS = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count(); };
   const auto spec = hil::parseSourceSpec(a.from, "all");
   if (spec.kind != "sim") throw std::invalid_argument("tamar emit all: --from must be sim:SCENARIO");
   const sim::Scenario scenario = loadScenarioFor(spec.arg, a.overrides, scenarioSeed(a));
-  std::fprintf(stderr, "emit all: %s seed %llu, %.1f s: simulating and rendering every frame first\n",
-               scenario.name.c_str(), static_cast<unsigned long long>(scenario.seed), scenario.duration_s);
-  const auto sensors = simulateSensors(scenario, true, [](std::size_t done, std::size_t total) {
-    if (done % 20 == 0 || done == total) std::fprintf(stderr, "\rrendered %zu/%zu frames", done, total);
-  });
-  std::fprintf(stderr, "\nemit all: %zu imu, %zu gps, %zu frames (rendered in %.1f s)\n", sensors.imu.size(),
-               sensors.gps.size(), sensors.frames.size(), sensors.render_s);
+  hil::GigeCameraEmitterOptions co;
+  co.interface_address = a.camera_address;
+  hil::RenderAheadOptions ro;
+  ro.ring_frames = a.ring_frames;
+  ro.lead_ms = co.lead_ms;
+  ro.first_lead_ms = co.first_lead_ms;
+  ro.max_lag_ms = co.max_late_ms;
+  ro.validate();
+  const auto expected =
+      static_cast<std::size_t>(std::ceil(scenario.duration_s * scenario.camera.timing.rate_hz));
+  std::fprintf(stderr, "emit all: %s seed %llu, %.1f s (%zu frames): rendering ahead into a ring of %zu frames\n",
+               scenario.name.c_str(), static_cast<unsigned long long>(scenario.seed), scenario.duration_s, expected,
+               ro.ring_frames);
   // The interfaces, before the start instant is chosen.
   hil::PtyPair imu_pty;  // 460800 8N2, as the SiIMU02
   hil::PtyPair gps_pty(hil::SerialOptions{.baud = 9600, .stop_bits = 1, .low_latency = false});
   hil::GpsdProcess gpsd(gps_pty.slavePath());
-  hil::GigeCameraEmitterOptions co;
-  co.interface_address = a.camera_address;
   hil::GigeCameraEmitter camera(co);
+  std::signal(SIGINT, onEmitSignal);
+  std::signal(SIGTERM, onEmitSignal);
+  // Pre-roll: the render thread fills the ring (or renders the whole route, if shorter) before
+  // the clock starts; it then keeps the ring full while the camera drains it.
+  hil::RenderAhead render(ro);
+  render.start([&scenario]() -> std::unique_ptr<hil::FrameProducer> { return std::make_unique<RenderedRoute>(scenario); });
+  const auto ring = render.ring();
+  while (!g_emit_stop.load() && ring->size() < ring->capacity() && !ring->finished()) {
+    ring->waitFullOrFinished(hil::monotonicNowNs() + 500'000'000);
+    std::fprintf(stderr, "\rpre-roll: rendered %zu/%zu frames", static_cast<std::size_t>(ring->pushed()),
+                 std::min(expected, ring->capacity()));
+  }
+  const double preroll_s = wallS();
+  std::fprintf(stderr, "\nemit all: pre-roll of %zu frames in %.1f s\n", ring->size(), preroll_s);
+  if (!render.stats().error.empty()) {
+    std::fprintf(stderr, "tamar emit all: rendering failed: %s\n", render.stats().error.c_str());
+    return 1;
+  }
   // One start instant T0 on CLOCK_MONOTONIC, at a whole second of UTC: simulation time t is
   // served at T0 + t, NMEA says UTC(T0) + t, the camera's device clock reads T0 + t.
   std::int64_t utc_t0 = 0;
   const TimeNs t0 = hil::wholeSecondStart(secondsToNs(a.start_delay_s < 0 ? 3.0 : a.start_delay_s), &utc_t0);
-  std::vector<std::pair<TimeNs, sim::Siimu02Message>> imu_msgs;
-  imu_msgs.reserve(sensors.imu.size());
-  for (const auto& e : sensors.imu) imu_msgs.emplace_back(e.sample.t_ns, e.raw);
-  std::vector<std::pair<TimeNs, GpsFix>> fixes;
-  for (const auto& e : sensors.gps) fixes.emplace_back(e.t_arrival_ns, e.measurement.fix);
-  sim::NmeaEncodeOptions nmea = sensors.nmea;
-  nmea.utc_ns_at_t0 = utc_t0;
-  std::vector<hil::PacedFrame> frames;
-  frames.reserve(sensors.frames.size());
-  for (const auto& f : sensors.frames) {
-    hil::PacedFrame p{f.t_ns, f};
-    p.frame.t_ns = t0 + f.t_ns;  // the device timestamp
-    frames.push_back(std::move(p));
-  }
+  render.setStart(t0);
   std::printf("imu serial:%s\n", imu_pty.slavePath().c_str());
   std::printf("gps gpsd:127.0.0.1:%s\n", gpsd.port().c_str());
   std::printf("camera aravis:%s\n", camera.deviceId().c_str());
@@ -114,38 +136,99 @@ int runEmitAll(const EmitArgs& a) {
   std::printf("duration_s %.3f\n", scenario.duration_s);
   std::printf("ready\n");
   std::fflush(stdout);
-  std::signal(SIGINT, onEmitSignal);
-  std::signal(SIGTERM, onEmitSignal);
   hil::PacedWriter imu_w, gps_w;
-  imu_w.start(imu_pty.masterFd(), hil::siimu02TimedSchedule(imu_msgs), t0);
-  gps_w.start(gps_pty.masterFd(), hil::nmeaTimedSchedule(fixes, nmea), t0);
-  camera.start(std::move(frames), t0);
+  imu_w.start(imu_pty.masterFd(), simImuChunks(scenario), t0);
+  gps_w.start(gps_pty.masterFd(), simGpsChunks(scenario, utc_t0), t0);
+  camera.start(ring, t0, t0);  // device timestamp T0 + t (the ring carries simulation time)
   while (!g_emit_stop.load() && !(imu_w.finished() && gps_w.finished() && camera.finished()))
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const double end_lag_s = nsToSeconds(hil::monotonicNowNs() - t0) - scenario.duration_s;
   // Let the readers drain (gpsd forwards the last fix, the client pops the last frame).
   const TimeNs linger_end = hil::monotonicNowNs() + secondsToNs(a.linger_s);
   while (!g_emit_stop.load() && hil::monotonicNowNs() < linger_end) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   imu_w.stop();
   gps_w.stop();
   camera.stop();
+  render.stop();
   imu_w.join();
   gps_w.join();
   camera.join();
+  render.join();
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
+  const bool stopped = g_emit_stop.load();
   const auto cs = camera.stats();
+  const auto rs = render.stats();
   std::fprintf(stderr,
-               "emit all: imu %llu bytes (%llu writes late > 2 ms, %llu bytes not accepted); gps %llu bytes (%llu late, "
-               "%llu not accepted); camera %llu triggered, %llu sent (%llu late > 5 ms), %llu dropped (trigger not "
-               "taken), %llu fills without a frame%s\n",
+               "emit all: imu %llu bytes (%llu writes late > 2 ms, max %.1f ms; %llu bytes not accepted); gps %llu "
+               "bytes (%llu late, %llu not accepted); camera %llu triggered, %llu sent (%llu late > 5 ms), %llu dropped "
+               "(trigger not taken), %llu fills without a frame, %llu triggers never taken%s\n",
                static_cast<unsigned long long>(imu_w.bytesWritten()), static_cast<unsigned long long>(imu_w.chunksLate()),
-               static_cast<unsigned long long>(imu_w.bytesUnwritten()), static_cast<unsigned long long>(gps_w.bytesWritten()),
-               static_cast<unsigned long long>(gps_w.chunksLate()), static_cast<unsigned long long>(gps_w.bytesUnwritten()),
-               static_cast<unsigned long long>(cs.triggered), static_cast<unsigned long long>(cs.served),
-               static_cast<unsigned long long>(cs.late), static_cast<unsigned long long>(cs.not_taken),
-               static_cast<unsigned long long>(cs.underruns), g_emit_stop.load() ? " (stopped by signal)" : "");
+               imu_w.maxLateMs(), static_cast<unsigned long long>(imu_w.bytesUnwritten()),
+               static_cast<unsigned long long>(gps_w.bytesWritten()), static_cast<unsigned long long>(gps_w.chunksLate()),
+               static_cast<unsigned long long>(gps_w.bytesUnwritten()), static_cast<unsigned long long>(cs.triggered),
+               static_cast<unsigned long long>(cs.served), static_cast<unsigned long long>(cs.late),
+               static_cast<unsigned long long>(cs.not_taken), static_cast<unsigned long long>(cs.underruns),
+               static_cast<unsigned long long>(cs.triggers_abandoned), stopped ? " (stopped by signal)" : "");
+  const double mean_ms = rs.rendered > 0 ? rs.render_ms_total / static_cast<double>(rs.rendered) : 0.0;
+  std::fprintf(stderr,
+               "emit all: render ahead: %llu of %llu frames rendered (%llu in the pre-roll, %.1f s), %.1f ms mean, %.1f "
+               "ms max; ring %zu frames, at most %zu queued; behind real time: %llu frames late (max lag %.0f ms), %llu "
+               "skipped; ended %.2f s after the scenario\n",
+               static_cast<unsigned long long>(rs.rendered), static_cast<unsigned long long>(rs.events),
+               static_cast<unsigned long long>(rs.preroll_frames), preroll_s, mean_ms, rs.render_ms_max, rs.ring_capacity,
+               rs.ring_max_occupancy, static_cast<unsigned long long>(rs.late), rs.max_lag_ms,
+               static_cast<unsigned long long>(rs.skipped), end_lag_s);
+  if (rs.late > 0 || rs.skipped > 0)
+    std::fprintf(stderr, "emit all: WARNING: rendering fell behind real time (%llu frames late, max lag %.0f ms, %llu skipped)\n",
+                 static_cast<unsigned long long>(rs.late), rs.max_lag_ms, static_cast<unsigned long long>(rs.skipped));
+  for (const auto& [what, err] : {std::pair<const char*, std::string>{"rendering", rs.error},
+                                  {"imu stream", imu_w.error()}, {"gps stream", gps_w.error()}})
+    if (!err.empty()) std::fprintf(stderr, "tamar emit all: %s failed: %s\n", what, err.c_str());
   const bool complete = imu_w.bytesUnwritten() == 0 && gps_w.bytesUnwritten() == 0 && cs.not_taken == 0 &&
-                        cs.underruns == 0 && cs.served == sensors.frames.size();
+                        cs.underruns == 0 && rs.skipped == 0 && rs.error.empty() && imu_w.error().empty() &&
+                        gps_w.error().empty() && rs.events > 0 && cs.served == rs.events && !stopped;
+  if (!a.summary.empty()) {
+    nlohmann::json j;
+    j["scenario"] = scenario.name;
+    j["seed"] = scenario.seed;
+    j["duration_s"] = scenario.duration_s;
+    j["t0_monotonic_ns"] = t0;
+    j["t0_utc_ns"] = utc_t0;
+    j["preroll_s"] = preroll_s;
+    j["wall_s"] = wallS();
+    j["ended_after_scenario_s"] = end_lag_s;
+    j["stopped_by_signal"] = stopped;
+    j["complete"] = complete;
+    auto writer = [](const hil::PacedWriter& w) {
+      return nlohmann::json{{"bytes_written", w.bytesWritten()},  {"writes", w.chunksWritten()},
+                            {"writes_late", w.chunksLate()},       {"max_late_ms", w.maxLateMs()},
+                            {"bytes_not_accepted", w.bytesUnwritten()}, {"writes_not_accepted", w.chunksUnwritten()},
+                            {"error", w.error()}};
+    };
+    j["imu"] = writer(imu_w);
+    j["gps"] = writer(gps_w);
+    j["camera"] = {{"triggered", cs.triggered}, {"sent", cs.served},          {"sent_late", cs.late},
+                   {"dropped_not_taken", cs.not_taken}, {"fills_without_frame", cs.underruns},
+                   {"triggers_never_taken", cs.triggers_abandoned}};
+    j["render"] = {{"events", rs.events},
+                   {"rendered", rs.rendered},
+                   {"preroll_frames", rs.preroll_frames},
+                   {"late", rs.late},
+                   {"skipped", rs.skipped},
+                   {"max_lag_ms", rs.max_lag_ms},
+                   {"mean_ms", mean_ms},
+                   {"max_ms", rs.render_ms_max},
+                   {"ring_capacity", rs.ring_capacity},
+                   {"ring_max_occupancy", rs.ring_max_occupancy},
+                   {"error", rs.error}};
+    std::ofstream f(a.summary);
+    f << j.dump(2) << "\n";
+    if (!f) {
+      std::fprintf(stderr, "tamar emit all: cannot write the summary '%s'\n", a.summary.c_str());
+      return 1;
+    }
+  }
   return complete ? 0 : 2;
 }
 
@@ -230,6 +313,11 @@ Command emitCommand() {
     sub->add_option("--set", a->overrides, "sim: override a scenario key: dotted.key=value (repeatable)");
     sub->add_option("--camera-address", a->camera_address, "all: local address the GigE camera listens on")
         ->capture_default_str();
+    sub->add_option("--ring-frames", a->ring_frames,
+                    "all: frames rendered ahead (the ring's capacity, 480 KB each; the pre-roll fills it)")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 100000));
+    sub->add_option("--summary", a->summary, "all: write every counter (streams, camera, render lag) as JSON here");
     sub->add_option("--linger", a->linger_s, "all: seconds to keep the interfaces open after the last message")
         ->capture_default_str()
         ->check(nonNegativeFinite());

@@ -105,4 +105,46 @@ SimulatedSensors simulateSensors(const sim::Scenario& scenario, bool render,
   return out;
 }
 
+RenderedRoute::RenderedRoute(const sim::Scenario& scenario)
+    : sim_(scenario), estuary_(estuaryFor(scenario)), renderer_(cameraRendererFor(scenario, estuary_, sim_)) {}
+
+RenderedRoute::~RenderedRoute() = default;
+
+std::optional<sim::CameraEvent> RenderedRoute::nextEvent() {
+  while (auto ev = sim_.next())
+    if (auto* c = std::get_if<sim::CameraEvent>(&*ev)) return *c;
+  return std::nullopt;
+}
+
+CameraFrame RenderedRoute::frameFor(const sim::CameraEvent& event) { return renderCameraFrame(*renderer_, event); }
+
+hil::PacedWriter::ChunkSource simImuChunks(const sim::Scenario& scenario) {
+  auto sim = std::make_shared<sim::Simulator>(scenario);
+  return [sim](hil::PacedChunk& out) {
+    while (auto ev = sim->next()) {
+      if (const auto* e = std::get_if<sim::ImuEvent>(&*ev)) {
+        out = hil::siimu02TimedChunk(e->sample.t_ns, e->raw);
+        return true;
+      }
+    }
+    return false;
+  };
+}
+
+hil::PacedWriter::ChunkSource simGpsChunks(const sim::Scenario& scenario, std::int64_t utc_ns_at_t0) {
+  auto sim = std::make_shared<sim::Simulator>(scenario);
+  sim::NmeaEncodeOptions nmea = sim->nmeaOptions();
+  nmea.utc_ns_at_t0 = utc_ns_at_t0;
+  nmea.validate();
+  return [sim, nmea](hil::PacedChunk& out) {
+    while (auto ev = sim->next()) {
+      if (const auto* g = std::get_if<sim::GpsEvent>(&*ev)) {
+        out = hil::nmeaTimedChunk(g->t_arrival_ns, g->measurement.fix, nmea);
+        return true;
+      }
+    }
+    return false;
+  };
+}
+
 }  // namespace tamar::tools

@@ -16,7 +16,9 @@
 #include "estimator_config.hpp"
 #include "tamar/estimator/messages.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
+#include "tamar/hil/emitters.hpp"
 #include "tamar/hil/recording.hpp"
+#include "tamar/hil/render_ahead.hpp"
 #include "tamar/scenes/estuary.hpp"
 #include "tamar/scenes/renderer.hpp"
 #include "tamar/sim/scenario.hpp"
@@ -82,6 +84,27 @@ struct SimulatedSensors {
   double duration_s = 0.0;
   double render_s = 0.0;                ///< wall time spent rendering
 };
+
+/// A scenario's frames in time order, rendered on the thread that calls it (the render thread of
+/// hil::RenderAhead: construct it there too). Its own simulator gives the camera events.
+class RenderedRoute : public hil::FrameProducer {
+ public:
+  explicit RenderedRoute(const sim::Scenario& scenario);
+  ~RenderedRoute() override;
+  std::optional<sim::CameraEvent> nextEvent() override;
+  CameraFrame frameFor(const sim::CameraEvent& event) override;
+
+ private:
+  sim::Simulator sim_;
+  scenes::Estuary estuary_;
+  std::unique_ptr<scenes::EstuaryRenderer> renderer_;
+};
+
+/// The scenario's SiIMU02 messages as paced chunks (due at the sample time), generated as the
+/// writer pulls them from a simulator of its own: memory does not grow with the route.
+hil::PacedWriter::ChunkSource simImuChunks(const sim::Scenario& scenario);
+/// Its GGA + RMC + VTG per fix, due at the fix's arrival, UTC = `utc_ns_at_t0` + t (streamed).
+hil::PacedWriter::ChunkSource simGpsChunks(const sim::Scenario& scenario, std::int64_t utc_ns_at_t0);
 
 /// Runs the simulator through the scenario; renders every frame when `render` (progress is
 /// called after each, with frames done and total expected). Memory: 480 KB per 800x600 frame.

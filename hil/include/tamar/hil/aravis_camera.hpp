@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "tamar/hil/render_ahead.hpp"
 #include "tamar/hil/sources.hpp"
 
 namespace tamar::hil {
@@ -162,19 +163,15 @@ struct GigeCameraEmitterOptions {
   void validate() const;          ///< throws std::invalid_argument naming the field
 };
 
-/// A frame to serve `due_ns` after the emitter's start; frame.t_ns is its device timestamp.
-struct PacedFrame {
-  TimeNs due_ns = 0;
-  CameraFrame frame;
-};
-
 /// Our frames served as a GigE Vision camera on the network (Aravis's fake GigE camera: real GVCP
 /// control and GVSP stream over UDP). The client must run it in software-trigger mode
 /// (TriggerSource "Software", `tamar hil --camera-trigger Software`): the emitter plays the trigger
 /// line and triggers each frame shortly before its due time, so the camera sends exactly our
 /// frames, each no earlier than due (the fill callback holds it until then) and none in between.
 /// A camera thread starved by a loaded machine sends late, never drops; a frame still queued
-/// `max_late_ms` after it was due (client not acquiring) is dropped, counted.
+/// `max_late_ms` after it was due (client not acquiring) is dropped, counted, and a trigger the
+/// camera has not taken `max_late_ms` after it was set (client not acquiring) is given up: the
+/// emitter finishes on time whether or not anybody reads it.
 class GigeCameraEmitter {
  public:
   /// Starts listening; throws std::runtime_error when the address or GVCP port is unusable.
@@ -187,6 +184,11 @@ class GigeCameraEmitter {
   std::string deviceId() const;
   /// Serves `frames` (CV_8UC1, due times increasing) from `start_ns` on host CLOCK_MONOTONIC.
   void start(std::vector<PacedFrame> frames, TimeNs start_ns);
+  /// Serves the frames a producer puts into `ring` (render ahead), as they come due, with device
+  /// timestamp frame.t_ns + `device_offset_ns`; a frame that reaches the ring after its trigger
+  /// instant is sent as soon as it can be (late: counted by the producer and in Stats::late).
+  /// Ends when the ring has ended (finished and empty).
+  void start(std::shared_ptr<FrameRing> ring, TimeNs start_ns, TimeNs device_offset_ns = 0);
   /// True once every frame was triggered and the last one sent (or 2 s passed without it).
   bool finished() const { return finished_.load(); }
   void stop();
@@ -197,6 +199,7 @@ class GigeCameraEmitter {
     std::uint64_t not_taken = 0;  ///< dropped: still queued max_late_ms after due (client not acquiring)
     std::uint64_t underruns = 0;  ///< camera fills without a frame (client running it free: junk frames sent)
     std::uint64_t late = 0;       ///< sent more than 5 ms after due
+    std::uint64_t triggers_abandoned = 0;  ///< triggers the camera never took (client not acquiring)
   };
   Stats stats() const;
 
@@ -205,7 +208,7 @@ class GigeCameraEmitter {
   std::unique_ptr<Impl> impl_;
   GigeCameraEmitterOptions options_;
   std::atomic<bool> stop_{false}, finished_{false};
-  std::atomic<std::uint64_t> triggered_{0}, not_taken_{0};
+  std::atomic<std::uint64_t> triggered_{0}, not_taken_{0}, abandoned_{0};
 };
 
 }  // namespace tamar::hil

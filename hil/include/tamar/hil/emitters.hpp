@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -31,9 +32,15 @@ class PacedWriter {
   PacedWriter(const PacedWriter&) = delete;
   PacedWriter& operator=(const PacedWriter&) = delete;
 
+  /// The next chunk in due order (false: no more). Called on the writer's thread, right after the
+  /// previous chunk was written, so a stream can be generated as it goes (bounded memory).
+  using ChunkSource = std::function<bool(PacedChunk&)>;
+
   /// Starts writing `chunks` to `fd` (not owned; must stay open until join()). `start_ns` on
   /// CLOCK_MONOTONIC, or now when 0.
   void start(int fd, std::vector<PacedChunk> chunks, TimeNs start_ns = 0);
+  /// The same, pulling each chunk from `next` (exceptions end the stream: error()).
+  void start(int fd, ChunkSource next, TimeNs start_ns = 0);
   void join();
   void stop();
   bool finished() const { return finished_.load(); }
@@ -42,9 +49,17 @@ class PacedWriter {
   /// Not accepted within 1 s (no reader); after such a chunk the next ones are tried without
   /// waiting until one goes through, so a vanished reader costs no pacing.
   std::uint64_t bytesUnwritten() const { return unwritten_.load(); }
+  std::uint64_t chunksUnwritten() const { return chunks_unwritten_.load(); }  ///< not (wholly) accepted
+  std::uint64_t chunksWritten() const { return chunks_.load(); }              ///< chunks tried
+  double maxLateMs() const { return max_late_ns_.load() * 1e-6; }             ///< worst write start after its deadline
+  /// The chunk source threw: its message (after finished()); empty otherwise.
+  std::string error() const;
 
  private:
   std::thread thread_;
+  std::string error_;  ///< written by the thread before finished_
+  std::atomic<std::uint64_t> chunks_{0}, chunks_unwritten_{0};
+  std::atomic<std::int64_t> max_late_ns_{0};
   std::atomic<bool> stop_{false}, finished_{false};
   std::atomic<std::uint64_t> bytes_written_{0}, late_{0}, unwritten_{0};
 };
@@ -82,6 +97,12 @@ std::vector<PacedChunk> nmeaSchedule(const std::vector<GpsFix>& fixes, const sim
 
 /// A raw NMEA log (one sentence per line; '#' comment lines skipped), one line every `period_ns`.
 std::vector<PacedChunk> nmeaLogSchedule(const std::string& path, TimeNs period_ns);
+
+/// One SiIMU02 message due at `due_ns` (the chunk of siimu02TimedSchedule).
+PacedChunk siimu02TimedChunk(TimeNs due_ns, const sim::Siimu02Message& message);
+
+/// GGA + RMC + VTG of one fix due at `due_ns` (the chunk of nmeaTimedSchedule; options validated by the caller).
+PacedChunk nmeaTimedChunk(TimeNs due_ns, const GpsFix& fix, const sim::NmeaEncodeOptions& options);
 
 /// SiIMU02 messages (counts as given), each due at its own time (ns after the start).
 std::vector<PacedChunk> siimu02TimedSchedule(const std::vector<std::pair<TimeNs, sim::Siimu02Message>>& messages);
