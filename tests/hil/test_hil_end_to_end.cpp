@@ -196,7 +196,13 @@ TEST(HilEndToEnd, EmittedSensorsThroughRealInterfacesMatchTheOfflineRunAndReplay
   Child run(with({tamar, "run", "halton_quay", "--estimators", "paper", "--no-plots", "--out", (dir / "run").string()},
                  kScenario),
             dir / "run.log");
-  Child emit(with({tamar, "emit", "all", "--from", "sim:halton_quay", "--start-delay", "3"}, kScenario), dir / "emit.log");
+  // The whole route (140 frames) is rendered ahead before the clock starts, as before the ring: this
+  // test is about the interfaces and the clocks, not about rendering in real time on a loaded
+  // machine (the no-reader test below streams through a small ring).
+  Child emit(with({tamar, "emit", "all", "--from", "sim:halton_quay", "--start-delay", "3", "--ring-frames", "160",
+                   "--preroll", "140"},
+                  kScenario),
+             dir / "emit.log");
   ASSERT_TRUE(run.started() && emit.started());
   std::vector<std::string> lines;
   ASSERT_TRUE(emit.readUntil("ready", 150, lines)) << "emit all did not get ready:\n" << slurp(dir / "emit.log");
@@ -321,7 +327,7 @@ TEST(HilEndToEnd, EmitAllWithNobodyReadingFinishesOnTimeAndCountsTheDrops) {
   // The IMU pty's buffer fills, then every write is counted as not accepted; the GPS pty is read
   // by the private gpsd.
   const auto& imu = j["imu"];
-  EXPECT_EQ(imu["writes"].get<std::uint64_t>(), 1500U);  // 6 s at 250 Hz
+  EXPECT_NEAR(imu["writes"].get<double>(), 6.0 * 250.0, 1.0);  // 6 s at 250 Hz, both ends included
   EXPECT_GT(imu["bytes_not_accepted"].get<std::uint64_t>(), 0U);
   EXPECT_EQ(j["gps"]["bytes_not_accepted"].get<std::uint64_t>(), 0U);
   const std::string log = slurp(dir / "emit.log");

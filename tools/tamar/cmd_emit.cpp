@@ -48,6 +48,7 @@ struct EmitArgs {
   std::vector<std::string> overrides;
   std::string camera_address = "127.0.0.1";
   std::size_t ring_frames = hil::RenderAheadOptions{}.ring_frames;
+  double preroll_s = 20.0;
   std::string summary;
 };
 
@@ -106,13 +107,16 @@ int runEmitAll(const EmitArgs& a) {
   hil::GigeCameraEmitter camera(co);
   std::signal(SIGINT, onEmitSignal);
   std::signal(SIGTERM, onEmitSignal);
-  // Pre-roll: the render thread fills the ring (or renders the whole route, if shorter) before
-  // the clock starts; it then keeps the ring full while the camera drains it.
+  // Pre-roll: the render thread fills the ring (or renders the whole route, if shorter; at most
+  // --preroll seconds) before the clock starts; it then keeps the ring full while the camera
+  // drains it.
   hil::RenderAhead render(ro);
   render.start([&scenario]() -> std::unique_ptr<hil::FrameProducer> { return std::make_unique<RenderedRoute>(scenario); });
   const auto ring = render.ring();
-  while (!g_emit_stop.load() && ring->size() < ring->capacity() && !ring->finished()) {
-    ring->waitFullOrFinished(hil::monotonicNowNs() + 500'000'000);
+  const TimeNs preroll_end = hil::monotonicNowNs() + secondsToNs(a.preroll_s);
+  while (!g_emit_stop.load() && ring->size() < ring->capacity() && !ring->finished() &&
+         hil::monotonicNowNs() < preroll_end) {
+    ring->waitFullOrFinished(std::min(preroll_end, hil::monotonicNowNs() + 2 * kNsPerSecond));
     std::fprintf(stderr, "\rpre-roll: rendered %zu/%zu frames", static_cast<std::size_t>(ring->pushed()),
                  std::min(expected, ring->capacity()));
   }
@@ -317,6 +321,11 @@ Command emitCommand() {
                     "all: frames rendered ahead (the ring's capacity, 480 KB each; the pre-roll fills it)")
         ->capture_default_str()
         ->check(CLI::Range(1, 100000));
+    sub->add_option("--preroll", a->preroll_s,
+                    "all: at most this many seconds of rendering ahead before the clock starts (stops earlier when "
+                    "the ring is full)")
+        ->capture_default_str()
+        ->check(nonNegativeFinite());
     sub->add_option("--summary", a->summary, "all: write every counter (streams, camera, render lag) as JSON here");
     sub->add_option("--linger", a->linger_s, "all: seconds to keep the interfaces open after the last message")
         ->capture_default_str()

@@ -84,7 +84,7 @@ class FrameProducer {
 };
 
 struct RenderAheadOptions {
-  std::size_t ring_frames = 128;  ///< ring capacity (800x600 grey: 480 KB a frame, 61 MB)
+  std::size_t ring_frames = 64;   ///< ring capacity (800x600 grey: 480 KB a frame, 31 MB; 3.2 s at 20 Hz)
   int lead_ms = 30;               ///< the camera triggers a frame this long before due (as GigeCameraEmitterOptions)
   int first_lead_ms = 150;
   int max_lag_ms = 1000;          ///< a frame that cannot be ready this long after due is skipped
