@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <memory>
 #include <numeric>
 #include <string>
@@ -129,6 +130,14 @@ BENCHMARK(BM_KltAlone)->Unit(benchmark::kMillisecond)->Iterations(2);
 // any KLT front end pays per frame: the current frame's pyramid and one forward
 // calcOpticalFlowPyrLK (the corners, detected beforehand, are not timed). klt_ratio = the
 // estimator's median over KLT's median.
+/// CPU time of the calling thread (ms): what a frame costs, much less sensitive than wall time to
+/// other processes on a shared machine (everything runs on this thread: cv::setNumThreads(1)).
+double threadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
 const synthetic::PlaneSequence& budgetSequence() {
   static const synthetic::PlaneSequence seq = [] {
     synthetic::PlaneSequenceOptions o;
@@ -162,9 +171,9 @@ std::unique_ptr<Odometry> makeEstimator(const std::string& name, const synthetic
       name == "essential5pt" ? peers::PeerMethod::kEssential5pt : peers::PeerMethod::kOpengv2pt, o);
 }
 
-/// KLT alone under `t`'s options between consecutive frames: ms per frame.
-std::vector<double> kltAlonePerFrame(const synthetic::PlaneSequence& seq, const TrackerOptions& t) {
-  std::vector<double> per;
+/// KLT alone under `t`'s options between consecutive frames: wall and CPU ms per frame.
+void kltAlonePerFrame(const synthetic::PlaneSequence& seq, const TrackerOptions& t, std::vector<double>& per,
+                      std::vector<double>& per_cpu) {
   const cv::Size win(t.klt_window_px, t.klt_window_px);
   const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, t.klt_max_iterations, t.klt_epsilon);
   std::vector<cv::Mat> prev;
@@ -173,6 +182,7 @@ std::vector<double> kltAlonePerFrame(const synthetic::PlaneSequence& seq, const 
     std::vector<cv::Point2f> p0;
     cv::goodFeaturesToTrack(seq.frames[f - 1].image, p0, t.max_features, t.quality_level, t.min_distance_px, cv::noArray(),
                             t.block_size);  // not timed
+    const double c0 = threadCpuMs();
     const auto t0 = std::chrono::steady_clock::now();
     std::vector<cv::Mat> cur;
     cv::buildOpticalFlowPyramid(seq.frames[f].image, cur, win, t.klt_pyramid_levels);
@@ -181,16 +191,16 @@ std::vector<double> kltAlonePerFrame(const synthetic::PlaneSequence& seq, const 
     std::vector<float> err;
     cv::calcOpticalFlowPyrLK(prev, cur, p0, p1, st, err, win, t.klt_pyramid_levels, crit);
     const auto t1 = std::chrono::steady_clock::now();
+    per_cpu.push_back(threadCpuMs() - c0);
     benchmark::DoNotOptimize(p1.data());
     per.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
     prev = std::move(cur);
   }
-  return per;
 }
 
 void BM_EstimatorPerFrame(benchmark::State& state, const std::string& name) {
   const auto& seq = budgetSequence();
-  std::vector<double> all, outage, klt;
+  std::vector<double> all, all_cpu, outage, klt, klt_cpu;
   for (auto _ : state) {
     auto est = makeEstimator(name, seq);
     std::size_t i_imu = 0, i_gps = 0;
@@ -209,23 +219,29 @@ void BM_EstimatorPerFrame(benchmark::State& state, const std::string& name) {
         est->addGps(fix, seq.gps_p_in_world[i_gps]);
         ++i_gps;
       }
+      const double c0 = threadCpuMs();
       const auto t0 = std::chrono::steady_clock::now();
       const auto pose = est->addFrame(frame);
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      const double cpu_ms = threadCpuMs() - c0;
       benchmark::DoNotOptimize(pose);
       if (k == 0) continue;  // the first frame only detects
       all.push_back(ms);
-      if (nsToSeconds(frame.t_ns) >= kBudgetGpsS) outage.push_back(ms);
+      all_cpu.push_back(cpu_ms);
+      if (nsToSeconds(frame.t_ns) >= kBudgetGpsS) outage.push_back(cpu_ms);
     }
-    const auto per = kltAlonePerFrame(seq, TrackerOptions{});
-    klt.insert(klt.end(), per.begin(), per.end());
+    kltAlonePerFrame(seq, TrackerOptions{}, klt, klt_cpu);
   }
-  const double median = percentile(all, 0.5), klt_median = percentile(klt, 0.5);
-  state.counters["frame_median_ms"] = median;
-  state.counters["frame_p99_ms"] = percentile(all, 0.99);
-  state.counters["outage_median_ms"] = percentile(outage, 0.5);
-  state.counters["klt_median_ms"] = klt_median;
+  // CPU figures first (the budget's), wall beside them.
+  const double median = percentile(all_cpu, 0.5), klt_median = percentile(klt_cpu, 0.5);
+  state.counters["cpu_median_ms"] = median;
+  state.counters["cpu_p99_ms"] = percentile(all_cpu, 0.99);
+  state.counters["cpu_outage_median_ms"] = percentile(outage, 0.5);
+  state.counters["klt_cpu_median_ms"] = klt_median;
   state.counters["klt_ratio"] = median / klt_median;
+  state.counters["wall_median_ms"] = percentile(all, 0.5);
+  state.counters["klt_wall_median_ms"] = percentile(klt, 0.5);
+  state.counters["wall_klt_ratio"] = percentile(all, 0.5) / percentile(klt, 0.5);
   state.counters["frames"] = static_cast<double>(all.size());
 }
 BENCHMARK_CAPTURE(BM_EstimatorPerFrame, paper, std::string("paper"))->Unit(benchmark::kMillisecond)->Iterations(2);
