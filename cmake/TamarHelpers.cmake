@@ -46,7 +46,7 @@ function(tamar_add_gtest)
   endif()
   gtest_discover_tests(${A_NAME}
     WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-    PROPERTIES LABELS "${A_LABELS}" TIMEOUT ${A_TIMEOUT} ENVIRONMENT "${A_ENVIRONMENT}" ${extra}
+    PROPERTIES LABELS "${A_LABELS}" TIMEOUT ${A_TIMEOUT} ${extra} ENVIRONMENT "${A_ENVIRONMENT}"
     DISCOVERY_TIMEOUT 60)
 endfunction()
 

@@ -74,7 +74,7 @@ struct PacedConsumer {
   }
 };
 
-TEST(FrameRing, BlocksTheProducerWhenFullAndEndsAfterFinish) {
+TEST(HilFrameRing, BlocksTheProducerWhenFullAndEndsAfterFinish) {
   FrameRing ring(2);
   std::atomic<int> pushed{0};
   std::thread producer([&] {
@@ -105,7 +105,7 @@ TEST(FrameRing, BlocksTheProducerWhenFullAndEndsAfterFinish) {
   EXPECT_EQ(ring.pushed(), 5U);
 }
 
-TEST(FrameRing, CloseReleasesABlockedProducer) {
+TEST(HilFrameRing, CloseReleasesABlockedProducer) {
   FrameRing ring(1);
   ASSERT_TRUE(ring.push(PacedFrame{}));
   std::atomic<bool> returned{false}, result{true};
@@ -124,7 +124,7 @@ TEST(FrameRing, CloseReleasesABlockedProducer) {
 
 // A fast producer over a route far longer than the ring: occupancy stays at the capacity, every
 // frame is delivered in order, none late or skipped, and the producer never left its thread.
-TEST(RenderAhead, ShortRouteSmallRingStaysBoundedAndOnTime) {
+TEST(HilRenderAhead, ShortRouteSmallRingStaysBoundedAndOnTime) {
   std::atomic<bool> wrong_thread{false};
   RenderAheadOptions o;
   o.ring_frames = 4;
@@ -161,7 +161,7 @@ TEST(RenderAhead, ShortRouteSmallRingStaysBoundedAndOnTime) {
 // A producer slower than real time (40 ms a frame for 20 ms periods): frames come late, with a
 // measured lag, and those that could no longer be sent within max_lag_ms are skipped; every
 // event is either rendered or skipped, and the route still ends on time.
-TEST(RenderAhead, SlowProducerCountsLateAndSkippedFrames) {
+TEST(HilRenderAhead, SlowProducerCountsLateAndSkippedFrames) {
   std::atomic<bool> wrong_thread{false};
   RenderAheadOptions o;
   o.ring_frames = 2;
@@ -194,7 +194,7 @@ TEST(RenderAhead, SlowProducerCountsLateAndSkippedFrames) {
 }
 
 // Nobody consumes: stop() releases the render thread blocked on the full ring at once.
-TEST(RenderAhead, StopReleasesAProducerBlockedOnAFullRing) {
+TEST(HilRenderAhead, StopReleasesAProducerBlockedOnAFullRing) {
   std::atomic<bool> wrong_thread{false};
   RenderAheadOptions o;
   o.ring_frames = 3;
@@ -212,7 +212,7 @@ TEST(RenderAhead, StopReleasesAProducerBlockedOnAFullRing) {
   EXPECT_FALSE(wrong_thread.load());
 }
 
-TEST(RenderAhead, ProducerErrorsEndTheRingWithTheMessage) {
+TEST(HilRenderAhead, ProducerErrorsEndTheRingWithTheMessage) {
   struct Failing : FrameProducer {
     std::optional<sim::CameraEvent> nextEvent() override { return sim::CameraEvent{}; }
     CameraFrame frameFor(const sim::CameraEvent&) override { throw std::runtime_error("no GL context"); }
