@@ -122,7 +122,15 @@ int runEmitAll(const EmitArgs& a) {
   }
   const double preroll_s = wallS();
   std::fprintf(stderr, "\nemit all: pre-roll of %zu frames in %.1f s\n", ring->size(), preroll_s);
-  if (!render.stats().error.empty()) {
+  if (!render.stats().error.empty() || g_emit_stop.load()) {
+    render.stop();
+    render.join();
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    if (g_emit_stop.load()) {
+      std::fprintf(stderr, "emit all: stopped by signal during the pre-roll\n");
+      return 2;
+    }
     std::fprintf(stderr, "tamar emit all: rendering failed: %s\n", render.stats().error.c_str());
     return 1;
   }
