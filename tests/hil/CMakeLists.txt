@@ -7,7 +7,7 @@ add_dependencies(test_hil_cli tamar)
 tamar_add_gtest(NAME test_hil_session SOURCES test_hil_session.cpp LIBS tamar::hil LABELS integration TIMEOUT 60)
 # emit all -> pty / gpsd / GigE camera on 127.0.0.1 -> tamar hil, vs tamar run; then tamar replay.
 tamar_add_gtest(NAME test_hil_end_to_end SOURCES test_hil_end_to_end.cpp LIBS nlohmann_json::nlohmann_json
-  LABELS integration TIMEOUT 300 RESOURCE_LOCK gvcp_127.0.0.1)  # one GigE camera per address
+  LABELS integration TIMEOUT 600 RESOURCE_LOCK gvcp_127.0.0.1)  # one GigE camera per address
 add_dependencies(test_hil_end_to_end tamar)
 tamar_add_gtest(NAME test_hil_render_ahead SOURCES test_hil_render_ahead.cpp LIBS tamar::hil LABELS unit TIMEOUT 60)
 tamar_add_gtest(NAME test_hil_order SOURCES test_hil_order.cpp LIBS tamar::hil LABELS unit TIMEOUT 60)

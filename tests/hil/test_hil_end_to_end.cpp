@@ -198,14 +198,16 @@ TEST(HilEndToEnd, EmittedSensorsThroughRealInterfacesMatchTheOfflineRunAndReplay
             dir / "run.log");
   // The whole route (140 frames) is rendered ahead before the clock starts, as before the ring: this
   // test is about the interfaces and the clocks, not about rendering in real time on a loaded
-  // machine (the no-reader test below streams through a small ring).
+  // machine (the no-reader test below streams through a small ring). Measured at load 14: 1 s a
+  // frame, and 19 frames rendered during the live part (a 140 s pre-roll cap) put the live
+  // estimate 3.6 m off (frames handed over after the GPS fix they precede).
   Child emit(with({tamar, "emit", "all", "--from", "sim:halton_quay", "--start-delay", "3", "--ring-frames", "160",
-                   "--preroll", "140"},
+                   "--preroll", "400"},
                   kScenario),
              dir / "emit.log");
   ASSERT_TRUE(run.started() && emit.started());
   std::vector<std::string> lines;
-  ASSERT_TRUE(emit.readUntil("ready", 150, lines)) << "emit all did not get ready:\n" << slurp(dir / "emit.log");
+  ASSERT_TRUE(emit.readUntil("ready", 400, lines)) << "emit all did not get ready:\n" << slurp(dir / "emit.log");
   std::map<std::string, std::string> ep;
   for (const auto& l : lines)
     if (const auto sp = l.find(' '); sp != std::string::npos) ep[l.substr(0, sp)] = l.substr(sp + 1);
