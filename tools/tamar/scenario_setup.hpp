@@ -1,7 +1,8 @@
 // A scenario set up the way `tamar run` sets it up, for the commands that serve it in real time
 // (`tamar emit all`, `tamar hil` with sim: sources and `--calib sim:`): the same loading (name or
-// file, --set overrides, --seed), the same estimator options, and the simulator's sensor streams
-// with every frame rendered in advance (rendering is slower than real time).
+// file, --set overrides, --seed), the same estimator options, and the simulator's sensor streams:
+// all in advance with every frame rendered (`simulateSensors`, for `tamar hil`), or streamed as
+// they are served (`RenderedRoute` for a render thread, `simImuChunks`, `simGpsChunks`: `emit all`).
 #pragma once
 
 #include <Eigen/Geometry>
