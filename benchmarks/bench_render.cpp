@@ -4,6 +4,7 @@
 // Prints frames/s, process CPU ms per frame (all threads: hardly load-dependent), the triangle
 // count and the time split per stage as counters. Run: build/bin/bench_render
 // Args: (waves on, depth mode 0 log / 1 standard, realism 0 off / 1 reflections + sensor).
+// TAMAR_BENCH_MIN_TIME_S (default 3) sets the time per configuration (longer runs for perf).
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -118,7 +119,7 @@ BENCHMARK(BM_RenderDefaultEstuary)
     ->Args({1, 0, 1})
     ->Args({1, 1, 1})
     ->Unit(benchmark::kMillisecond)
-    ->MinTime(3.0)
+    ->MinTime(std::getenv("TAMAR_BENCH_MIN_TIME_S") ? std::atof(std::getenv("TAMAR_BENCH_MIN_TIME_S")) : 3.0)
     ->UseRealTime();
 
 void BM_GenerateEstuary(benchmark::State& state) {

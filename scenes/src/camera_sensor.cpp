@@ -85,23 +85,85 @@ cv::Mat CameraSensor::motionBlur(const cv::Mat& bgr, const cv::Mat& depth_m, con
   cv::resize(fy, flow_y, cv::Size(gw * kStep, gh * kStep), 0, 0, cv::INTER_LINEAR);
   flow_x = flow_x(cv::Rect(0, 0, W, H));
   flow_y = flow_y(cv::Rect(0, 0, W, H));
-  // A box streak per 32 x 32 block: the average of n samples along the image motion (uniform in
-  // time), n from the block's longest streak; blocks that move < 0.3 px are left sharp.
-  constexpr int kBlock = 32;
+  // A box streak per 32 x 32 block, blocks that move < 0.3 px left sharp. Two ways:
+  // - streaks that stay within 1 px of a row (the usual case: a side-looking camera moving
+  //   forwards, or panning): the exact average of the (linearly interpolated) row over the
+  //   streak, from the row's running integral: O(1) per pixel whatever the streak's length; the
+  //   vertical part (<= 1 px) as two taps at +-dy/2, interpolated between rows;
+  // - any other motion: the average of n bilinear samples along the motion (uniform in time), n
+  //   from the block's longest streak (one cv::remap per sample).
+  // bench_render: the first costs about a fifth of the second on the default route.
+  constexpr int kBlock = 32, kHalfMax = 21;  // streaks are clamped at +-40 px: +-20 each side
   cv::Mat out = bgr.clone();
   const int bw = (W + kBlock - 1) / kBlock, bh = (H + kBlock - 1) / kBlock;
   cv::parallel_for_(cv::Range(0, bw * bh), [&](const cv::Range& range) {
     cv::Mat mx, my, sample, acc;
+    std::vector<float> integral;
     for (int b = range.start; b < range.end; ++b) {
       const cv::Rect roi((b % bw) * kBlock, (b / bw) * kBlock, 0, 0);
       const cv::Rect r(roi.x, roi.y, std::min(kBlock, W - roi.x), std::min(kBlock, H - roi.y));
-      double mxv = 0.0;
+      float mx2 = 0.0f, max_dy = 0.0f;
+      auto visit = [&](int v, int u) {
+        const float fxv = flow_x.at<float>(v, u), fyv = flow_y.at<float>(v, u);
+        mx2 = std::max(mx2, fxv * fxv + fyv * fyv);
+        max_dy = std::max(max_dy, std::abs(fyv));
+      };
       for (int v = r.y; v < r.y + r.height; v += kStep / 2)
-        for (int u = r.x; u < r.x + r.width; u += kStep / 2)
-          mxv = std::max(mxv, static_cast<double>(std::hypot(flow_x.at<float>(v, u), flow_y.at<float>(v, u))));
-      mxv = std::max({mxv, static_cast<double>(std::hypot(flow_x.at<float>(r.y + r.height - 1, r.x + r.width - 1),
-                                                           flow_y.at<float>(r.y + r.height - 1, r.x + r.width - 1)))});
+        for (int u = r.x; u < r.x + r.width; u += kStep / 2) visit(v, u);
+      visit(r.y + r.height - 1, r.x + r.width - 1);
+      const double mxv = std::sqrt(static_cast<double>(mx2));
       if (mxv < 0.3) continue;
+      if (max_dy <= 1.0f) {
+        // Per row of the block (and one above and below): the pixels S and their running
+        // integral C (trapezoids: the row linearly interpolated), columns x0 - kHalfMax ..
+        // x1 + kHalfMax, replicated beyond the image.
+        const int cx0 = r.x - kHalfMax, ncol = r.width + 2 * kHalfMax + 2, ry0 = r.y - 1, nrow = r.height + 2;
+        integral.resize(static_cast<std::size_t>(nrow) * ncol * 6);
+        for (int j = 0; j < nrow; ++j) {
+          const std::uint8_t* row = bgr.ptr<std::uint8_t>(std::clamp(ry0 + j, 0, H - 1));
+          float* t = integral.data() + static_cast<std::size_t>(j) * ncol * 6;  // per column: C[3], S[3]
+          for (int i = 0; i < ncol; ++i) {
+            const std::uint8_t* p = row + 3 * std::clamp(cx0 + i, 0, W - 1);
+            for (int ch = 0; ch < 3; ++ch) {
+              t[6 * i + 3 + ch] = p[ch];
+              t[6 * i + ch] = i == 0 ? 0.0f : t[6 * (i - 1) + ch] + 0.5f * (t[6 * (i - 1) + 3 + ch] + p[ch]);
+            }
+          }
+        }
+        const float x_lim = static_cast<float>(ncol - 1) - 1e-3f;
+        for (int v = r.y; v < r.y + r.height; ++v) {
+          const float* px = flow_x.ptr<float>(v);
+          const float* py = flow_y.ptr<float>(v);
+          std::uint8_t* o = out.ptr<std::uint8_t>(v);
+          const std::size_t j0 = static_cast<std::size_t>(v - ry0);
+          for (int u = r.x; u < r.x + r.width; ++u) {
+            // The streak's ends (table columns) and the rows its +-dy/2 taps fall on.
+            const float hx = std::max(0.5f * std::abs(px[u]), 0.01f), ady = std::abs(py[u]);
+            const float xa = std::clamp(u - hx - cx0, 0.0f, x_lim), xb = std::clamp(u + hx - cx0, 0.0f, x_lim);
+            const int ia = static_cast<int>(xa), ib = static_cast<int>(xb);
+            const float fa = xa - ia, fb = xb - ib;
+            float sum[3] = {0.0f, 0.0f, 0.0f};
+            auto addRow = [&](std::size_t j, float w) {
+              const float* ta = integral.data() + (j * ncol + ia) * 6;
+              const float* tb = integral.data() + (j * ncol + ib) * 6;
+              for (int ch = 0; ch < 3; ++ch) {
+                const float ea = ta[ch] + fa * ta[3 + ch] + 0.5f * fa * fa * (ta[9 + ch] - ta[3 + ch]);
+                const float eb = tb[ch] + fb * tb[3 + ch] + 0.5f * fb * fb * (tb[9 + ch] - tb[3 + ch]);
+                sum[ch] += w * (eb - ea);
+              }
+            };
+            addRow(j0, 1.0f - 0.5f * ady);
+            if (ady > 0.01f) {
+              addRow(j0 - 1, 0.25f * ady);
+              addRow(j0 + 1, 0.25f * ady);
+            }
+            const float scale = 1.0f / std::max(xb - xa, 1e-3f);
+            for (int ch = 0; ch < 3; ++ch)
+              o[3 * u + ch] = static_cast<std::uint8_t>(std::clamp(sum[ch] * scale + 0.5f, 0.0f, 255.0f));
+          }
+        }
+        continue;
+      }
       const int n = std::clamp(static_cast<int>(std::ceil(mxv)) + 1, 2, 24);
       mx.create(r.size(), CV_32F);
       my.create(r.size(), CV_32F);
@@ -145,10 +207,9 @@ ExposureReport CameraSensor::expose(RenderedFrame& frame, double t_s, const Eige
     cv::Mat small, grey;
     cv::resize(img, small, cv::Size(), 0.125, 0.125, cv::INTER_AREA);
     cv::cvtColor(small, grey, cv::COLOR_BGR2GRAY);
-    cv::Mat vs;
-    cv::resize(vignette_, vs, small.size(), 0, 0, cv::INTER_AREA);
+    if (vignette_small_.size() != small.size()) cv::resize(vignette_, vignette_small_, small.size(), 0, 0, cv::INTER_AREA);
     grey.convertTo(grey, CV_32F);
-    const double mean = std::max(cv::mean(grey.mul(vs))[0] / 255.0, 1e-3);
+    const double mean = std::max(cv::mean(grey.mul(vignette_small_))[0] / 255.0, 1e-3);
     const double target = std::clamp(o_.ae_target / mean, o_.gain_min, o_.gain_max);
     if (gain_ < 0.0 || !(t_s > last_t_s_)) gain_ = target;
     else gain_ += (target - gain_) * (o_.ae_time_constant_s > 0 ? 1.0 - std::exp(-(t_s - last_t_s_) / o_.ae_time_constant_s) : 1.0);
@@ -164,9 +225,11 @@ ExposureReport CameraSensor::expose(RenderedFrame& frame, double t_s, const Eige
   std::vector<std::size_t> offsets(static_cast<std::size_t>(H));
   std::uniform_int_distribution<std::size_t> pick(0, normals_.size() - 3 * static_cast<std::size_t>(W) - 1);
   for (auto& off : offsets) off = pick(rng);
-  constexpr int kLut = 1024;  // sigma by level, 0..255 in quarter grey levels
-  std::vector<float> lut(kLut);
-  for (int i = 0; i < kLut; ++i) lut[i] = static_cast<float>(noiseSigma(i * 255.0 / (kLut - 1), gain));
+  // sigma^2 = k level + (k read)^2 with k = 255 G / full well (noiseSigma), the level clipped
+  // at white; rounded to 8 bits (half up) and saturated.
+  const float k_shot = static_cast<float>(255.0 * gain / o_.full_well_e);
+  const float var_read = static_cast<float>(std::pow(255.0 * gain * o_.read_noise_e / o_.full_well_e, 2));
+  const float g = static_cast<float>(gain);
   cv::Mat out(H, W, CV_8UC3);
   cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& r) {
     for (int v = r.start; v < r.end; ++v) {
@@ -174,11 +237,14 @@ ExposureReport CameraSensor::expose(RenderedFrame& frame, double t_s, const Eige
       const float* vig = vignette_.ptr<float>(v);
       std::uint8_t* o = out.ptr<std::uint8_t>(v);
       const float* z = normals_.data() + offsets[static_cast<std::size_t>(v)];
-      for (int i = 0; i < 3 * W; ++i) {
-        const float level = static_cast<float>(gain) * vig[i / 3] * in[i];
-        const float lc = std::min(level, 255.0f);
-        const float sigma = lut[static_cast<int>(lc * ((kLut - 1) / 255.0f) + 0.5f)];
-        o[i] = cv::saturate_cast<std::uint8_t>(level + sigma * z[i]);
+      for (int u = 0; u < W; ++u) {
+        const float gv = g * vig[u];
+        for (int c = 0; c < 3; ++c) {
+          const int i = 3 * u + c;
+          const float level = gv * in[i];
+          const float sigma = std::sqrt(k_shot * std::min(level, 255.0f) + var_read);
+          o[i] = static_cast<std::uint8_t>(std::clamp(level + sigma * z[i], 0.0f, 255.0f) + 0.5f);
+        }
       }
     }
   });

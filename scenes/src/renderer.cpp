@@ -473,6 +473,12 @@ EstuaryRenderer::EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& ca
     I.shaders.apply(I.water_actor, true, kLabelWater, tcoord_impl);
     I.renderer->AddActor(I.water_actor);
   }
+  // The sky is drawn last: it writes no depth of its own (z = w), so the early depth test skips
+  // its per-pixel shading (two atan and a texture lookup) wherever the scene or the water already
+  // covers the pixel. Drawn first, it was shaded over the whole canvas (bench_render: ~20 ms of
+  // CPU a frame).
+  I.renderer->RemoveActor(I.skybox);
+  I.renderer->AddActor(I.skybox);
 
   // Projection: OpenCV intrinsics of the canvas as an explicit OpenGL matrix (view coordinates:
   // x right, y up, looking down -z; window rows bottom-up; pixel centres at integer + 0.5 in GL).

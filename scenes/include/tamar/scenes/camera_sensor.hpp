@@ -50,6 +50,7 @@ class CameraSensor {
   PinholeRadtan camera_;
   std::uint64_t seed_;
   cv::Mat vignette_;            ///< CV_32F gain per pixel
+  cv::Mat vignette_small_;      ///< vignette_ at the auto exposure's 1/8 scale (made on first use)
   std::vector<float> normals_;  ///< N(0, 1) table, seeded once; frames draw offsets into it
   double gain_ = -1.0;          ///< < 0 until the first frame
   double last_t_s_ = 0.0;
