@@ -261,6 +261,9 @@ struct EstuaryRenderer::Impl {
   double cfx = 0, cfy = 0, ccx = 0, ccy = 0;
   bool distorted = false;
   cv::Mat map_x, map_y;  ///< output pixel -> canvas pixel (bottom-up rows), CV_32F
+  // The same maps in OpenCV's fixed-point form, converted once (cv::remap otherwise converts the
+  // float maps on every call): bilinear (CV_16SC2 + CV_16UC1 weights) and nearest (CV_16SC2).
+  cv::Mat lin_xy, lin_w, nn_xy;
 
   std::unique_ptr<OffscreenContext> ctx;
   vtkNew<vtkGenericOpenGLRenderWindow> window;
@@ -336,6 +339,8 @@ EstuaryRenderer::EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& ca
       I.map_x.at<float>(v, u) = static_cast<float>(I.cfx * m.x() + I.ccx);
       I.map_y.at<float>(v, u) = static_cast<float>(I.ch - 1 - (I.cfy * m.y() + I.ccy));  // GL rows bottom-up
     }
+  cv::convertMaps(I.map_x, I.map_y, I.lin_xy, I.lin_w, CV_16SC2, false);
+  cv::convertMaps(I.map_x, I.map_y, I.nn_xy, cv::noArray(), CV_16SC2, true);
 
   I.ctx = std::make_unique<OffscreenContext>(I.cw, I.ch);
   configureWindow(I.window, I.cw, I.ch);
@@ -755,10 +760,10 @@ void EstuaryRenderer::postProcess(const cv::Mat& rgba, const cv::Mat& zraw, Rend
   const Impl& I = *impl_;
   const SceneOptions& o = I.options;
   cv::Mat warped, zwarp, alpha, awarp;
-  cv::remap(rgba, warped, I.map_x, I.map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-  cv::remap(zraw, zwarp, I.map_x, I.map_y, cv::INTER_NEAREST, cv::BORDER_REPLICATE);
+  cv::remap(rgba, warped, I.lin_xy, I.lin_w, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  cv::remap(zraw, zwarp, I.nn_xy, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_REPLICATE);
   cv::extractChannel(rgba, alpha, 3);
-  cv::remap(alpha, awarp, I.map_x, I.map_y, cv::INTER_NEAREST, cv::BORDER_REPLICATE);
+  cv::remap(alpha, awarp, I.nn_xy, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_REPLICATE);
   cv::cvtColor(warped, out.bgr, cv::COLOR_RGBA2BGR);
   cv::cvtColor(out.bgr, out.grey, cv::COLOR_BGR2GRAY);
   const double n = o.near_clip_m, f = o.far_clip_m;
