@@ -5,10 +5,20 @@
 // count and the time split per stage as counters. Run: build/bin/bench_render
 // Args: (waves on, depth mode 0 log / 1 standard, realism 0 off / 1 reflections + sensor).
 // TAMAR_BENCH_MIN_TIME_S (default 3) sets the time per configuration (longer runs for perf).
+// Instructions independent of load: valgrind --tool=callgrind --instr-atstart=no
+// build/bin/bench_render --benchmark_filter=BM_RenderDefaultEstuary/1/0/1 (with a short
+// TAMAR_BENCH_MIN_TIME_S) counts only the timed frames; divide by their number.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <ctime>
+#if __has_include(<valgrind/callgrind.h>)
+#include <valgrind/callgrind.h>  // under callgrind (--instr-atstart=no): count only the timed frames
+#else
+#define CALLGRIND_START_INSTRUMENTATION
+#define CALLGRIND_STOP_INSTRUMENTATION
+#endif
 
 #include "tamar/scenes/estuary.hpp"
 #include "tamar/scenes/renderer.hpp"
@@ -71,6 +81,7 @@ void BM_RenderDefaultEstuary(benchmark::State& state) {
   double tris = 0;
   int n = 0;
   const double cpu0 = processCpuMs();
+  CALLGRIND_START_INSTRUMENTATION;
   for (auto _ : state) {
     // 6 kn along the 800 m route at 20 frames/s: 0.154 m a frame (f steps of 0.154 / 800).
     const double f = 0.1 + 0.8 * (n % 400) / 400.0;
@@ -92,6 +103,7 @@ void BM_RenderDefaultEstuary(benchmark::State& state) {
     tris += static_cast<double>(frame.triangles_drawn);
     ++n;
   }
+  CALLGRIND_STOP_INSTRUMENTATION;
   state.counters["cpu_ms"] = (processCpuMs() - cpu0) / n;
   state.counters["fps"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
   state.counters["tris_drawn"] = tris / n;
@@ -112,15 +124,14 @@ void BM_RenderDefaultEstuary(benchmark::State& state) {
   state.counters["cpu_readback"] = cpu.readback_ms / n;
   state.counters["canvas_px"] = r.canvasSize().area();
 }
-// Args: (waves on, depth mode: 0 logarithmic, 1 standard OpenGL depth).
-BENCHMARK(BM_RenderDefaultEstuary)
-    ->Args({0, 0, 0})
-    ->Args({1, 0, 0})
-    ->Args({1, 0, 1})
-    ->Args({1, 1, 1})
-    ->Unit(benchmark::kMillisecond)
-    ->MinTime(std::getenv("TAMAR_BENCH_MIN_TIME_S") ? std::atof(std::getenv("TAMAR_BENCH_MIN_TIME_S")) : 3.0)
-    ->UseRealTime();
+// Args: (waves on, depth mode: 0 logarithmic, 1 standard OpenGL depth, realism).
+// TAMAR_BENCH_FRAMES=N: exactly N timed frames (for callgrind) instead of TAMAR_BENCH_MIN_TIME_S.
+benchmark::internal::Benchmark* renderArgs(benchmark::internal::Benchmark* b) {
+  b->Args({0, 0, 0})->Args({1, 0, 0})->Args({1, 0, 1})->Args({1, 1, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+  if (const char* n = std::getenv("TAMAR_BENCH_FRAMES")) return b->Iterations(std::max(1, std::atoi(n)));
+  return b->MinTime(std::getenv("TAMAR_BENCH_MIN_TIME_S") ? std::atof(std::getenv("TAMAR_BENCH_MIN_TIME_S")) : 3.0);
+}
+BENCHMARK(BM_RenderDefaultEstuary)->Apply([](benchmark::internal::Benchmark* b) { renderArgs(b); });
 
 void BM_GenerateEstuary(benchmark::State& state) {
   const auto route = defaultRoute();

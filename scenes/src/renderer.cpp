@@ -480,8 +480,8 @@ EstuaryRenderer::EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& ca
   }
   // The sky is drawn last: it writes no depth of its own (z = w), so the early depth test skips
   // its per-pixel shading (two atan and a texture lookup) wherever the scene or the water already
-  // covers the pixel. Drawn first, it was shaded over the whole canvas (bench_render: ~20 ms of
-  // CPU a frame).
+  // covers the pixel. Drawn first, it was shaded over the whole canvas (bench_render under
+  // callgrind: 16 % more instructions in llvmpipe's rasterisers; the image is the same).
   I.renderer->RemoveActor(I.skybox);
   I.renderer->AddActor(I.skybox);
 
