@@ -7,6 +7,10 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <cstring>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "tamar/scenes/renderer.hpp"
 
@@ -232,19 +236,35 @@ ExposureReport CameraSensor::expose(RenderedFrame& frame, double t_s, const Eige
   const float g = static_cast<float>(gain);
   cv::Mat out(H, W, CV_8UC3);
   cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& r) {
+    std::vector<float> gv(3 * static_cast<std::size_t>(W));  // gain x vignetting per value of the row
     for (int v = r.start; v < r.end; ++v) {
       const std::uint8_t* in = img.ptr<std::uint8_t>(v);
       const float* vig = vignette_.ptr<float>(v);
       std::uint8_t* o = out.ptr<std::uint8_t>(v);
       const float* z = normals_.data() + offsets[static_cast<std::size_t>(v)];
-      for (int u = 0; u < W; ++u) {
-        const float gv = g * vig[u];
-        for (int c = 0; c < 3; ++c) {
-          const int i = 3 * u + c;
-          const float level = gv * in[i];
-          const float sigma = std::sqrt(k_shot * std::min(level, 255.0f) + var_read);
-          o[i] = static_cast<std::uint8_t>(std::clamp(level + sigma * z[i], 0.0f, 255.0f) + 0.5f);
-        }
+      for (int u = 0; u < W; ++u) gv[3 * u] = gv[3 * u + 1] = gv[3 * u + 2] = g * vig[u];
+      int i = 0;
+#if defined(__SSE2__)
+      // Four values at a time, the same float operations as the scalar loop below (same output).
+      const __m128 k4 = _mm_set1_ps(k_shot), r4 = _mm_set1_ps(var_read), white = _mm_set1_ps(255.0f),
+                   zero = _mm_setzero_ps(), half = _mm_set1_ps(0.5f);
+      const __m128i nil = _mm_setzero_si128();
+      for (; i + 4 <= 3 * W; i += 4) {
+        std::int32_t px4;
+        std::memcpy(&px4, in + i, 4);
+        const __m128i b = _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128(px4), nil), nil);
+        const __m128 level = _mm_mul_ps(_mm_loadu_ps(gv.data() + i), _mm_cvtepi32_ps(b));
+        const __m128 sigma = _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(k4, _mm_min_ps(level, white)), r4));
+        const __m128 val = _mm_add_ps(_mm_min_ps(_mm_max_ps(_mm_add_ps(level, _mm_mul_ps(sigma, _mm_loadu_ps(z + i))), zero), white), half);
+        const __m128i q = _mm_cvttps_epi32(val);
+        const std::int32_t packed = _mm_cvtsi128_si32(_mm_packus_epi16(_mm_packs_epi32(q, nil), nil));
+        std::memcpy(o + i, &packed, 4);
+      }
+#endif
+      for (; i < 3 * W; ++i) {
+        const float level = gv[static_cast<std::size_t>(i)] * in[i];
+        const float sigma = std::sqrt(k_shot * std::min(level, 255.0f) + var_read);
+        o[i] = static_cast<std::uint8_t>(std::clamp(level + sigma * z[i], 0.0f, 255.0f) + 0.5f);
       }
     }
   });
