@@ -6,8 +6,8 @@
 // Args: (waves on, depth mode 0 log / 1 standard, realism 0 off / 1 reflections + sensor).
 // TAMAR_BENCH_MIN_TIME_S (default 3) sets the time per configuration (longer runs for perf).
 // Instructions independent of load: valgrind --tool=callgrind --instr-atstart=no
-// build/bin/bench_render --benchmark_filter=BM_RenderDefaultEstuary/1/0/1 (with a short
-// TAMAR_BENCH_MIN_TIME_S) counts only the timed frames; divide by their number.
+// build/bin/bench_render --benchmark_filter=BM_RenderDefaultEstuary/1/0/1 with TAMAR_BENCH_FRAMES=4
+// counts only the timed frames (docs/rendering.md, "Level of detail, culling, speed").
 #include <benchmark/benchmark.h>
 
 #include <algorithm>

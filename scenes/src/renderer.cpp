@@ -481,7 +481,8 @@ EstuaryRenderer::EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& ca
   // The sky is drawn last: it writes no depth of its own (z = w), so the early depth test skips
   // its per-pixel shading (two atan and a texture lookup) wherever the scene or the water already
   // covers the pixel. Drawn first, it was shaded over the whole canvas (bench_render under
-  // callgrind: 16 % more instructions in llvmpipe's rasterisers; the image is the same).
+  // callgrind: 16 % more instructions in llvmpipe's rasterisers; the image is the same but for 2
+  // pixels at a depth edge).
   I.renderer->RemoveActor(I.skybox);
   I.renderer->AddActor(I.skybox);
 
