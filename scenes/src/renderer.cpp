@@ -296,6 +296,9 @@ struct EstuaryRenderer::Impl {
   double cfx = 0, cfy = 0, ccx = 0, ccy = 0;
   bool distorted = false;
   cv::Mat map_x, map_y;  ///< output pixel -> canvas pixel (bottom-up rows), CV_32F
+  // The same maps in OpenCV's fixed-point form, converted once (cv::remap otherwise converts the
+  // float maps on every call): bilinear (CV_16SC2 + CV_16UC1 weights) and nearest (CV_16SC2).
+  cv::Mat lin_xy, lin_w, nn_xy;
 
   std::unique_ptr<OffscreenContext> ctx;
   vtkNew<vtkGenericOpenGLRenderWindow> window;
@@ -372,6 +375,8 @@ EstuaryRenderer::EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& ca
       I.map_x.at<float>(v, u) = static_cast<float>(I.cfx * m.x() + I.ccx);
       I.map_y.at<float>(v, u) = static_cast<float>(I.ch - 1 - (I.cfy * m.y() + I.ccy));  // GL rows bottom-up
     }
+  cv::convertMaps(I.map_x, I.map_y, I.lin_xy, I.lin_w, CV_16SC2, false);
+  cv::convertMaps(I.map_x, I.map_y, I.nn_xy, cv::noArray(), CV_16SC2, true);
 
   I.ctx = std::make_unique<OffscreenContext>(I.cw, I.ch);
   configureWindow(I.window, I.cw, I.ch);
@@ -510,6 +515,13 @@ EstuaryRenderer::EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& ca
     I.shaders.apply(I.water_actor, true, kLabelWater, tcoord_impl);
     I.renderer->AddActor(I.water_actor);
   }
+  // The sky is drawn last: it writes no depth of its own (z = w), so the early depth test skips
+  // its per-pixel shading (two atan and a texture lookup) wherever the scene or the water already
+  // covers the pixel. Drawn first, it was shaded over the whole canvas (bench_render under
+  // callgrind: 16 % more instructions in llvmpipe's rasterisers; the image is the same but for 2
+  // pixels at a depth edge).
+  I.renderer->RemoveActor(I.skybox);
+  I.renderer->AddActor(I.skybox);
 
   // Projection: OpenCV intrinsics of the canvas as an explicit OpenGL matrix (view coordinates:
   // x right, y up, looking down -z; window rows bottom-up; pixel centres at integer + 0.5 in GL).
@@ -818,10 +830,10 @@ void EstuaryRenderer::postProcess(const cv::Mat& rgba, const cv::Mat& zraw, Rend
   const Impl& I = *impl_;
   const SceneOptions& o = I.options;
   cv::Mat warped, zwarp, alpha, awarp;
-  cv::remap(rgba, warped, I.map_x, I.map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-  cv::remap(zraw, zwarp, I.map_x, I.map_y, cv::INTER_NEAREST, cv::BORDER_REPLICATE);
+  cv::remap(rgba, warped, I.lin_xy, I.lin_w, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  cv::remap(zraw, zwarp, I.nn_xy, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_REPLICATE);
   cv::extractChannel(rgba, alpha, 3);
-  cv::remap(alpha, awarp, I.map_x, I.map_y, cv::INTER_NEAREST, cv::BORDER_REPLICATE);
+  cv::remap(alpha, awarp, I.nn_xy, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_REPLICATE);
   cv::cvtColor(warped, out.bgr, cv::COLOR_RGBA2BGR);
   cv::cvtColor(out.bgr, out.grey, cv::COLOR_BGR2GRAY);
   const double n = o.near_clip_m, f = o.far_clip_m;
