@@ -18,7 +18,9 @@ add_library(tamar_cli STATIC
   tamar/cmd_hil.cpp
   tamar/cmd_replay.cpp
   tamar/cmd_render.cpp
-  tamar/scenario_setup.cpp)
+  tamar/scenario_setup.cpp
+  tamar/frame_cache.cpp
+  tamar/frame_pipeline.cpp)
 target_include_directories(tamar_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tamar)
 target_link_libraries(tamar_cli PUBLIC
   tamar::hil tamar::scenes tamar::sim tamar::estimator tamar::eval tamar::peers

@@ -435,7 +435,7 @@ Scenario parseScenario(const YAML::Node& root, const std::string& source) {
 
 Scenario loadScenario(const std::filesystem::path& path) { return loadScenario(path, {}); }
 
-Scenario loadScenario(const std::filesystem::path& path, const std::vector<std::string>& overrides) {
+YAML::Node loadScenarioDocument(const std::filesystem::path& path, const std::vector<std::string>& overrides) {
   std::ifstream in(path);
   if (!in) throw ScenarioError(path.string() + ": cannot open the scenario file");
   YAML::Node root;
@@ -445,13 +445,13 @@ Scenario loadScenario(const std::filesystem::path& path, const std::vector<std::
     throw ScenarioError(path.string() + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
   }
   if (!root.IsMap()) throw ScenarioError(path.string() + ": a scenario must be a YAML mapping");
-  std::string source = path.string();
-  for (const auto& o : overrides) {
-    applyOverride(root, o);
-    source += " (with override '" + o + "')";
-  }
-  if (!overrides.empty()) source = path.string() + " + overrides";
-  return parseScenario(root, source);
+  for (const auto& o : overrides) applyOverride(root, o);
+  return root;
+}
+
+Scenario loadScenario(const std::filesystem::path& path, const std::vector<std::string>& overrides) {
+  const YAML::Node root = loadScenarioDocument(path, overrides);
+  return parseScenario(root, overrides.empty() ? path.string() : path.string() + " + overrides");
 }
 
 void applyOverride(YAML::Node& root, const std::string& assignment) {

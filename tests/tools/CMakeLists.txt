@@ -17,3 +17,4 @@ add_dependencies(test_tools_report_dataset tamar)
 tamar_add_gtest(NAME test_tools_hostile SOURCES test_hostile.cpp LIBS nlohmann_json::nlohmann_json
   LABELS integration TIMEOUT 300)
 add_dependencies(test_tools_hostile tamar)
+tamar_add_gtest(NAME test_tools_frame_cache SOURCES test_frame_cache.cpp LIBS tamar_cli)

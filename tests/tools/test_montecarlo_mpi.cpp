@@ -66,4 +66,41 @@ TEST(MonteCarloStudy, TwoRanksGiveTheSameRunsCsvAsOneProcess) {
   fs::remove_all(two);
 }
 
+// --frame-cache: runs.csv is the same without the cache, rendering into it and reading from it;
+// a study that changes only an estimator option reads every frame from it.
+TEST(MonteCarloStudy, FrameCacheGivesTheSameRunsCsv) {
+  const std::string study =
+      "montecarlo halton_quay --runs 2 --seed-base 5 --set duration_s=3 --set outage.start_s=1.5 "
+      "--set route.start_hold_s=0 --estimators paper,deadreckoning";
+  const auto base = fs::temp_directory_path() / ("tamar_mcfc_" + std::to_string(getpid()));
+  fs::remove_all(base);
+  const auto cache = base / "cache";
+  const auto plain = tamar::test::runTamar(study + " --out " + (base / "plain").string());
+  ASSERT_EQ(plain.exit_code, 0) << plain.output;
+  const auto fill = tamar::test::runTamar(study + " --frame-cache " + cache.string() + " --out " + (base / "fill").string());
+  ASSERT_EQ(fill.exit_code, 0) << fill.output;
+  const auto reuse = tamar::test::runTamar(study + " --frame-cache " + cache.string() + " --out " + (base / "reuse").string());
+  ASSERT_EQ(reuse.exit_code, 0) << reuse.output;
+  const auto csv = tamar::test::readFile((base / "plain/runs.csv").string());
+  ASSERT_FALSE(csv.empty());
+  EXPECT_EQ(csv, tamar::test::readFile((base / "fill/runs.csv").string()));
+  EXPECT_EQ(csv, tamar::test::readFile((base / "reuse/runs.csv").string()));
+  const auto s1 = nlohmann::json::parse(tamar::test::readFile((base / "fill/summary.json").string()));
+  const auto s2 = nlohmann::json::parse(tamar::test::readFile((base / "reuse/summary.json").string()));
+  EXPECT_FALSE(nlohmann::json::parse(tamar::test::readFile((base / "plain/summary.json").string())).contains("frame_cache"));
+  EXPECT_EQ(s1["frame_cache"]["hits"].get<std::uint64_t>(), 0u);
+  const auto frames = s1["frame_cache"]["writes"].get<std::uint64_t>();
+  EXPECT_GE(frames, 2u * 55u);  // 2 runs of 3 s at 20 Hz
+  EXPECT_EQ(s2["frame_cache"]["hits"].get<std::uint64_t>(), frames);
+  EXPECT_EQ(s2["frame_cache"]["writes"].get<std::uint64_t>(), 0u);
+  EXPECT_GT(s2["frame_cache"]["size_bytes"].get<std::uint64_t>(), frames * 800u * 600u);
+  const auto other = tamar::test::runTamar(study + " --set estimator.paper.tracker.max_features=250 --frame-cache " +
+                                           cache.string() + " --out " + (base / "other").string());
+  ASSERT_EQ(other.exit_code, 0) << other.output;
+  const auto s3 = nlohmann::json::parse(tamar::test::readFile((base / "other/summary.json").string()));
+  EXPECT_EQ(s3["frame_cache"]["hits"].get<std::uint64_t>(), frames);
+  EXPECT_EQ(s3["frame_cache"]["misses"].get<std::uint64_t>(), 0u);
+  fs::remove_all(base);
+}
+
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "tamar/test/process.hpp"
@@ -80,6 +81,115 @@ TEST(ScenarioRun, ShortRunWritesFilesFiniteMetricsAndIsDeterministic) {
   }
   fs::remove_all(a);
   fs::remove_all(b);
+}
+
+/// metrics.json without what measures the machine rather than the run: wall time, render and
+/// estimator timing, how the frames were made (pipeline, frame cache).
+nlohmann::json withoutTiming(nlohmann::json m) {
+  for (const char* k : {"wall_s", "realtime_factor", "render_ms_mean", "pipeline", "frame_cache"}) m.erase(k);
+  for (auto& [name, e] : m["estimators"].items()) e.erase("timing");
+  return m;
+}
+
+/// Every file of run folder `b` is byte-identical to `a`'s (metrics.json: apart from timing).
+void expectSameRunFolder(const fs::path& a, const fs::path& b) {
+  std::size_t files = 0;
+  for (const auto& e : fs::recursive_directory_iterator(a)) {
+    if (!e.is_regular_file()) continue;
+    const auto rel = fs::relative(e.path(), a);
+    ++files;
+    ASSERT_TRUE(fs::exists(b / rel)) << rel;
+    if (rel == "metrics.json") {
+      EXPECT_EQ(withoutTiming(nlohmann::json::parse(tamar::test::readFile(e.path().string()))),
+                withoutTiming(nlohmann::json::parse(tamar::test::readFile((b / rel).string()))));
+    } else {
+      EXPECT_EQ(tamar::test::readFile(e.path().string()), tamar::test::readFile((b / rel).string())) << rel;
+    }
+  }
+  EXPECT_GT(files, 10u);
+}
+
+// The pipelined run (the renderer a frame or more ahead, in its own thread) gives exactly what
+// the serial order gives: every trajectory, the log, and the metrics apart from timing.
+TEST(ScenarioRun, PipelinedRunIsIdenticalToTheSerialOrder) {
+  const auto serial = tempDir("serial"), piped = tempDir("piped");
+  const auto rs = tamar::test::runTamar(std::string("run ") + kShort + " --no-pipeline --out " + serial.string());
+  ASSERT_EQ(rs.exit_code, 0) << rs.output;
+  const auto rp = tamar::test::runTamar(std::string("run ") + kShort + " --out " + piped.string());
+  ASSERT_EQ(rp.exit_code, 0) << rp.output;
+  expectSameRunFolder(serial, piped);
+  const auto ms = nlohmann::json::parse(tamar::test::readFile((serial / "metrics.json").string()));
+  const auto mp = nlohmann::json::parse(tamar::test::readFile((piped / "metrics.json").string()));
+  EXPECT_FALSE(ms["pipeline"]["threaded"].get<bool>());
+  EXPECT_TRUE(mp["pipeline"]["threaded"].get<bool>());
+  EXPECT_EQ(mp["pipeline"]["frames_rendered"], mp["frames"]);
+  fs::remove_all(serial);
+  fs::remove_all(piped);
+}
+
+// --frame-cache: a second run reads every frame back and is identical; truncated and corrupt
+// entries are counted, logged and rendered again (the output still identical); with --frames
+// the labels come from the cache too.
+TEST(ScenarioRun, FrameCacheGivesTheSameRunAndRecoversFromBadEntries) {
+  const auto cache = tempDir("cache"), first = tempDir("cache1"), second = tempDir("cache2"), third = tempDir("cache3");
+  const std::string run = std::string("run ") + kShort + " --frame-cache " + cache.string();
+  const auto r1 = tamar::test::runTamar(run + " --out " + first.string());
+  ASSERT_EQ(r1.exit_code, 0) << r1.output;
+  const auto m1 = nlohmann::json::parse(tamar::test::readFile((first / "metrics.json").string()));
+  const auto frames = m1["frames"].get<std::uint64_t>();
+  EXPECT_EQ(m1["frame_cache"]["hits"].get<std::uint64_t>(), 0u);
+  EXPECT_EQ(m1["frame_cache"]["writes"].get<std::uint64_t>(), frames);
+  EXPECT_GT(m1["frame_cache"]["size_bytes"].get<std::uint64_t>(), frames * 800u * 600u);
+  EXPECT_NE(r1.output.find("frame cache"), std::string::npos) << r1.output;
+
+  // Another estimator option: the same frames.
+  const auto r2 = tamar::test::runTamar(run + " --out " + second.string());
+  ASSERT_EQ(r2.exit_code, 0) << r2.output;
+  expectSameRunFolder(first, second);
+  const auto m2 = nlohmann::json::parse(tamar::test::readFile((second / "metrics.json").string()));
+  EXPECT_EQ(m2["frame_cache"]["hits"].get<std::uint64_t>(), frames);
+  EXPECT_EQ(m2["frame_cache"]["misses"].get<std::uint64_t>(), 0u);
+  EXPECT_EQ(m2["pipeline"]["frames_rendered"].get<std::uint64_t>(), 0u);
+
+  // Damage two entries in the middle of the run: one truncated, one with a byte flipped.
+  const fs::path dir = cache / m1["frame_cache"]["key"].get<std::string>();
+  const fs::path e40 = dir / "000040.frame", e41 = dir / "000041.frame";
+  fs::resize_file(e40, fs::file_size(e40) / 3);
+  {
+    std::fstream f(e41, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(300000);
+    const char c = static_cast<char>(f.get());
+    f.seekp(300000);
+    f.put(static_cast<char>(c ^ 0x10));
+  }
+  const auto r3 = tamar::test::runTamar(run + " --out " + third.string());
+  ASSERT_EQ(r3.exit_code, 0) << r3.output;
+  expectSameRunFolder(first, third);
+  const auto m3 = nlohmann::json::parse(tamar::test::readFile((third / "metrics.json").string()));
+  EXPECT_EQ(m3["frame_cache"]["corrupt"].get<std::uint64_t>(), 2u) << m3["frame_cache"].dump();
+  EXPECT_EQ(m3["frame_cache"]["hits"].get<std::uint64_t>(), frames - 2);
+  EXPECT_EQ(m3["pipeline"]["frames_rendered"].get<std::uint64_t>(), 2u);
+  EXPECT_EQ(m3["pipeline"]["catch_up_renders"].get<std::uint64_t>(), 40u);  // frames 0..39 again, to reach frame 40
+  EXPECT_NE(r3.output.find("000040.frame is corrupt"), std::string::npos) << r3.output;
+  EXPECT_NE(r3.output.find("000041.frame is corrupt"), std::string::npos) << r3.output;
+  for (const auto& d : {first, second, third}) fs::remove_all(d);
+
+  // --frames: the frames and labels in the log are those of a run without the cache, when rendered
+  // into the cache and when read back from it.
+  const std::string short_frames =
+      "run halton_quay --set duration_s=2 --set route.start_hold_s=0 --no-plots --estimators deadreckoning --frames";
+  const auto plain = tempDir("frames0"), fa = tempDir("frames1"), fb = tempDir("frames2");
+  ASSERT_EQ(tamar::test::runTamar(short_frames + " --out " + plain.string()).exit_code, 0);
+  const auto ra = tamar::test::runTamar(short_frames + " --frame-cache " + cache.string() + " --out " + fa.string());
+  ASSERT_EQ(ra.exit_code, 0) << ra.output;
+  const auto rb = tamar::test::runTamar(short_frames + " --frame-cache " + cache.string() + " --out " + fb.string());
+  ASSERT_EQ(rb.exit_code, 0) << rb.output;
+  expectSameRunFolder(plain, fa);
+  expectSameRunFolder(plain, fb);
+  const auto mb = nlohmann::json::parse(tamar::test::readFile((fb / "metrics.json").string()));
+  EXPECT_EQ(mb["frame_cache"]["hits"], mb["frames"]) << mb["frame_cache"].dump();
+  EXPECT_TRUE(fs::exists(fb / "log/mav0/cam0/labels"));
+  for (const auto& d : {cache, plain, fa, fb}) fs::remove_all(d);
 }
 
 TEST(ScenarioRun, BadInputGivesClearErrors) {

@@ -1,4 +1,4 @@
-// `tamar montecarlo SCENARIO --runs N --out DIR [--seed-base S] [--vary key=lo:hi ...]`
+// `tamar montecarlo SCENARIO --runs N --out DIR [--seed-base S] [--vary key=lo:hi ...] [--frame-cache DIR]`
 // N runs seeded from the run index; under `mpirun -np K` the runs are shared across ranks and
 // rank 0 merges. runs.csv holds only what is deterministic (no wall-clock timing), so it is
 // identical for any K; timing goes to timing.csv.
@@ -13,6 +13,7 @@
 
 #include "cli_checks.hpp"
 #include "commands.hpp"
+#include "frame_cache.hpp"
 #include "montecarlo.hpp"
 #include "report.hpp"
 #include "scenario_runner.hpp"
@@ -95,6 +96,8 @@ Command monteCarloCommand() {
     std::vector<std::string> sets, varies;
     std::string estimators = "paper,essential5pt,opengv2pt,deadreckoning";
     bool keep_runs = false;
+    std::filesystem::path frame_cache;
+    bool no_pipeline = false;
   };
   auto a = std::make_shared<Args>();
   Command c;
@@ -108,11 +111,22 @@ Command monteCarloCommand() {
     sub->add_option("--vary", a->varies, "Draw a key uniformly per run: dotted.key=lo:hi (from the run's seed)");
     sub->add_option("--estimators", a->estimators, "Comma-separated estimators")->capture_default_str();
     sub->add_flag("--keep-runs", a->keep_runs, "Keep each run's folder (trajectories, metrics.json)");
+    sub->add_option("--frame-cache", a->frame_cache,
+                    "Frame cache folder (shared by the ranks): a study varying only estimator options renders once")
+        ->check(nonEmpty());
+    sub->add_flag("--no-pipeline", a->no_pipeline, "Render in the estimators' thread (the same output, slower)");
     return sub;
   };
   c.run = [=]() {
     std::vector<Vary> varies;
     for (const auto& v : a->varies) varies.push_back(parseVary(v));
+    if (!a->frame_cache.empty()) {
+      std::error_code ec;
+      std::filesystem::create_directories(a->frame_cache, ec);
+      if (ec || !std::filesystem::is_directory(a->frame_cache))
+        throw std::runtime_error("--frame-cache: cannot create the folder " + a->frame_cache.string() +
+                                 (ec ? ": " + ec.message() : std::string()));
+    }
     int argc = 0;
     char** argv = nullptr;
     MpiWorld world(&argc, &argv);
@@ -151,6 +165,8 @@ Command monteCarloCommand() {
       std::snprintf(dir, sizeof dir, "run_%05d", i);
       if (a->keep_runs) req.out_dir = a->out / "runs" / dir;
       req.plots = false;
+      req.frame_cache = a->frame_cache;
+      req.pipeline = !a->no_pipeline;
       const auto t0 = std::chrono::steady_clock::now();
       RunOutcome outcome;
       std::string failure;
@@ -186,6 +202,9 @@ Command monteCarloCommand() {
         run.rows.push_back(row);
       }
       if (failure.empty()) run.paper_errors_m = outcome.paper_errors_m;
+      if (failure.empty() && outcome.metrics.contains("frame_cache"))
+        for (const char* k : {"hits", "misses", "corrupt", "stale", "writes", "write_failures", "bytes_written"})
+          run.frame_cache[k] = outcome.metrics["frame_cache"][k].get<std::uint64_t>();
       spdlog::info("rank {}: run {} done in {:.1f} s", world.rank(), i, run.wall_s);
       mine.push_back(std::move(run));
     }
@@ -234,6 +253,21 @@ Command monteCarloCommand() {
           failed_runs.push_back({{"run", run.run}, {"seed", run.seed}, {"reason", row.status.substr(8)}});
           break;
         }
+    if (!a->frame_cache.empty()) {
+      // The cache over the study (every rank's runs) and its size on disk now.
+      nlohmann::json fc = {{"dir", a->frame_cache.string()}};
+      for (const char* k : {"hits", "misses", "corrupt", "stale", "writes", "write_failures", "bytes_written"}) {
+        std::uint64_t n = 0;
+        for (const auto& run : all)
+          if (const auto it = run.frame_cache.find(k); it != run.frame_cache.end()) n += it->second;
+        fc[k] = n;
+      }
+      fc["size_bytes"] = FrameCache::sizeBytes(a->frame_cache);
+      summary["frame_cache"] = fc;
+      spdlog::info("frame cache {}: {} frames from the cache, {} rendered into it ({} corrupt entries replaced); {:.1f} MB",
+                   a->frame_cache.string(), fc["hits"].get<std::uint64_t>(), fc["writes"].get<std::uint64_t>(),
+                   fc["corrupt"].get<std::uint64_t>(), static_cast<double>(fc["size_bytes"].get<std::uint64_t>()) / 1e6);
+    }
     summary["runs_ok"] = a->runs - static_cast<int>(failed_runs.size());
     summary["runs_failed"] = failed_runs.size();
     summary["failed_runs"] = failed_runs;

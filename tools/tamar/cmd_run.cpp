@@ -1,4 +1,5 @@
-// `tamar run [SCENARIO] [--out DIR] [--seed N] [--estimators LIST] [--set key=value ...]`
+// `tamar run [SCENARIO] [--out DIR] [--seed N] [--estimators LIST] [--set key=value ...]
+//            [--frame-cache DIR] [--no-pipeline]`
 #include <cmath>
 #include <cstdio>
 
@@ -62,6 +63,7 @@ Command runCommand() {
   auto estimators = std::make_shared<std::string>("paper,essential5pt,opengv2pt,deadreckoning");
   auto seed = std::make_shared<std::int64_t>(-1);
   auto no_plots = std::make_shared<bool>(false);
+  auto no_pipeline = std::make_shared<bool>(false);
   Command c;
   c.add = [=](CLI::App& app) {
     auto* sub = app.add_subcommand("run", "Run a scenario: simulate, render, estimate, evaluate, report");
@@ -74,6 +76,11 @@ Command runCommand() {
     sub->add_option("--set", req->overrides, "Override a scenario key: dotted.key=value (repeatable)");
     sub->add_flag("--no-plots", *no_plots, "Skip PNG plots and the report");
     sub->add_flag("--frames", req->log_frames, "Also write rendered frames into the log");
+    sub->add_option("--frame-cache", req->frame_cache,
+                    "Frame cache folder: frames rendered once are read back by later runs of the same scene")
+        ->check(nonEmpty());
+    sub->add_flag("--no-pipeline", *no_pipeline,
+                  "Render in the estimators' thread, one frame at a time (the same output, slower)");
     return sub;
   };
   c.run = [=]() {
@@ -87,6 +94,7 @@ Command runCommand() {
     }
     if (*seed >= 0) req->seed = static_cast<std::uint64_t>(*seed);
     req->plots = !*no_plots;
+    req->pipeline = !*no_pipeline;
     req->progress = true;
     if (req->out_dir.empty()) req->out_root = "runs";
     const auto outcome = runScenario(*req);

@@ -236,7 +236,7 @@ nlohmann::json toJson(const StudyRun& run) {
   nlohmann::json ms = nlohmann::json::object();
   for (const auto& [est, v] : run.median_ms) ms[est] = num(v);
   return {{"run", run.run},   {"seed", run.seed},     {"rank", run.rank},    {"wall_s", run.wall_s},
-          {"rows", rows},     {"errors", errors},     {"median_ms", ms}};
+          {"rows", rows},     {"errors", errors},     {"median_ms", ms},     {"frame_cache", run.frame_cache}};
 }
 
 StudyRun studyRunFromJson(const nlohmann::json& j) {
@@ -252,6 +252,8 @@ StudyRun studyRunFromJson(const nlohmann::json& j) {
   for (const auto& [est, a] : j.at("errors").items())
     for (const auto& v : a) r.paper_errors_m[est].push_back(num(v));
   for (const auto& [est, v] : j.at("median_ms").items()) r.median_ms[est] = num(v);
+  if (j.contains("frame_cache"))
+    for (const auto& [k, v] : j.at("frame_cache").items()) r.frame_cache[k] = v.get<std::uint64_t>();
   return r;
 }
 

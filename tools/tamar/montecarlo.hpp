@@ -32,6 +32,7 @@ struct StudyRun {
   std::vector<RunRow> rows;           ///< one per estimator
   std::map<std::string, std::vector<double>> paper_errors_m;  ///< per estimator: the paper metric's samples
   std::map<std::string, double> median_ms;                    ///< per estimator, per frame (timing.csv only)
+  std::map<std::string, std::uint64_t> frame_cache;           ///< the run's frame cache counters (empty: no cache)
 };
 
 /// The seed of run `run_index`: SplitMix64 of (seed_base, index), so neighbouring runs are

@@ -6,13 +6,17 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <fstream>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 
 #include "estimator_config.hpp"
+#include "frame_cache.hpp"
+#include "frame_pipeline.hpp"
 #include "report.hpp"
 #include "report_figures.hpp"
 #include "scenario_setup.hpp"
@@ -27,6 +31,7 @@
 #include "tamar/peers/peer_odometry.hpp"
 #include "tamar/scenes/estuary.hpp"
 #include "tamar/scenes/renderer.hpp"
+#include "tamar/scenes/scene_options.hpp"
 #include "tamar/sim/scenario.hpp"
 #include "tamar/sim/siimu02.hpp"
 #include "tamar/sim/simulator.hpp"
@@ -187,6 +192,7 @@ std::string knownEstimatorList() {
 void RunRequest::validate() const {
   if (scenario.empty()) throw std::invalid_argument("run: scenario must not be empty");
   if (estimators.empty()) throw std::invalid_argument("run: at least one estimator is needed");
+  if (render_ahead < 1 || render_ahead > 256) throw std::invalid_argument("run: render_ahead must be in [1, 256]");
   const auto known = knownEstimators();
   for (const auto& e : estimators)
     if (std::find(known.begin(), known.end(), e) == known.end())
@@ -201,16 +207,69 @@ std::filesystem::path resolveScenario(const std::string& s) {
   return sim::builtinScenarioPath(s);
 }
 
+namespace {
+
+/// The scenario's estuary, generated on first use by whichever thread needs it first (the
+/// renderer, or the report's map); a run whose frames all come from the cache needs none.
+class LazyEstuary {
+ public:
+  explicit LazyEstuary(const sim::Scenario& scenario) : scenario_(scenario) {}
+  const scenes::Estuary& get() {
+    std::call_once(once_, [&] { estuary_ = std::make_unique<scenes::Estuary>(estuaryFor(scenario_)); });
+    return *estuary_;
+  }
+
+ private:
+  const sim::Scenario& scenario_;
+  std::once_flag once_;
+  std::unique_ptr<scenes::Estuary> estuary_;
+};
+
+/// An event on its way to the estimators, with what had to be read off the simulator when it
+/// was emitted (the simulator runs ahead of the estimators in a pipelined run).
+/// metrics.json `frame_cache`: what the cache did in this run and how big it is; also logged.
+nlohmann::json frameCacheReport(const FrameCache& cache) {
+  const FrameCacheStats& s = cache.stats();
+  const std::uint64_t key_bytes = FrameCache::sizeBytes(cache.dir());
+  const std::uint64_t all_bytes = FrameCache::sizeBytes(cache.root());
+  spdlog::info("frame cache {}: {} frames from the cache, {} rendered into it ({} corrupt, {} stale entries replaced); "
+               "{:.1f} MB for this scenario, {:.1f} MB in all",
+               cache.root().string(), s.hits, s.writes, s.corrupt, s.stale, static_cast<double>(key_bytes) / 1e6,
+               static_cast<double>(all_bytes) / 1e6);
+  return {{"dir", cache.root().string()}, {"key", cache.key().hex},     {"enabled", cache.enabled()},
+          {"hits", s.hits},               {"misses", s.misses()},       {"absent", s.absent},
+          {"corrupt", s.corrupt},         {"stale", s.stale},           {"no_labels", s.no_labels},
+          {"writes", s.writes},           {"write_failures", s.write_failures}, {"bytes_written", s.bytes_written},
+          {"key_bytes", key_bytes},       {"size_bytes", all_bytes}};
+}
+
+struct PendingEvent {
+  sim::SimEvent event;
+  hil::GroundTruthRow truth;  ///< TruthEvent with a recorder only
+};
+
+}  // namespace
+
 RunOutcome runScenario(const RunRequest& req) {
   req.validate();
   const auto wall0 = std::chrono::steady_clock::now();
   const sim::Scenario scenario = loadScenarioFor(req.scenario, req.overrides, req.seed);
-
-  const scenes::Estuary estuary = estuaryFor(scenario);
+  // The scene section is checked here; the estuary itself is generated when first needed.
+  scenes::loadSceneOptions(scenario.scene, scenario.source + ": scene");
+  LazyEstuary estuary(scenario);
   sim::Simulator sim(scenario);
   const EstimatorConfig estimator_config = estimatorConfigFor(scenario, sim);
-  const std::unique_ptr<scenes::EstuaryRenderer> renderer_ptr = cameraRendererFor(scenario, estuary, sim);
-  scenes::EstuaryRenderer& renderer = *renderer_ptr;
+
+  std::unique_ptr<FrameCache> cache;
+  if (!req.frame_cache.empty())
+    cache = std::make_unique<FrameCache>(req.frame_cache, frameCacheKeyFor(req.scenario, req.overrides, req.seed));
+  FrameProducer::Options producer_options;
+  producer_options.threaded = req.pipeline;
+  producer_options.max_ahead = req.pipeline ? req.render_ahead : 1;
+  producer_options.labels = req.log_frames;
+  // Made (and used) only in the thread that renders: VTK/OSMesa contexts are not shared between threads.
+  auto producer = std::make_unique<FrameProducer>(
+      [&] { return cameraRendererFor(scenario, estuary.get(), sim); }, cache.get(), producer_options);
 
   std::vector<EstimatorRun> runs;
   for (const auto& name : req.estimators) {
@@ -252,7 +311,26 @@ RunOutcome runScenario(const RunRequest& req) {
   const double duration_s = scenario.duration_s;
   auto last_progress = std::chrono::steady_clock::now();
 
-  while (auto ev = sim.next()) {
+  // The simulator runs ahead until the renderer has max_ahead frames in hand (one in the serial
+  // order); the estimators take the events in the simulator's order, each frame when it is ready.
+  std::deque<PendingEvent> pending;
+  bool sim_done = false;
+  const auto advance = [&] {
+    auto ev = sim.next();
+    if (!ev) {
+      sim_done = true;
+      return;
+    }
+    PendingEvent p{std::move(*ev), {}};
+    if (const auto* t = std::get_if<sim::TruthEvent>(&p.event); t && recorder) p.truth = groundTruthOf(t->state, sim);
+    if (const auto* c = std::get_if<sim::CameraEvent>(&p.event)) producer->submit(*c);
+    pending.push_back(std::move(p));
+  };
+  for (;;) {
+    while (!sim_done && !producer->full()) advance();
+    if (pending.empty()) break;
+    const PendingEvent p = std::move(pending.front());
+    pending.pop_front();
     std::visit(Overloaded{
                    [&](const sim::ImuEvent& e) {
                      for (auto& r : runs) r.odometry->addImu(e.sample);
@@ -275,7 +353,7 @@ RunOutcome runScenario(const RunRequest& req) {
                      }
                    },
                    [&](const sim::TruthEvent& e) {
-                     if (recorder) recorder->writeGroundTruth(groundTruthOf(e.state, sim));
+                     if (recorder) recorder->writeGroundTruth(p.truth);
                      const auto& st = e.state;
                      const Eigen::Matrix3d& R = st.T_world_body.linear();
                      world.push_back({st.t_ns, st.T_world_body.translation().head<2>(), std::atan2(R(1, 0), R(0, 0)),
@@ -283,10 +361,9 @@ RunOutcome runScenario(const RunRequest& req) {
                                       st.v_water_in_world_mps.head<2>(), st.crab_rad});
                    },
                    [&](const sim::CameraEvent& e) {
-                     double render_ms = 0.0;
-                     cv::Mat labels;
-                     const CameraFrame frame = renderCameraFrame(renderer, e, &render_ms, &labels);
-                     render_ms_total += render_ms;
+                     ProducedFrame produced = producer->take();
+                     const CameraFrame& frame = produced.frame;
+                     render_ms_total += produced.render_ms;
                      if (figures && outage_start_ns >= 0) {
                        history.push(frame, e.T_world_cam.linear());
                        if (samples.empty() && e.t_ns >= outage_start_ns)
@@ -299,7 +376,7 @@ RunOutcome runScenario(const RunRequest& req) {
                      truth.poses.push_back(toStamped(e.t_ns, e.T_world_cam));
                      if (recorder && req.log_frames) {
                        recorder->writeFrame(frame);
-                       writeLabels(req.out_dir / "log", frame.t_ns, labels);
+                       writeLabels(out_dir / "log", frame.t_ns, produced.labels);
                      }
                      for (auto& r : runs) {
                        const auto t0 = std::chrono::steady_clock::now();
@@ -321,9 +398,11 @@ RunOutcome runScenario(const RunRequest& req) {
                    },
                    [](const auto&) {},
                },
-               *ev);
+               p.event);
   }
   if (req.progress) std::fprintf(stderr, "\n");
+  const FrameProducerStats produced = producer->stats();
+  producer.reset();  // the render thread ends here, with its renderer
   if (recorder) recorder->finish();
   if (frames < 2) throw std::runtime_error("scenario produced fewer than 2 camera frames");
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
@@ -346,6 +425,14 @@ RunOutcome runScenario(const RunRequest& req) {
   m["wall_s"] = wall_s;
   m["realtime_factor"] = duration_s / wall_s;
   m["render_ms_mean"] = render_ms_total / static_cast<double>(frames);
+  // How the frames were made (not results: they are the same either way).
+  m["pipeline"] = {{"threaded", producer_options.threaded},
+                   {"render_ahead_frames", producer_options.max_ahead},
+                   {"frames_rendered", produced.rendered},
+                   {"frames_from_cache", produced.cached},
+                   {"catch_up_renders", produced.catch_up},
+                   {"estimators_waited_s", produced.wait_ms / 1000.0}};
+  if (cache) m["frame_cache"] = frameCacheReport(*cache);
   // The world the outage was sailed in, from the truth (docs/scenarios.md, "The world").
   m["world"] = worldFigures(world, window.begin_ns, window.end_ns);
 
@@ -425,7 +512,7 @@ RunOutcome runScenario(const RunRequest& req) {
     for (const auto& r : runs) eval::writeTum(r.trajectory, out_dir / (r.odometry->name() + ".tum"));
     RunFigureInput fig;
     if (figures) {
-      const scenes::MapImage map = scenes::renderMap(estuary);
+      const scenes::MapImage map = scenes::renderMap(estuary.get());
       cv::imwrite((out_dir / "map.png").string(), map.bgr);
       fig.background = eval::MapBackground{out_dir / "map.png", map.extent_m.min().x(), map.extent_m.max().x(),
                                            map.extent_m.min().y(), map.extent_m.max().y()};

@@ -27,6 +27,9 @@ struct RunRequest {
   bool plots = true;                         ///< PNG plots and report.html (needs matplotlib)
   bool progress = false;                     ///< a progress line on stderr
   bool log_frames = false;                   ///< write rendered frames into the EuRoC log
+  bool pipeline = true;                      ///< render ahead in a thread of its own (false: the serial order)
+  std::size_t render_ahead = 8;              ///< frames the renderer may be ahead of the estimators
+  std::filesystem::path frame_cache;         ///< a frame cache folder (empty: none), docs/user-guide.md
   void validate() const;                     ///< throws std::invalid_argument naming the field
 };
 

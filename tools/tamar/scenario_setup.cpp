@@ -1,6 +1,8 @@
 #include "scenario_setup.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <nlohmann/json.hpp>
 #include <cmath>
 #include <memory>
 #include <variant>
@@ -8,8 +10,13 @@
 #include "estimator_config.hpp"
 #include "scenario_runner.hpp"
 #include "tamar/scenes/estuary.hpp"
+#include "tamar/scenes/offscreen_context.hpp"
 #include "tamar/scenes/renderer.hpp"
 #include "tamar/scenes/scene_options.hpp"
+
+#ifndef TAMAR_BUILD_TYPE
+#define TAMAR_BUILD_TYPE "unknown"
+#endif
 
 namespace tamar::tools {
 
@@ -18,6 +25,56 @@ sim::Scenario loadScenarioFor(const std::string& name_or_path, const std::vector
   std::vector<std::string> all = overrides;
   if (seed) all.push_back("seed=" + std::to_string(*seed));
   return sim::loadScenario(resolveScenario(name_or_path), all);
+}
+
+std::string canonicalYaml(const YAML::Node& node) {
+  switch (node.Type()) {
+    case YAML::NodeType::Undefined:
+    case YAML::NodeType::Null:
+      return "null";
+    case YAML::NodeType::Scalar:
+      return nlohmann::json(node.Scalar()).dump();
+    case YAML::NodeType::Sequence: {
+      std::string s = "[";
+      for (std::size_t i = 0; i < node.size(); ++i) {
+        if (i) s.push_back(',');
+        s.append(canonicalYaml(node[i]));
+      }
+      s.push_back(']');
+      return s;
+    }
+    case YAML::NodeType::Map: {
+      std::vector<std::pair<std::string, std::string>> items;
+      for (const auto& kv : node) items.emplace_back(canonicalYaml(kv.first), canonicalYaml(kv.second));
+      std::sort(items.begin(), items.end());
+      std::string s = "{";
+      for (std::size_t i = 0; i < items.size(); ++i) {
+        if (i) s.push_back(',');
+        s.append(items[i].first);
+        s.push_back(':');
+        s.append(items[i].second);
+      }
+      s.push_back('}');
+      return s;
+    }
+  }
+  return "null";
+}
+
+FrameCacheKey frameCacheKeyFor(const std::string& name_or_path, const std::vector<std::string>& overrides,
+                               std::optional<std::uint64_t> seed) {
+  std::vector<std::string> all = overrides;
+  if (seed) all.push_back("seed=" + std::to_string(*seed));
+  YAML::Node doc = sim::loadScenarioDocument(resolveScenario(name_or_path), all);
+  doc.remove("estimator");
+  const sim::Scenario parsed = sim::parseScenario(doc, "frame cache key");
+  std::string text = "tamar frame cache\n";
+  text += "renderer_version: " + std::to_string(kFrameRendererVersion) + "\n";
+  text += "vtk: " + scenes::vtkVersionString() + "\n";
+  text += std::string("build: ") + TAMAR_BUILD_TYPE + ", " + __VERSION__ + "\n";
+  text += "seed: " + std::to_string(parsed.seed) + "\n";
+  text += "scenario: " + canonicalYaml(doc) + "\n";
+  return FrameCacheKey::fromText(std::move(text));
 }
 
 hil::ImuNoiseModel imuNoiseOf(const sim::Scenario& scenario) {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "estimator_config.hpp"
+#include "frame_cache.hpp"
 #include "tamar/estimator/messages.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
 #include "tamar/hil/recording.hpp"
@@ -28,6 +29,17 @@ namespace tamar::tools {
 /// then the seed, exactly as `tamar run` does.
 sim::Scenario loadScenarioFor(const std::string& name_or_path, const std::vector<std::string>& overrides,
                               std::optional<std::uint64_t> seed);
+
+/// The frame cache key of a scenario loaded as loadScenarioFor does: the canonical text (map keys
+/// sorted, scalars quoted) of its document with the overrides and seed applied and without its
+/// `estimator:` section, the seed, kFrameRendererVersion, the VTK version and the build (type
+/// and compiler: floating point may differ between builds).
+FrameCacheKey frameCacheKeyFor(const std::string& name_or_path, const std::vector<std::string>& overrides,
+                               std::optional<std::uint64_t> seed);
+
+/// A YAML document as one line of canonical text: mappings sorted by key, scalars as JSON
+/// strings, sequences in order; equal documents give equal text whatever their layout.
+std::string canonicalYaml(const YAML::Node& node);
 
 /// The scenario's seeded estuary: its `scene:` section over the route (errors name the file).
 scenes::Estuary estuaryFor(const sim::Scenario& scenario);

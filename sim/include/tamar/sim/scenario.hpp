@@ -56,6 +56,9 @@ class ScenarioError : public std::runtime_error {
 Scenario parseScenario(const YAML::Node& root, const std::string& source);
 /// Loads a file (throws ScenarioError for a missing file, bad YAML, unknown keys, bad values).
 Scenario loadScenario(const std::filesystem::path& path);
+/// The document of a file with "dotted.key=value" overrides applied in order, before parsing
+/// (throws ScenarioError for a missing file, bad YAML or a malformed override).
+YAML::Node loadScenarioDocument(const std::filesystem::path& path, const std::vector<std::string>& overrides);
 /// Loads a file, applies "dotted.key=value" overrides in order, then parses and validates.
 Scenario loadScenario(const std::filesystem::path& path, const std::vector<std::string>& overrides);
 /// Sets one "dotted.key=value" in a scenario document (value parsed as YAML: numbers, strings,

@@ -1,0 +1,130 @@
+#include "frame_pipeline.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <stdexcept>
+
+#include "scenario_setup.hpp"
+
+namespace tamar::tools {
+
+void FrameProducer::Options::validate() const {
+  if (max_ahead < 1) throw std::invalid_argument("FrameProducer: max_ahead must be >= 1");
+}
+
+FrameProducer::FrameProducer(RendererFactory make_renderer, FrameCache* cache, Options options)
+    : make_renderer_(std::move(make_renderer)), cache_(cache), options_(options) {
+  options_.validate();
+  if (!make_renderer_) throw std::invalid_argument("FrameProducer: a renderer factory is needed");
+  if (options_.threaded) thread_ = std::thread([this] { renderLoop(); });
+}
+
+FrameProducer::~FrameProducer() {
+  {
+    std::lock_guard lock(mutex_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+void FrameProducer::submit(const sim::CameraEvent& event) {
+  if (full()) throw std::logic_error("FrameProducer::submit: the queue is full");
+  Job job{submitted_++, event};
+  {
+    std::lock_guard lock(mutex_);
+    jobs_.push_back(std::move(job));
+  }
+  cv_.notify_all();
+}
+
+ProducedFrame FrameProducer::take() {
+  if (taken_ == submitted_) throw std::logic_error("FrameProducer::take: no frame was submitted");
+  ++taken_;
+  if (!options_.threaded) {
+    Job job = std::move(jobs_.front());
+    jobs_.pop_front();
+    return produce(job);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  std::unique_lock lock(mutex_);
+  cv_.wait(lock, [&] { return !done_.empty() || error_; });
+  wait_ms_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  if (done_.empty()) std::rethrow_exception(error_);
+  ProducedFrame f = std::move(done_.front());
+  done_.pop_front();
+  return f;
+}
+
+FrameProducerStats FrameProducer::stats() const {
+  std::lock_guard lock(mutex_);
+  FrameProducerStats s = counts_;
+  s.wait_ms = wait_ms_;
+  return s;
+}
+
+void FrameProducer::renderLoop() {
+  for (;;) {
+    Job job;
+    {
+      std::unique_lock lock(mutex_);
+      cv_.wait(lock, [&] { return stop_ || !jobs_.empty(); });
+      if (stop_) break;
+      job = std::move(jobs_.front());
+      jobs_.pop_front();
+    }
+    try {
+      ProducedFrame f = produce(job);
+      std::lock_guard lock(mutex_);
+      done_.push_back(std::move(f));
+    } catch (...) {
+      std::lock_guard lock(mutex_);
+      error_ = std::current_exception();
+      cv_.notify_all();
+      break;
+    }
+    cv_.notify_all();
+  }
+  renderer_.reset();  // VTK and its OSMesa context end in the thread that made them
+}
+
+ProducedFrame FrameProducer::produce(const Job& job) {
+  const std::size_t i = job.index;
+  history_.push_back(job.event);  // history_[i]: jobs come in index order
+  const sim::CameraEvent& e = job.event;
+  const FrameView view{e.t_ns, e.frame_id, e.exposure_s, e.T_world_cam};
+  ProducedFrame out;
+  if (cache_) {
+    if (auto c = cache_->get(i, view, options_.labels)) {
+      out.frame.t_ns = e.t_ns;
+      out.frame.frame_id = e.frame_id;
+      out.frame.exposure_s = e.exposure_s;
+      out.frame.image = std::move(c->grey);
+      out.labels = std::move(c->labels);
+      out.cached = true;
+      std::lock_guard lock(mutex_);
+      ++counts_.cached;
+      return out;
+    }
+  }
+  if (!renderer_) renderer_ = make_renderer_();
+  if (rendered_up_to_ < i) {
+    // The renderer follows frames in time order (motion blur, auto exposure): render the frames
+    // the cache gave since, so that this one comes out as in a run without the cache.
+    spdlog::info("frame cache: frame {} is missing; rendering frames {}..{} again to reach it", i, rendered_up_to_, i - 1);
+    for (std::size_t j = rendered_up_to_; j < i; ++j) {
+      renderCameraFrame(*renderer_, history_[j]);
+      std::lock_guard lock(mutex_);
+      ++counts_.catch_up;
+    }
+  }
+  out.frame = renderCameraFrame(*renderer_, e, &out.render_ms, options_.labels ? &out.labels : nullptr);
+  rendered_up_to_ = i + 1;
+  if (cache_) cache_->put(i, CachedFrame{view, out.frame.image, out.labels});
+  std::lock_guard lock(mutex_);
+  ++counts_.rendered;
+  return out;
+}
+
+}  // namespace tamar::tools
