@@ -52,7 +52,9 @@ const std::vector<Track>& FeatureTracker::track(const cv::Mat& image, const std:
   ++frame_index_;
   stats_ = {};
   const cv::Size win(options_.klt_window_px, options_.klt_window_px);
-  std::vector<cv::Mat> pyramid;
+  // Built into the buffers of the pyramid before the previous one (same sizes: no allocation and
+  // no fresh pages per frame; buildOpticalFlowPyramid reuses matching levels).
+  std::vector<cv::Mat>& pyramid = spare_pyramid_;
   cv::buildOpticalFlowPyramid(image, pyramid, win, options_.klt_pyramid_levels);
 
   // Retire tracks that have lived max_track_frames frames.
@@ -63,7 +65,7 @@ const std::vector<Track>& FeatureTracker::track(const cv::Mat& image, const std:
   });
 
   if (!tracks_.empty() && !prev_pyramid_.empty()) {
-    std::vector<cv::Point2f> p0, p1, pb;
+    std::vector<cv::Point2f> p0, p1;
     p0.reserve(tracks_.size());
     p1.reserve(tracks_.size());
     for (const auto& t : tracks_) {
@@ -78,16 +80,17 @@ const std::vector<Track>& FeatureTracker::track(const cv::Mat& image, const std:
     }
     const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, options_.klt_max_iterations,
                                 options_.klt_epsilon);
+    // The per-point error is not used: cv::noArray() spares its extra window pass. Each point is
+    // tracked independently, so the backward pass runs only on the forward survivors (inside the
+    // border, off the mask): the same tracks as a backward pass over all of them, for less work.
     std::vector<uchar> st_f, st_b;
-    std::vector<float> err;
-    cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid, p0, p1, st_f, err, win, options_.klt_pyramid_levels, crit,
-                             cv::OPTFLOW_USE_INITIAL_FLOW);
-    pb = p0;
-    cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, p1, pb, st_b, err, win, options_.klt_pyramid_levels, crit,
-                             cv::OPTFLOW_USE_INITIAL_FLOW);
-    std::vector<Track> kept;
-    kept.reserve(tracks_.size());
-    const double fb2 = options_.fb_max_error_px * options_.fb_max_error_px;
+    cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid, p0, p1, st_f, cv::noArray(), win, options_.klt_pyramid_levels,
+                             crit, cv::OPTFLOW_USE_INITIAL_FLOW);
+    std::vector<std::size_t> fwd;
+    fwd.reserve(tracks_.size());
+    std::vector<cv::Point2f> q1, pb;
+    q1.reserve(tracks_.size());
+    pb.reserve(tracks_.size());
     for (std::size_t i = 0; i < tracks_.size(); ++i) {
       const Eigen::Vector2d q(p1[i].x, p1[i].y);
       const bool inside = camera_.inImage(q, options_.border_px);
@@ -97,14 +100,26 @@ const std::vector<Track>& FeatureTracker::track(const cv::Mat& image, const std:
         ++stats_.lost_klt;
         continue;
       }
-      const double dx = pb[i].x - p0[i].x, dy = pb[i].y - p0[i].y;
-      if (!st_b[i] || dx * dx + dy * dy > fb2) {
+      fwd.push_back(i);
+      q1.push_back(p1[i]);
+      pb.push_back(p0[i]);
+    }
+    if (!q1.empty())
+      cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, q1, pb, st_b, cv::noArray(), win, options_.klt_pyramid_levels,
+                               crit, cv::OPTFLOW_USE_INITIAL_FLOW);
+    std::vector<Track> kept;
+    kept.reserve(fwd.size());
+    const double fb2 = options_.fb_max_error_px * options_.fb_max_error_px;
+    for (std::size_t j = 0; j < fwd.size(); ++j) {
+      const std::size_t i = fwd[j];
+      const double dx = pb[j].x - p0[i].x, dy = pb[j].y - p0[i].y;
+      if (!st_b[j] || dx * dx + dy * dy > fb2) {
         ++stats_.lost_fb;
         continue;
       }
       Track t = tracks_[i];
-      t.px_cur = q;
-      t.m_cur = camera_.unproject(q);
+      t.px_cur = Eigen::Vector2d(p1[i].x, p1[i].y);
+      t.m_cur = camera_.unproject(t.px_cur);
       t.age = static_cast<int>(frame_index_ - t.home_frame);
       kept.push_back(t);
     }
@@ -115,7 +130,7 @@ const std::vector<Track>& FeatureTracker::track(const cv::Mat& image, const std:
   }
   detect(image, mask, pyramid);
   prev_image_ = image;
-  prev_pyramid_ = std::move(pyramid);
+  std::swap(prev_pyramid_, spare_pyramid_);
   return tracks_;
 }
 

@@ -81,6 +81,7 @@ class FeatureTracker {
   TrackerOptions options_;
   cv::Mat prev_image_;
   std::vector<cv::Mat> prev_pyramid_;
+  std::vector<cv::Mat> spare_pyramid_;  ///< buffers for the next frame's pyramid
   std::vector<Track> tracks_;
   TrackerStats stats_;
   std::int64_t frame_index_ = -1;
