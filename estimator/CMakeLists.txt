@@ -22,4 +22,5 @@ tamar_add_library(NAME estimator
 target_compile_definitions(tamar_estimator PRIVATE TAMAR_VERSION="${PROJECT_VERSION}")
 add_subdirectory(synthetic)
 add_subdirectory(peers)
+add_subdirectory(ours)
 add_subdirectory(eval)

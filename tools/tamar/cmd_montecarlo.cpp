@@ -94,7 +94,7 @@ Command monteCarloCommand() {
     std::uint64_t seed_base = 1;
     std::filesystem::path out;
     std::vector<std::string> sets, varies;
-    std::string estimators = "paper,essential5pt,opengv2pt,deadreckoning";
+    std::string estimators = "tamar,paper,essential5pt,opengv2pt,deadreckoning";
     bool keep_runs = false;
     std::filesystem::path frame_cache;
     bool no_pipeline = false;

@@ -60,7 +60,7 @@ void printRunSummary(const nlohmann::json& m) {
 
 Command runCommand() {
   auto req = std::make_shared<RunRequest>();
-  auto estimators = std::make_shared<std::string>("paper,essential5pt,opengv2pt,deadreckoning");
+  auto estimators = std::make_shared<std::string>("tamar,paper,essential5pt,opengv2pt,deadreckoning");
   auto seed = std::make_shared<std::int64_t>(-1);
   auto no_plots = std::make_shared<bool>(false);
   auto no_pipeline = std::make_shared<bool>(false);

@@ -199,6 +199,16 @@ void applyPeers(const YAML::Node& n, const std::string& where, const std::string
   s.apply(n);
 }
 
+void applyTamar(const YAML::Node& n, const std::string& where, const std::string& path, ours::TamarOptions& o) {
+  Section s(where, path);
+  // tamar's additions to the peers' pipeline (off for the peers, so not under `vo`).
+  s.num("position_prior_sigma_m", o.vo.position_prior_sigma_m);
+  s.num("accel_sigma_mps2", o.vo.bundle_adjustment.accel_sigma_mps2);
+  s.sub("tracker", [&](const YAML::Node& v, const std::string& p) { applyTracker(v, where, p, o.tracker); });
+  s.sub("vo", [&](const YAML::Node& v, const std::string& p) { applyKeyframeVo(v, where, p, o.vo); });
+  s.apply(n);
+}
+
 }  // namespace
 
 FrontEndOptions frontEndOptionsOf(const VoOptions& v) {
@@ -222,6 +232,7 @@ EstimatorConfig loadEstimatorConfig(const YAML::Node& node, const std::string& w
   Section top(where, "estimator");
   top.sub("paper", [&](const YAML::Node& v, const std::string& p) { applyPaper(v, where, p, c.paper); });
   top.sub("peers", [&](const YAML::Node& v, const std::string& p) { applyPeers(v, where, p, c.peers); });
+  top.sub("tamar", [&](const YAML::Node& v, const std::string& p) { applyTamar(v, where, p, c.tamar); });
   top.apply(node);
   try {
     c.paper.validate();
@@ -232,6 +243,11 @@ EstimatorConfig loadEstimatorConfig(const YAML::Node& node, const std::string& w
     c.peers.validate();
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(where + ": estimator.peers: " + e.what());
+  }
+  try {
+    c.tamar.validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(where + ": estimator.tamar: " + e.what());
   }
   return c;
 }
@@ -252,10 +268,15 @@ EstimatorConfig withCalibration(EstimatorConfig c, const PinholeRadtan& camera, 
   // The peers are exactly as informed as ours: our front end and our water mask.
   c.peers.front_end = frontEndOptionsOf(c.paper);
   c.peers.water_mask_below_horizon_deg = c.paper.water_mask_below_horizon_deg;
+  c.tamar.camera = camera;
+  c.tamar.vo.setFocal(c.tamar.camera.fx_px);
+  c.tamar.front_end = frontEndOptionsOf(c.paper);
+  c.tamar.water_mask_below_horizon_deg = c.paper.water_mask_below_horizon_deg;
   c.deadreckoning.front_end = frontEndOptionsOf(c.paper);
   c.deadreckoning.hold_height = c.paper.height_sigma_m > 0.0;
   c.paper.validate();
   c.peers.validate();
+  c.tamar.validate();
   c.deadreckoning.validate();
   return c;
 }

@@ -11,7 +11,12 @@
 //       scale: map                 # or sog
 //       tracker: {max_features: 300}
 //       vo: {keyframe_parallax_deg: 1.5, window_keyframes: 8, bundle_adjustment: {huber_px: 1.5}}
-//     (the peers take the paper's front end and water mask: exactly as informed as ours)
+//     tamar:                       # TamarOptions (docs/tamar.md)
+//       tracker: {max_features: 300}
+//       position_prior_sigma_m: 0.5  # the GPS track's prior on keyframes (tamar only)
+//       accel_sigma_mps2: 0.1        # the boat's dynamics in the bundle adjustment (tamar only)
+//       vo: {window_keyframes: 8}    # every peers.vo key
+//     (the peers and tamar take the paper's front end and water mask: exactly as informed as ours)
 //
 // Every key is checked: an unknown key or a wrong type is an error naming the file, the dotted
 // key and the known keys. `--set estimator.paper.motion_prior_sigma_m=0.2` overrides any of them.
@@ -23,6 +28,7 @@
 
 #include "tamar/estimator/dead_reckoning.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
+#include "tamar/ours/tamar_odometry.hpp"
 #include "tamar/peers/peer_odometry.hpp"
 #include "tamar/sim/scenario.hpp"
 #include "tamar/sim/simulator.hpp"
@@ -32,6 +38,7 @@ namespace tamar::tools {
 struct EstimatorConfig {
   VoOptions paper;           ///< camera, R_cam_imu and R_body_imu are set by the wiring, not YAML
   peers::PeerOptions peers;  ///< idem
+  ours::TamarOptions tamar;  ///< idem (docs/tamar.md)
   /// The dead-reckoning baseline: its front end takes the `paper` section's front-end settings
   /// (smoothing, timeouts, gyro bias), so that it is exactly the paper's motion prior alone.
   DeadReckoningOptions deadreckoning;

@@ -99,6 +99,7 @@ hil::GroundTruthRow groundTruthOf(const sim::BoatState& s, const sim::Simulator&
 
 
 std::unique_ptr<Odometry> makeEstimator(const std::string& name, const EstimatorConfig& config) {
+  if (name == "tamar") return std::make_unique<ours::TamarOdometry>(config.tamar);
   if (name == "paper") return std::make_unique<VisualOdometry>(config.paper);
   if (name == "deadreckoning") return std::make_unique<DeadReckoning>(config.deadreckoning);
   if (name == "essential5pt") return std::make_unique<peers::PeerOdometry>(peers::PeerMethod::kEssential5pt, config.peers);
@@ -181,7 +182,7 @@ std::filesystem::path defaultRunDir(const std::filesystem::path& root, const std
   }
 }
 
-std::vector<std::string> knownEstimators() { return {"paper", "essential5pt", "opengv2pt", "deadreckoning"}; }
+std::vector<std::string> knownEstimators() { return {"tamar", "paper", "essential5pt", "opengv2pt", "deadreckoning"}; }
 
 std::string knownEstimatorList() {
   std::string s;
@@ -466,6 +467,19 @@ RunOutcome runScenario(const RunRequest& req) {
                   {"map_points_created", ps.map_points_created}, {"map_losses", ps.map_losses},
                   {"registrations", ps.registrations}, {"scale", num(ps.scale)},
                   {"vo_statuses", ps.vo_statuses}};
+    }
+    if (const auto* ours = dynamic_cast<const ours::TamarOdometry*>(r.odometry.get())) {
+      // tamar's map and its information budget: how much of the answer came from the images.
+      const ours::TamarStats ts = ours->stats();
+      e["map"] = {{"keyframes", ts.keyframes}, {"map_points", ts.map_points},
+                  {"map_points_created", ts.map_points_created}, {"map_losses", ts.map_losses},
+                  {"registrations", ts.registrations}, {"yaw_correction_deg", num(ts.yaw_correction_deg)}};
+      e["information"] = {{"outage_keyframes", ts.budget_keyframes},
+                          {"along_images_share", num(ts.along_images_share)},
+                          {"cross_images_share", num(ts.cross_images_share)},
+                          {"heading_images_share", num(ts.heading_images_share)},
+                          {"outage_frames", ts.outage_frames},
+                          {"outage_frames_from_map", ts.outage_frames_from_map}};
     }
     std::string status = "ok";
     try {

@@ -21,7 +21,7 @@ struct RunRequest {
   std::string scenario = "halton_quay";     ///< built-in name or a YAML file
   std::vector<std::string> overrides;        ///< "dotted.key=value", applied in order
   std::optional<std::uint64_t> seed;         ///< replaces the scenario's seed
-  std::vector<std::string> estimators = {"paper", "essential5pt", "opengv2pt", "deadreckoning"};
+  std::vector<std::string> estimators = {"tamar", "paper", "essential5pt", "opengv2pt", "deadreckoning"};
   std::filesystem::path out_dir;             ///< created; empty: metrics only, nothing written
   std::filesystem::path out_root;            ///< out_dir empty and this set: defaultRunDir(out_root, ...)
   bool plots = true;                         ///< PNG plots and report.html (needs matplotlib)

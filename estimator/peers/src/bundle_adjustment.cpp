@@ -26,6 +26,25 @@ struct ReprojectionResidual {
   }
 };
 
+struct AccelerationResidual {
+  double w_ab, w_bc, w;  // 1/(t_b - t_a), 1/(t_c - t_b), 1/(sigma (t_c - t_a)/2)
+  template <typename T>
+  bool operator()(const T* pa, const T* pb, const T* pc, T* r) const {
+    for (int i = 0; i < 3; ++i) r[i] = T(w) * ((pc[i] - pb[i]) * T(w_bc) - (pb[i] - pa[i]) * T(w_ab));
+    return true;
+  }
+};
+
+struct PositionPriorResidual {
+  Eigen::Vector3d p0;
+  double w;
+  template <typename T>
+  bool operator()(const T* p, T* r) const {
+    for (int i = 0; i < 3; ++i) r[i] = T(w) * (p[i] - T(p0[i]));
+    return true;
+  }
+};
+
 Eigen::Vector3d angleAxisOf(const Eigen::Matrix3d& R) {
   const Eigen::AngleAxisd aa(R);
   return aa.angle() * aa.axis();
@@ -55,6 +74,15 @@ void BundleAdjustmentOptions::validate() const {
   if (!(huber_px > 0.0)) throw std::invalid_argument("bundle_adjustment.huber_px must be > 0");
   if (!(focal_px > 0.0)) throw std::invalid_argument("bundle_adjustment.focal_px must be > 0");
   if (fixed_keyframes < 1) throw std::invalid_argument("bundle_adjustment.fixed_keyframes must be >= 1");
+  if (!(accel_sigma_mps2 >= 0.0) || !std::isfinite(accel_sigma_mps2))
+    throw std::invalid_argument("bundle_adjustment.accel_sigma_mps2 must be >= 0 (0: off)");
+}
+
+std::unique_ptr<ceres::CostFunction> makeAccelerationCost(double t_a, double t_b, double t_c, double sigma_mps2) {
+  if (!(t_a < t_b && t_b < t_c) || !(sigma_mps2 > 0.0))
+    throw std::invalid_argument("makeAccelerationCost: needs t_a < t_b < t_c and sigma > 0");
+  return std::make_unique<ceres::AutoDiffCostFunction<AccelerationResidual, 3, 3, 3, 3>>(
+      new AccelerationResidual{1.0 / (t_b - t_a), 1.0 / (t_c - t_b), 2.0 / (sigma_mps2 * (t_c - t_a))});
 }
 
 std::unique_ptr<ceres::CostFunction> makeReprojectionCost(const Eigen::Vector3d& m, double focal_px) {
@@ -85,6 +113,20 @@ BaReport bundleAdjust(std::vector<BaCamera>& cameras, std::vector<Eigen::Vector3
     const auto c = static_cast<std::size_t>(ob.camera);
     problem.AddResidualBlock(makeReprojectionCost(ob.m, o.focal_px).release(), new ceres::HuberLoss(o.huber_px),
                              aa[c].data(), p[c].data(), points[static_cast<std::size_t>(ob.point)].data());
+  }
+  // Beyond the peers (tamar): the boat's dynamics and position priors, on cameras the images see.
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    if (!problem.HasParameterBlock(p[i].data())) continue;
+    if (cameras[i].p_prior && cameras[i].p_prior_sigma_m > 0.0)
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PositionPriorResidual, 3, 3>(
+                                   new PositionPriorResidual{*cameras[i].p_prior, 1.0 / cameras[i].p_prior_sigma_m}),
+                               nullptr, p[i].data());
+    if (o.accel_sigma_mps2 > 0.0 && i >= 2 && problem.HasParameterBlock(p[i - 1].data()) &&
+        problem.HasParameterBlock(p[i - 2].data()) && cameras[i - 2].t_s < cameras[i - 1].t_s &&
+        cameras[i - 1].t_s < cameras[i].t_s)
+      problem.AddResidualBlock(
+          makeAccelerationCost(cameras[i - 2].t_s, cameras[i - 1].t_s, cameras[i].t_s, o.accel_sigma_mps2).release(),
+          nullptr, p[i - 2].data(), p[i - 1].data(), p[i].data());
   }
   for (std::size_t i = 0; i < cameras.size(); ++i) {
     if (!problem.HasParameterBlock(aa[i].data())) continue;

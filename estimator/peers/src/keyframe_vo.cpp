@@ -35,6 +35,8 @@ void KeyframeVoOptions::validate() const {
   absolute.validate();
   triangulation.validate();
   bundle_adjustment.validate();
+  if (!(position_prior_sigma_m >= 0.0) || !std::isfinite(position_prior_sigma_m))
+    bad("position_prior_sigma_m", "must be >= 0 (0: off)");
   if (bundle_adjustment.fixed_keyframes >= window_keyframes - 1)
     bad("bundle_adjustment.fixed_keyframes", "must be < window_keyframes - 1");
 }
@@ -48,11 +50,13 @@ KeyframeVo::KeyframeVo(PeerMethod method, KeyframeVoOptions options) : method_(m
 }
 
 VoResult KeyframeVo::track(TimeNs t_ns, const std::vector<Track>& tracks,
-                           const std::optional<Eigen::Matrix3d>& R_gyro, const std::optional<Eigen::Vector3d>& p_hint) {
+                           const std::optional<Eigen::Matrix3d>& R_gyro, const std::optional<Eigen::Vector3d>& p_hint,
+                           const std::optional<Eigen::Vector3d>& p_prior) {
   Frame f;
   f.t_ns = t_ns;
   f.R_gyro = R_gyro;
   f.p_hint = p_hint;
+  if (options_.position_prior_sigma_m > 0.0) f.p_prior = p_prior;
   for (const Track& tr : tracks) f.obs.emplace(tr.id, tr.m_cur);
   VoResult r;
   if (t_ns <= last_t_ns_) {  // out of order: refuse, keep the state
@@ -69,6 +73,7 @@ VoResult KeyframeVo::track(TimeNs t_ns, const std::vector<Track>& tracks,
     MapPose start;
     if (last_pose_) start = predict(t_ns, R_gyro);
     else if (R_gyro) start.R_map_cam = *R_gyro;  // the map is upright: the front end's attitude
+    if (!last_pose_ && f.p_prior) start.p_cam_in_map = R_map_world_ * *f.p_prior + t_map_world_;  // tamar: metric
     startMap(f, start);
     r.status = ever_initialised_ ? TrackingStatus::kDegraded : TrackingStatus::kInitialising;
     r.pose = start;
@@ -104,6 +109,7 @@ void KeyframeVo::startMap(const Frame& f, const MapPose& pose) {
   kf.pose = pose;
   kf.R_gyro = f.R_gyro;
   kf.p_hint = f.p_hint;
+  kf.p_prior = f.p_prior;
   kf.obs = f.obs;
   kf.record = records_.size();
   records_.push_back({f.t_ns, pose, epoch_});
@@ -165,6 +171,7 @@ VoResult KeyframeVo::bootstrap(const Frame& f) {
   const double dt = nsToSeconds(f.t_ns - kf0.t_ns);
   double baseline = 1.0;
   if (have_velocity_) baseline = velocity_map_.norm() * dt;
+  else if (kf0.p_prior && f.p_prior && (*f.p_prior - *kf0.p_prior).norm() > 1e-3) baseline = (*f.p_prior - *kf0.p_prior).norm();
   else if (kf0.p_hint && f.p_hint && (*f.p_hint - *kf0.p_hint).norm() > 1e-3) baseline = (*f.p_hint - *kf0.p_hint).norm();
   if (!(baseline > 1e-9)) baseline = 1.0;
   MapPose cur;
@@ -249,6 +256,7 @@ std::size_t KeyframeVo::pushKeyframe(const Frame& f, const MapPose& pose) {
   kf.pose = pose;
   kf.R_gyro = f.R_gyro;
   kf.p_hint = f.p_hint;
+  kf.p_prior = f.p_prior;
   kf.obs = f.obs;
   kf.record = records_.size();
   records_.push_back({f.t_ns, pose, epoch_});
@@ -314,11 +322,23 @@ void KeyframeVo::triangulateNew(const Keyframe& kf, const std::vector<std::uint6
 
 void KeyframeVo::adjustWindow() {
   std::vector<BaCamera> cams(window_.size());
-  const int fixed = std::min<int>(options_.bundle_adjustment.fixed_keyframes, static_cast<int>(window_.size()));
+  int fixed = std::min<int>(options_.bundle_adjustment.fixed_keyframes, static_cast<int>(window_.size()));
+  // tamar: keyframes with position priors (the GPS track) hold the gauge themselves; the held
+  // oldest keyframes are needed only once fewer than two priors are left in the window.
+  if (options_.position_prior_sigma_m > 0.0 &&
+      std::count_if(window_.begin(), window_.end(), [](const Keyframe& k) { return k.p_prior.has_value(); }) >= 2)
+    fixed = 0;
   for (std::size_t k = 0; k < window_.size(); ++k) {
     cams[k].pose = window_[k].pose;
     cams[k].fixed = static_cast<int>(k) < fixed;
     cams[k].fixed_rotation = method_ == PeerMethod::kOpengv2pt;
+    cams[k].t_s = nsToSeconds(window_[k].t_ns);
+    if (window_[k].p_prior && revise_prior_)
+      if (const auto revised = revise_prior_(window_[k].t_ns)) window_[k].p_prior = revised;
+    if (window_[k].p_prior) {
+      cams[k].p_prior = R_map_world_ * *window_[k].p_prior + t_map_world_;
+      cams[k].p_prior_sigma_m = options_.position_prior_sigma_m;
+    }
   }
   if (fixed == 1 && window_.size() > 1) {
     // The scale gauge: the largest coordinate of the next keyframe's offset from the last held one.
@@ -351,6 +371,7 @@ void KeyframeVo::adjustWindow() {
     records_[window_[k].record].pose = cams[k].pose;
   }
   for (std::size_t j = 0; j < ids.size(); ++j) points_[ids[j]] = pts[j];
+  last_window_ = {std::move(cams), std::move(pts), std::move(obs)};
 }
 
 void KeyframeVo::cull(const Frame& f) {

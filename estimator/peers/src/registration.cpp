@@ -6,7 +6,7 @@
 namespace tamar::peers {
 
 std::optional<MapToWorld> fitMapToWorld(const std::vector<Eigen::Vector3d>& map, const std::vector<Eigen::Vector3d>& world,
-                                        int min_pairs, double min_extent) {
+                                        int min_pairs, double min_extent, bool with_scale) {
   if (map.size() != world.size()) throw std::invalid_argument("fitMapToWorld: size mismatch");
   const auto n = static_cast<Eigen::Index>(map.size());
   if (n < std::max(min_pairs, 2)) return std::nullopt;
@@ -17,7 +17,7 @@ std::optional<MapToWorld> fitMapToWorld(const std::vector<Eigen::Vector3d>& map,
   }
   const Eigen::VectorXd mean = src.rowwise().mean();
   if ((src.colwise() - mean).colwise().norm().maxCoeff() < min_extent) return std::nullopt;
-  const Eigen::MatrixXd T = Eigen::umeyama(src, dst, /*with_scaling=*/true);
+  const Eigen::MatrixXd T = Eigen::umeyama(src, dst, with_scale);
   const Eigen::Matrix2d sR = T.topLeftCorner(2, 2);
   const double s = std::sqrt(std::abs(sR.determinant()));
   if (!(s > 0.0) || !std::isfinite(s) || sR.determinant() < 0.0) return std::nullopt;

@@ -17,7 +17,14 @@ struct Motion {
     return o.speed_change_at_s >= 0.0 && t > o.speed_change_at_s ? o.speed_mps * o.speed_change_factor : o.speed_mps;
   }
   Eigen::Vector3d position(double t) const {
-    return {along(t), 0.3 * std::sin(0.2 * t), o.camera_height_m + 0.05 * std::sin(2.0 * M_PI * 0.3 * t)};
+    Eigen::Vector3d p(along(t), 0.3 * std::sin(0.2 * t), o.camera_height_m + 0.05 * std::sin(2.0 * M_PI * 0.3 * t));
+    if (o.crab_change_deg != 0.0 && o.speed_change_at_s >= 0.0 && t > o.speed_change_at_s) {
+      // The distance since the change, turned by the crab change about z (the heading holds).
+      const double s = along(t) - along(o.speed_change_at_s), c = o.crab_change_deg * M_PI / 180.0;
+      p.x() = along(o.speed_change_at_s) + s * std::cos(c);
+      p.y() += s * std::sin(c);
+    }
+    return p;
   }
   Eigen::Matrix3d R_world_imu(double t) const {
     const double roll = o.roll_amplitude_rad * std::sin(2.0 * M_PI * 0.25 * t);
@@ -48,6 +55,7 @@ void BankSequenceOptions::validate() const {
   if (!(frame_rate_hz > 0.0) || !(imu_rate_hz >= frame_rate_hz) || !(gps_rate_hz > 0.0)) bad("rates", "must be > 0, imu >= frame");
   if (!(speed_mps > 0.0)) bad("speed_mps", "must be > 0");
   if (!(speed_change_factor > 0.0)) bad("speed_change_factor", "must be > 0");
+  if (!(std::abs(crab_change_deg) < 45.0)) bad("crab_change_deg", "must be in (-45, 45)");
   if (!(bank_min_m > 1.0 && bank_max_m > bank_min_m)) bad("bank_min_m/bank_max_m", "must satisfy 1 < min < max");
   if (!(bank_points_per_m > 0.0) || hill_points < 0) bad("bank_points_per_m/hill_points", "must be > 0 / >= 0");
   if (!(noise_px >= 0.0) || !(gps_noise_m >= 0.0)) bad("noise", "must be >= 0");

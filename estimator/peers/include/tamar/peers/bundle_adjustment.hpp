@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "tamar/peers/map_geometry.hpp"
@@ -25,6 +26,9 @@ struct BundleAdjustmentOptions {
   double huber_px = 1.5;      ///< Huber loss scale (pixels)
   double focal_px = 660.0;    ///< residuals in pixels
   int fixed_keyframes = 2;    ///< the oldest ones in the window held (1: the next holds the scale)
+  /// Beyond the peers (`tamar` only; 0 = off): the boat's dynamics as a prior, the velocity change
+  /// between consecutive keyframe steps ~ N(0, (accel_sigma_mps2 * dt)^2) per axis (m/s^2).
+  double accel_sigma_mps2 = 0.0;
   void validate() const;
 };
 
@@ -33,6 +37,10 @@ struct BaCamera {
   bool fixed = false;           ///< held (gauge)
   bool fixed_rotation = false;  ///< rotation held (known from the gyro)
   int fixed_coordinate = -1;    ///< 0..2: this position coordinate held (the scale gauge)
+  double t_s = 0.0;             ///< time (s), for the dynamics prior
+  /// Beyond the peers (`tamar` only): a prior on the position (map = world), e.g. the GPS track.
+  std::optional<Eigen::Vector3d> p_prior;
+  double p_prior_sigma_m = 1.0;
 };
 
 struct BaObservation {
@@ -51,6 +59,10 @@ struct BaReport {
 /// The reprojection residual r = f (pi(R^T (X - p)) - m) (pixels) of one observation, as a Ceres
 /// autodiff cost over (angle-axis of R_map_cam [3], p_cam_in_map [3], X [3]).
 std::unique_ptr<ceres::CostFunction> makeReprojectionCost(const Eigen::Vector3d& m, double focal_px);
+
+/// The dynamics prior of three consecutive cameras a, b, c (times t_a < t_b < t_c):
+/// r = ((p_c - p_b)/(t_c - t_b) - (p_b - p_a)/(t_b - t_a)) / (sigma * (t_c - t_a) / 2), 3 residuals.
+std::unique_ptr<ceres::CostFunction> makeAccelerationCost(double t_a, double t_b, double t_c, double sigma_mps2);
 
 /// Adjusts `cameras` and `points` in place. Throws std::invalid_argument on indices out of range.
 BaReport bundleAdjust(std::vector<BaCamera>& cameras, std::vector<Eigen::Vector3d>& points,

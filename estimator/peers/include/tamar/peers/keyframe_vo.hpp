@@ -21,6 +21,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <optional>
 #include <unordered_map>
 #include <vector>
@@ -49,6 +50,10 @@ struct KeyframeVoOptions {
   AbsolutePoseOptions absolute;
   TriangulationOptions triangulation;
   BundleAdjustmentOptions bundle_adjustment;
+  /// Beyond the peers (`tamar` only; 0 = off, the peers' choice): the map is the world frame, started
+  /// at the first position prior given to track(), and each keyframe's prior (the GPS track) enters
+  /// the bundle adjustment with this standard deviation (m).
+  double position_prior_sigma_m = 0.0;
   void validate() const;  ///< throws std::invalid_argument naming the field
   /// Sets every focal_px (thresholds in pixels -> normalised units) from the camera.
   void setFocal(double focal_px);
@@ -78,13 +83,35 @@ class KeyframeVo {
   /// Tracks one frame. `R_world_cam_gyro`: the front end's attitude (opengv2pt needs it; both
   /// use it to de-rotate parallax and to set the map's first attitude). `p_hint_in_world`: the GPS
   /// anchor of this frame, when valid (sets the map unit at the first bootstrap only).
+  /// `p_prior_in_world`: the position prior of this frame (used only with position_prior_sigma_m > 0).
   VoResult track(TimeNs t_ns, const std::vector<Track>& tracks, const std::optional<Eigen::Matrix3d>& R_world_cam_gyro,
-                 const std::optional<Eigen::Vector3d>& p_hint_in_world);
+                 const std::optional<Eigen::Vector3d>& p_hint_in_world,
+                 const std::optional<Eigen::Vector3d>& p_prior_in_world = std::nullopt);
+
+  /// The last bundle adjustment's window, as adjusted (tamar's information budget reads it).
+  struct WindowProblem {
+    std::vector<BaCamera> cameras;
+    std::vector<Eigen::Vector3d> points;
+    std::vector<BaObservation> observations;
+  };
+  const WindowProblem& lastWindow() const { return last_window_; }
+  const KeyframeVoOptions& options() const { return options_; }
+  /// tamar: the position priors are given in the world; the bundle adjustment takes them into the
+  /// map through this rigid transform (p_map = R_map_world p_world + t), refitted by the caller.
+  /// tamar: a keyframe's position prior may be revised after it was given (the GPS track between
+  /// two fixes is known only once the second has come): called at each adjustment for every window
+  /// keyframe that has a prior; nullopt keeps the one given.
+  void setPriorRevision(std::function<std::optional<Eigen::Vector3d>(TimeNs)> revise) { revise_prior_ = std::move(revise); }
+  void setWorldToMap(const Eigen::Matrix3d& R_map_world, const Eigen::Vector3d& t_map) {
+    R_map_world_ = R_map_world;
+    t_map_world_ = t_map;
+  }
 
   const std::vector<KeyframeRecord>& keyframes() const { return records_; }
   std::size_t mapPoints() const { return points_.size(); }
   std::size_t mapPointsCreated() const { return points_created_; }
   int epoch() const { return epoch_; }
+  bool everInitialised() const { return ever_initialised_; }
   PeerMethod method() const { return method_; }
 
  private:
@@ -94,6 +121,7 @@ class KeyframeVo {
     MapPose pose;
     std::optional<Eigen::Matrix3d> R_gyro;
     std::optional<Eigen::Vector3d> p_hint;
+    std::optional<Eigen::Vector3d> p_prior;
     Obs obs;
     std::size_t record = 0;
   };
@@ -102,6 +130,7 @@ class KeyframeVo {
     Obs obs;
     std::optional<Eigen::Matrix3d> R_gyro;
     std::optional<Eigen::Vector3d> p_hint;
+    std::optional<Eigen::Vector3d> p_prior;
   };
 
   VoResult bootstrap(const Frame& f);
@@ -132,6 +161,10 @@ class KeyframeVo {
   TimeNs last_t_ns_ = -1;
   Eigen::Vector3d velocity_map_ = Eigen::Vector3d::Zero();  ///< map units per second, from keyframes
   bool have_velocity_ = false;
+  WindowProblem last_window_;
+  std::function<std::optional<Eigen::Vector3d>(TimeNs)> revise_prior_;
+  Eigen::Matrix3d R_map_world_ = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t_map_world_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace tamar::peers

@@ -21,9 +21,10 @@ struct MapToWorld {
 };
 
 /// Fits world ~ s R map + t over the pairs; nullopt with fewer than `min_pairs` pairs or when the
-/// map positions span less than `min_extent` (map units) horizontally.
+/// map positions span less than `min_extent` (map units) horizontally. `with_scale` false: a rigid
+/// fit (scale 1), for a map that is metric already (tamar's).
 std::optional<MapToWorld> fitMapToWorld(const std::vector<Eigen::Vector3d>& p_in_map,
                                         const std::vector<Eigen::Vector3d>& p_in_world, int min_pairs = 4,
-                                        double min_extent = 1e-6);
+                                        double min_extent = 1e-6, bool with_scale = true);
 
 }  // namespace tamar::peers

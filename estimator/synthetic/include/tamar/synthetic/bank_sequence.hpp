@@ -26,6 +26,9 @@ struct BankSequenceOptions {
   double speed_mps = 3.0;                ///< 0.15 m per frame at 20 fps
   double speed_change_at_s = -1.0;       ///< < 0: none
   double speed_change_factor = 1.25;     ///< speed after the change over speed before
+  /// At speed_change_at_s the track also turns by this (deg, + = to port, towards the bank) while
+  /// the heading does not: a change of crab angle (a cross-stream set). 0: none.
+  double crab_change_deg = 0.0;
   double outage_start_s = 20.0;          ///< GPS invalid from here on (> duration_s: never)
   double bank_min_m = 25.0, bank_max_m = 150.0;  ///< lateral distance of the bank points
   double bank_points_per_m = 2.5;        ///< along the track (about 250 visible)

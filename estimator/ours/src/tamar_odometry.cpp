@@ -1,0 +1,214 @@
+#include "tamar/ours/tamar_odometry.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+#include "tamar/estimator/water_mask.hpp"
+#include "tamar/ours/information_budget.hpp"
+
+namespace tamar::ours {
+
+void TamarOptions::validate() const {
+  camera.validate();
+  front_end.validate();
+  tracker.validate();
+  vo.validate();
+  if (!(vo.position_prior_sigma_m > 0.0))
+    throw std::invalid_argument("tamar.vo.position_prior_sigma_m must be > 0 (tamar's map is metric from the GPS track)");
+  if (registration_min_keyframes < 3) throw std::invalid_argument("tamar.registration_min_keyframes must be >= 3");
+  if (!(registration_min_extent_m >= 0.0)) throw std::invalid_argument("tamar.registration_min_extent_m must be >= 0");
+  if (!(water_mask_below_horizon_deg >= 0.0)) throw std::invalid_argument("tamar.water_mask_below_horizon_deg must be >= 0");
+}
+
+namespace {
+peers::KeyframeVoOptions withFocal(peers::KeyframeVoOptions o, double f) {
+  o.setFocal(f);
+  return o;
+}
+}  // namespace
+
+TamarOdometry::TamarOdometry(TamarOptions options)
+    : options_((options.validate(), std::move(options))), front_end_(options_.front_end),
+      tracker_(options_.camera, options_.tracker),
+      vo_(peers::PeerMethod::kOpengv2pt, withFocal(options_.vo, options_.camera.fx_px)) {
+  vo_.setPriorRevision([this](TimeNs t) { return gps_segment_open_ ? gps_track_.at(t) : std::nullopt; });
+}
+
+void TamarOdometry::addImu(const ImuSample& s) { front_end_.addImu(s); }
+
+void TamarOdometry::addGps(const GpsFix& fix, const Eigen::Vector3d& p) {
+  const GpsUpdate u = front_end_.addGps(fix, p);
+  if (!u.accepted) return;
+  if (!u.valid) {
+    gps_segment_open_ = false;
+    return;
+  }
+  if (!gps_segment_open_) {  // a new GPS segment: a new track, new pairs
+    gps_track_ = GpsTrack{};
+    gps_track_.p0_m = p;
+    anchors_.clear();
+    gps_segment_open_ = true;
+  }
+  gps_track_.v_world_mps.emplace_back(fix.t_ns, front_end_.gpsVelocityWorld());
+}
+
+std::optional<Eigen::Vector3d> TamarOdometry::GpsTrack::at(TimeNs t_ns) const {
+  if (v_world_mps.empty() || t_ns < v_world_mps.front().first) return std::nullopt;
+  Eigen::Vector3d p = p0_m;
+  for (std::size_t i = 1; i < v_world_mps.size(); ++i) {
+    const auto& [ta, va] = v_world_mps[i - 1];
+    const auto& [tb, vb] = v_world_mps[i];
+    if (t_ns <= tb) {
+      const double h = nsToSeconds(t_ns - ta), T = nsToSeconds(tb - ta);
+      const Eigen::Vector3d v_t = va + (vb - va) * (T > 0.0 ? h / T : 0.0);
+      return p + 0.5 * (va + v_t) * h;
+    }
+    p += 0.5 * (va + vb) * nsToSeconds(tb - ta);
+  }
+  return p + v_world_mps.back().second * nsToSeconds(t_ns - v_world_mps.back().first);
+}
+
+PoseEstimate TamarOdometry::addFrame(const CameraFrame& frame) {
+  if (!frame.valid() || frame.image.cols != options_.camera.width_px || frame.image.rows != options_.camera.height_px ||
+      frame.t_ns <= prev_t_ns_) {
+    PoseEstimate out;
+    out.t_ns = frame.t_ns;
+    out.status = TrackingStatus::kLost;
+    if (prev_T_world_cam_) out.T_world_cam = *prev_T_world_cam_;
+    return out;
+  }
+  cv::Mat grey = frame.image;
+  if (grey.channels() == 3) cv::cvtColor(frame.image, grey, cv::COLOR_BGR2GRAY);
+  const auto R_wc_gyro = front_end_.ready() ? front_end_.cameraOrientationAt(frame.t_ns) : std::nullopt;
+  std::optional<Eigen::Matrix3d> R_cur_prev;
+  if (R_wc_gyro && prev_R_world_cam_gyro_) R_cur_prev = R_wc_gyro->transpose() * *prev_R_world_cam_gyro_;
+  cv::Mat mask;
+  if (R_wc_gyro && options_.water_mask_below_horizon_deg > 0.0)
+    mask = belowHorizonMask(options_.camera, *R_wc_gyro, options_.water_mask_below_horizon_deg);
+  const auto& tracks = tracker_.track(grey, R_cur_prev, mask);
+  if (R_wc_gyro) prev_R_world_cam_gyro_ = R_wc_gyro;
+  return addTracks(frame.t_ns, tracks);
+}
+
+PoseEstimate TamarOdometry::addTracks(TimeNs t_ns, const std::vector<Track>& tracks) {
+  PoseEstimate out;
+  out.t_ns = t_ns;
+  out.status = TrackingStatus::kInitialising;
+  if (t_ns <= prev_t_ns_) {
+    out.status = TrackingStatus::kLost;
+    if (prev_T_world_cam_) out.T_world_cam = *prev_T_world_cam_;
+    return out;
+  }
+  const auto R_wc_gyro = front_end_.ready() ? front_end_.cameraOrientationAt(t_ns) : std::nullopt;
+  const auto p_gps = front_end_.anchor(t_ns);
+  // The GPS track: the receiver's velocity integrated from the first anchor of a GPS segment
+  // (relative error ~ velocity noise x time, far below the 1.5 m of a single fix).
+  gps_track_m_ = p_gps ? gps_track_.at(t_ns) : std::nullopt;
+  const peers::VoResult vo = vo_.track(t_ns, tracks, R_wc_gyro, p_gps, gps_track_m_);
+  out.quality.tracks = vo.tracks;
+  out.quality.inliers = vo.inliers;
+  out.quality.parallax_deg = vo.parallax_deg;
+  if (vo.keyframe && gps_track_m_) {
+    anchors_.push_back({vo_.keyframes().size() - 1, vo_.keyframes().back().t_ns});
+    refitRegistration();
+  }
+  if (R_wc_gyro && p_gps) {
+    out.T_world_cam.linear() = *R_wc_gyro;
+    out.T_world_cam.translation() = *p_gps;
+    out.status = TrackingStatus::kGpsAnchored;
+    in_outage_ = false;
+    last_anchor_world_m_ = *p_gps;
+    last_anchor_map_ = vo.pose.p_cam_in_map;
+  } else if (R_wc_gyro && prev_T_world_cam_) {
+    out = outagePose(t_ns, vo, *R_wc_gyro);
+  } else if (prev_T_world_cam_) {
+    out.T_world_cam = *prev_T_world_cam_;
+    out.status = TrackingStatus::kLost;
+  }
+  if (out.status != TrackingStatus::kInitialising) prev_T_world_cam_ = out.T_world_cam;
+  prev_anchored_ = out.status == TrackingStatus::kGpsAnchored;
+  prev_p_map_ = vo.pose.p_cam_in_map;
+  prev_t_ns_ = t_ns;
+  return out;
+}
+
+PoseEstimate TamarOdometry::outagePose(TimeNs t_ns, const peers::VoResult& vo, const Eigen::Matrix3d& R_wc_gyro) {
+  PoseEstimate out;
+  out.t_ns = t_ns;
+  out.quality.tracks = vo.tracks;
+  out.quality.inliers = vo.inliers;
+  out.quality.parallax_deg = vo.parallax_deg;
+  out.T_world_cam.linear() = R_wc_gyro;
+  ++stats_.outage_frames;
+  if (!vo_.everInitialised()) {
+    // No map yet: the front end's dead-reckoned prior, and say so.
+    MotionPriorInput in;
+    in.p_prev_cam_in_world = prev_T_world_cam_->translation();
+    in.t_prev_ns = prev_t_ns_;
+    in.prev_gps_anchored = prev_anchored_;
+    in.t_ns = t_ns;
+    in.R_world_cam = R_wc_gyro;
+    out.T_world_cam.translation() = front_end_.predict(in).p_pred_cam_in_world;
+    out.status = TrackingStatus::kDegraded;
+    return out;
+  }
+  if (!in_outage_) {
+    // Continuity at the outage start: the last GPS anchor, as every estimator.
+    in_outage_ = true;
+    outage_offset_m_ = last_anchor_world_m_ - registration_.apply(last_anchor_map_);
+  }
+  out.T_world_cam.linear() = registration_.R_world_map * R_wc_gyro;
+  out.T_world_cam.translation() = registration_.apply(vo.pose.p_cam_in_map) + outage_offset_m_;
+  out.status = vo.status == TrackingStatus::kInitialising ? TrackingStatus::kDegraded : vo.status;
+  if (vo.status == TrackingStatus::kTracking) ++stats_.outage_frames_from_map;
+  if (vo.keyframe) accountBudget();
+  return out;
+}
+
+void TamarOdometry::refitRegistration() {
+  std::vector<Eigen::Vector3d> map, world;
+  const auto& records = vo_.keyframes();
+  for (const auto& a : anchors_) {
+    if (records[a.record].epoch != vo_.epoch()) continue;
+    const auto p = gps_track_.at(a.t_ns);  // revised as fixes come
+    if (!p) continue;
+    map.push_back(records[a.record].pose.p_cam_in_map);
+    world.push_back(*p);
+  }
+  const auto fit = peers::fitMapToWorld(map, world, options_.registration_min_keyframes,
+                                        options_.registration_min_extent_m, /*with_scale=*/false);
+  if (!fit) return;
+  registration_ = *fit;
+  // The priors of later adjustments, in the map: p_map = R^T (p_world - t).
+  vo_.setWorldToMap(registration_.R_world_map.transpose(), -registration_.R_world_map.transpose() * registration_.t_world_m);
+  ++stats_.registrations;
+}
+
+void TamarOdometry::accountBudget() {
+  const auto& w = vo_.lastWindow();
+  if (w.cameras.size() < 2) return;
+  const Eigen::Vector3d dir = w.cameras.back().pose.p_cam_in_map - w.cameras[w.cameras.size() - 2].pose.p_cam_in_map;
+  const auto share = newestPositionShare(w.cameras, w.points, w.observations, vo_.options().bundle_adjustment, dir);
+  if (!share) return;
+  ++stats_.budget_keyframes;
+  along_sum_ += share->along_images;
+  cross_sum_ += share->cross_images;
+}
+
+TamarStats TamarOdometry::stats() const {
+  TamarStats s = stats_;
+  s.keyframes = vo_.keyframes().size();
+  s.map_points = vo_.mapPoints();
+  s.map_points_created = vo_.mapPointsCreated();
+  s.map_losses = vo_.epoch();
+  s.yaw_correction_deg = std::atan2(registration_.R_world_map(1, 0), registration_.R_world_map(0, 0)) * 180.0 / M_PI;
+  if (s.budget_keyframes > 0) {
+    s.along_images_share = along_sum_ / static_cast<double>(s.budget_keyframes);
+    s.cross_images_share = cross_sum_ / static_cast<double>(s.budget_keyframes);
+  }
+  return s;
+}
+
+}  // namespace tamar::ours
