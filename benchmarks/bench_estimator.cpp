@@ -22,6 +22,7 @@
 
 #include "tamar/estimator/dead_reckoning.hpp"
 #include "tamar/estimator/mlesac.hpp"
+#include "tamar/ours/tamar_odometry.hpp"
 #include "tamar/peers/peer_odometry.hpp"
 #include "tamar/synthetic/bank_sequence.hpp"
 #include "tamar/estimator/visual_odometry.hpp"
@@ -161,6 +162,14 @@ std::unique_ptr<Odometry> makeEstimator(const std::string& name, const synthetic
     o.hold_height = paper.height_sigma_m > 0.0;
     return std::make_unique<DeadReckoning>(o);
   }
+  if (name == "tamar") {
+    ours::TamarOptions t;
+    t.camera = seq.camera;
+    t.vo.setFocal(t.camera.fx_px);
+    t.front_end = paper.frontEnd();
+    t.water_mask_below_horizon_deg = paper.water_mask_below_horizon_deg;
+    return std::make_unique<ours::TamarOdometry>(t);
+  }
   peers::PeerOptions o;
   o.camera = seq.camera;
   o.vo.setFocal(o.camera.fx_px);
@@ -244,6 +253,7 @@ void BM_EstimatorPerFrame(benchmark::State& state, const std::string& name) {
   state.counters["wall_klt_ratio"] = percentile(all, 0.5) / percentile(klt, 0.5);
   state.counters["frames"] = static_cast<double>(all.size());
 }
+BENCHMARK_CAPTURE(BM_EstimatorPerFrame, tamar, std::string("tamar"))->Unit(benchmark::kMillisecond)->Iterations(2);
 BENCHMARK_CAPTURE(BM_EstimatorPerFrame, paper, std::string("paper"))->Unit(benchmark::kMillisecond)->Iterations(2);
 BENCHMARK_CAPTURE(BM_EstimatorPerFrame, opengv2pt, std::string("opengv2pt"))->Unit(benchmark::kMillisecond)->Iterations(2);
 BENCHMARK_CAPTURE(BM_EstimatorPerFrame, essential5pt, std::string("essential5pt"))->Unit(benchmark::kMillisecond)->Iterations(2);
@@ -336,7 +346,9 @@ int main(int argc, char** argv) {
 // The keyframe peers' pipeline after the tracker (tracks given: the KLT cost is BM_KltAlone's, the
 // same tracker), per frame, on the synthetic bank passage (25-150 m, 0.15 m per frame, ~250
 // tracks): 10 s of GPS, then 20 s of outage. Keyframe frames carry the bundle adjustment.
-void peerPerFrame(benchmark::State& state, peers::PeerMethod method) {
+/// `make(seq)` gives the estimator (with addTracks), `keyframes(est)` its keyframe count.
+template <class Make, class Keyframes>
+void afterTrackerPerFrame(benchmark::State& state, Make make, Keyframes keyframes_of) {
   static const synthetic::BankSequence seq = [] {
     synthetic::BankSequenceOptions o;
     o.duration_s = 30.0;
@@ -346,25 +358,22 @@ void peerPerFrame(benchmark::State& state, peers::PeerMethod method) {
   }();
   std::vector<double> all, keyframes;
   for (auto _ : state) {
-    peers::PeerOptions o;
-    o.camera = seq.camera;
-    o.front_end.orientation.R_cam_imu = seq.R_cam_imu;
-    peers::PeerOdometry peer(method, o);
+    auto est = make(seq);
     std::size_t i_imu = 0, i_gps = 0;
     for (std::size_t k = 0; k < seq.frame_t_ns.size(); ++k) {
       const TimeNs t = seq.frame_t_ns[k];
-      while (i_imu < seq.imu.size() && seq.imu[i_imu].t_ns <= t) peer.addImu(seq.imu[i_imu++]);
+      while (i_imu < seq.imu.size() && seq.imu[i_imu].t_ns <= t) est->addImu(seq.imu[i_imu++]);
       while (i_gps < seq.gps.size() && seq.gps[i_gps].t_ns <= t) {
-        peer.addGps(seq.gps[i_gps], seq.gps_p_in_world[i_gps]);
+        est->addGps(seq.gps[i_gps], seq.gps_p_in_world[i_gps]);
         ++i_gps;
       }
-      const std::size_t kf_before = peer.vo().keyframes().size();
+      const std::size_t kf_before = keyframes_of(*est);
       const auto t0 = std::chrono::steady_clock::now();
-      const auto pose = peer.addTracks(t, seq.tracks[k]);
+      const auto pose = est->addTracks(t, seq.tracks[k]);
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       benchmark::DoNotOptimize(pose);
       all.push_back(ms);
-      if (peer.vo().keyframes().size() != kf_before) keyframes.push_back(ms);
+      if (keyframes_of(*est) != kf_before) keyframes.push_back(ms);
     }
   }
   state.counters["frame_median_ms"] = percentile(all, 0.5);
@@ -373,7 +382,31 @@ void peerPerFrame(benchmark::State& state, peers::PeerMethod method) {
   state.counters["keyframe_median_ms"] = keyframes.empty() ? 0.0 : percentile(keyframes, 0.5);
   state.counters["keyframe_share"] = static_cast<double>(keyframes.size()) / static_cast<double>(all.size());
 }
+void peerPerFrame(benchmark::State& state, peers::PeerMethod method) {
+  afterTrackerPerFrame(
+      state,
+      [method](const synthetic::BankSequence& seq) {
+        peers::PeerOptions o;
+        o.camera = seq.camera;
+        o.front_end.orientation.R_cam_imu = seq.R_cam_imu;
+        return std::make_unique<peers::PeerOdometry>(method, o);
+      },
+      [](const peers::PeerOdometry& p) { return p.vo().keyframes().size(); });
+}
 void BM_PeerEssential5ptPerFrame(benchmark::State& state) { peerPerFrame(state, peers::PeerMethod::kEssential5pt); }
 void BM_PeerOpengv2ptPerFrame(benchmark::State& state) { peerPerFrame(state, peers::PeerMethod::kOpengv2pt); }
 BENCHMARK(BM_PeerEssential5ptPerFrame)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_PeerOpengv2ptPerFrame)->Unit(benchmark::kMillisecond)->Iterations(1);
+// tamar's pipeline after the tracker (docs/tamar.md), on the same passage.
+void BM_TamarPerFrame(benchmark::State& state) {
+  afterTrackerPerFrame(
+      state,
+      [](const synthetic::BankSequence& seq) {
+        ours::TamarOptions o;
+        o.camera = seq.camera;
+        o.front_end.orientation.R_cam_imu = seq.R_cam_imu;
+        return std::make_unique<ours::TamarOdometry>(o);
+      },
+      [](const ours::TamarOdometry& t) { return t.stats().keyframes; });
+}
+BENCHMARK(BM_TamarPerFrame)->Unit(benchmark::kMillisecond)->Iterations(1);
