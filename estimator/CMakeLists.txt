@@ -14,6 +14,7 @@ tamar_add_library(NAME estimator
     src/water_mask.cpp
     src/gps_anchor.cpp
     src/point_map.cpp
+    src/percentile.cpp
     src/front_end.cpp
     src/dead_reckoning.cpp
     src/visual_odometry.cpp

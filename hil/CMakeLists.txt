@@ -13,6 +13,7 @@ tamar_add_library(NAME hil
     src/aravis_camera.cpp
     src/recording.cpp
     src/source_spec.cpp
+    src/dispatcher.cpp
     src/session.cpp
     src/paced_sources.cpp
     src/render_ahead.cpp

@@ -9,6 +9,7 @@ add_library(tamar_cli STATIC
   tamar/montecarlo.cpp
   tamar/scenario_runner.cpp
   tamar/estimator_config.cpp
+  tamar/estimator_registry.cpp
   tamar/cmd_run.cpp
   tamar/cmd_montecarlo.cpp
   tamar/report.cpp

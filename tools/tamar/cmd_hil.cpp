@@ -18,8 +18,8 @@
 #include "commands.hpp"
 #include "estimator_config.hpp"
 #include "scenario_setup.hpp"
-#include "tamar/estimator/dead_reckoning.hpp"
-#include "tamar/estimator/visual_odometry.hpp"
+#include "estimator_registry.hpp"
+#include "tamar/eval/io.hpp"
 #include "tamar/hil/gps_sources.hpp"
 #include "tamar/hil/paced_sources.hpp"
 #include "tamar/hil/recording.hpp"
@@ -29,36 +29,9 @@
 
 namespace tamar::tools {
 
-VoOptions voOptionsForLog(const std::filesystem::path& dir);
 nlohmann::json sessionSummary(const hil::SessionResult& r);
 
 namespace {
-
-/// The live estimator with the dead-reckoning baseline beside it: both get every message, the
-/// session sees the primary's poses; the baseline's are kept for its own trajectory.
-class WithDeadReckoning : public Odometry {
- public:
-  WithDeadReckoning(Odometry& primary, DeadReckoningOptions o) : primary_(primary), dr_(std::move(o)) {}
-  std::string name() const override { return primary_.name(); }
-  void addImu(const ImuSample& s) override {
-    primary_.addImu(s);
-    dr_.addImu(s);
-  }
-  void addGps(const GpsFix& f, const Eigen::Vector3d& p) override {
-    primary_.addGps(f, p);
-    dr_.addGps(f, p);
-  }
-  PoseEstimate addFrame(const CameraFrame& frame) override {
-    dr_poses_.push_back(dr_.addFrame(frame));
-    return primary_.addFrame(frame);
-  }
-  const std::vector<PoseEstimate>& deadReckoningPoses() const { return dr_poses_; }
-
- private:
-  Odometry& primary_;
-  DeadReckoning dr_;
-  std::vector<PoseEstimate> dr_poses_;
-};
 
 std::atomic<bool> g_stop{false};
 extern "C" void onSigint(int) { g_stop = true; }
@@ -91,109 +64,145 @@ std::string simScenario(const HilArgs& a) {
   return name;
 }
 
-int runHil(const HilArgs& a) {
-  if (a.camera.empty() && a.imu.empty() && a.gps.empty())
-    throw std::invalid_argument("tamar hil: give at least one of --camera, --imu, --gps");
-  hil::Recorder rec(a.out);
-  // Calibration: the estimator's options and the world origin.
-  std::optional<ScenarioCalibration> cal;
-  VoOptions vo_options;
-  const std::string sim_name = simScenario(a);
-  std::string calib = a.calib;
-  if (calib.empty() && !sim_name.empty()) calib = "sim:" + sim_name;  // simulated sensors: their own calibration
-  if (calib.rfind("sim:", 0) == 0) {
-    const sim::Scenario sc = loadScenarioFor(calib.substr(4), a.overrides, seedOf(a));
-    cal = calibrationFor(sc);
-    vo_options = cal->paper;
-    rec.writeCalibration(cal->camera, cal->camera_rate_hz, cal->T_body_cam, cal->T_body_imu, cal->imu_noise);
+/// The estimators' options and the world origin of a session, recorded with it.
+struct HilCalibration {
+  std::string source;                     ///< sim:SCENARIO, a folder, or "" (none)
+  std::optional<ScenarioCalibration> sim;  ///< with a sim: calibration
+  EstimatorConfig config;
+};
+
+/// --calib (default: the sim: sources' scenario) into the estimators' options, written to the
+/// recording so that it replays with them.
+HilCalibration calibrate(const HilArgs& a, const std::string& sim_name, hil::Recorder& rec) {
+  HilCalibration c;
+  c.source = a.calib;
+  if (c.source.empty() && !sim_name.empty()) c.source = "sim:" + sim_name;  // simulated sensors: their own calibration
+  if (c.source.rfind("sim:", 0) == 0) {
+    const sim::Scenario sc = loadScenarioFor(c.source.substr(4), a.overrides, seedOf(a));
+    const ScenarioCalibration& cal = c.sim.emplace(calibrationFor(sc));
+    c.config = cal.estimators;
+    rec.writeCalibration(cal.camera, cal.camera_rate_hz, cal.T_body_cam, cal.T_body_imu, cal.imu_noise);
     std::vector<std::string> all = a.overrides;
     all.push_back("seed=" + std::to_string(sc.seed));
-    rec.setCalibrationSource(calib, all);
+    rec.setCalibrationSource(c.source, all);
     rec.writeEstimatorOptions(YAML::Dump(sc.estimator));
-  } else if (!calib.empty()) {
-    vo_options = voOptionsForLog(calib);
-    rec.copyCalibration(calib);
-    rec.setCalibrationSource(calib);
+  } else if (!c.source.empty()) {
+    c.config = estimatorConfigForDataset(c.source, c.source);
+    rec.copyCalibration(c.source);
+    rec.setCalibrationSource(c.source);
+  } else {
+    sharePaperFrontEnd(c.config);  // no calibration: every estimator's defaults, one front end
   }
-  hil::SourceFactoryOptions fo;
-  fo.aravis_interfaces = a.aravis_interfaces;
-  fo.camera_width_px = vo_options.camera.width_px;
-  fo.camera_height_px = vo_options.camera.height_px;
-  fo.camera_frame_rate_hz = a.camera_rate_hz;
-  fo.camera_trigger_source = a.camera_trigger;
-  std::unique_ptr<hil::CameraSource> cam;
+  return c;
+}
+
+struct HilSources {
+  std::unique_ptr<hil::CameraSource> camera;
   std::unique_ptr<hil::ImuSource> imu;
   std::unique_ptr<hil::GpsSource> gps;
-  // Simulated sensors: simulate (and render) everything first, then serve from T0 on.
-  if (!sim_name.empty()) {
-    const bool sim_camera = !a.camera.empty() && hil::parseSourceSpec(a.camera, "camera").kind == "sim";
-    const sim::Scenario sc = loadScenarioFor(sim_name, a.overrides, seedOf(a));
-    std::fprintf(stderr, "hil: simulating %s (seed %llu, %.1f s)%s\n", sc.name.c_str(),
-                 static_cast<unsigned long long>(sc.seed), sc.duration_s, sim_camera ? ", rendering every frame" : "");
-    auto sensors = simulateSensors(sc, sim_camera, [](std::size_t done, std::size_t total) {
-      if (done % 20 == 0 || done == total) std::fprintf(stderr, "\rrendered %zu/%zu frames", done, total);
-    });
-    if (sim_camera) std::fprintf(stderr, "\n");
-    const TimeNs t0 = hil::monotonicNowNs() + secondsToNs(a.sim_start_delay_s);
-    const std::string what = "sim:" + sim_name + " (in process, paced)";
-    if (!a.imu.empty() && hil::parseSourceSpec(a.imu, "imu").kind == "sim") {
-      std::vector<hil::Timed<ImuSample>> items;
-      for (const auto& e : sensors.imu) items.push_back({e.sample.t_ns, e.sample});
-      imu = std::make_unique<hil::PacedImuSource>(what, std::move(items), t0);
-    }
-    if (!a.gps.empty() && hil::parseSourceSpec(a.gps, "gps").kind == "sim") {
-      std::vector<hil::Timed<GpsFix>> items;
-      for (const auto& e : sensors.gps) items.push_back({e.t_arrival_ns, e.measurement.fix});
-      gps = std::make_unique<hil::PacedGpsSource>(what, std::move(items), t0);
-    }
-    if (sim_camera) {
-      std::vector<hil::Timed<CameraFrame>> items;
-      for (auto& f : sensors.frames) items.push_back({f.t_ns, std::move(f)});
-      cam = std::make_unique<hil::PacedCameraSource>(what, std::move(items), t0);
-    }
+};
+
+/// Simulated sensors: simulate (and render) everything first, then serve from T0 on.
+void openSimSources(const HilArgs& a, const std::string& sim_name, HilSources& s) {
+  const bool sim_camera = !a.camera.empty() && hil::parseSourceSpec(a.camera, "camera").kind == "sim";
+  const sim::Scenario sc = loadScenarioFor(sim_name, a.overrides, seedOf(a));
+  std::fprintf(stderr, "hil: simulating %s (seed %llu, %.1f s)%s\n", sc.name.c_str(),
+               static_cast<unsigned long long>(sc.seed), sc.duration_s, sim_camera ? ", rendering every frame" : "");
+  auto sensors = simulateSensors(sc, sim_camera, [](std::size_t done, std::size_t total) {
+    if (done % 20 == 0 || done == total) std::fprintf(stderr, "\rrendered %zu/%zu frames", done, total);
+  });
+  if (sim_camera) std::fprintf(stderr, "\n");
+  const TimeNs t0 = hil::monotonicNowNs() + secondsToNs(a.sim_start_delay_s);
+  const std::string what = "sim:" + sim_name + " (in process, paced)";
+  if (!a.imu.empty() && hil::parseSourceSpec(a.imu, "imu").kind == "sim") {
+    std::vector<hil::Timed<ImuSample>> items;
+    for (const auto& e : sensors.imu) items.push_back({e.sample.t_ns, e.sample});
+    s.imu = std::make_unique<hil::PacedImuSource>(what, std::move(items), t0);
   }
-  if (!cam && !a.camera.empty()) cam = hil::makeCameraSource(a.camera, fo);
-  if (!imu && !a.imu.empty()) imu = hil::makeImuSource(a.imu, fo);
-  if (!gps && !a.gps.empty()) gps = hil::makeGpsSource(a.gps, fo);
-  // Raw streams are recorded as read, so they replay through the very same drivers.
-  if (auto* s = dynamic_cast<hil::Siimu02SerialSource*>(imu.get()))
-    s->setRawTap([&rec](const std::uint8_t* d, std::size_t n, TimeNs t) { rec.writeRawImu(d, n, t); });
-  if (auto* s = dynamic_cast<hil::NmeaSerialSource*>(gps.get()))
-    s->setRawTap([&rec](const std::uint8_t* d, std::size_t n, TimeNs t) { rec.writeRawNmea(d, n, t); });
-  VisualOdometry vo(vo_options);
+  if (!a.gps.empty() && hil::parseSourceSpec(a.gps, "gps").kind == "sim") {
+    std::vector<hil::Timed<GpsFix>> items;
+    for (const auto& e : sensors.gps) items.push_back({e.t_arrival_ns, e.measurement.fix});
+    s.gps = std::make_unique<hil::PacedGpsSource>(what, std::move(items), t0);
+  }
+  if (sim_camera) {
+    std::vector<hil::Timed<CameraFrame>> items;
+    for (auto& f : sensors.frames) items.push_back({f.t_ns, std::move(f)});
+    s.camera = std::make_unique<hil::PacedCameraSource>(what, std::move(items), t0);
+  }
+}
+
+/// Every source the arguments name; raw streams are recorded as read, so they replay through
+/// the very same drivers.
+HilSources openSources(const HilArgs& a, const std::string& sim_name, const PinholeRadtan& camera, hil::Recorder& rec) {
+  hil::SourceFactoryOptions fo;
+  fo.aravis_interfaces = a.aravis_interfaces;
+  fo.camera_width_px = camera.width_px;
+  fo.camera_height_px = camera.height_px;
+  fo.camera_frame_rate_hz = a.camera_rate_hz;
+  fo.camera_trigger_source = a.camera_trigger;
+  HilSources s;
+  if (!sim_name.empty()) openSimSources(a, sim_name, s);
+  if (!s.camera && !a.camera.empty()) s.camera = hil::makeCameraSource(a.camera, fo);
+  if (!s.imu && !a.imu.empty()) s.imu = hil::makeImuSource(a.imu, fo);
+  if (!s.gps && !a.gps.empty()) s.gps = hil::makeGpsSource(a.gps, fo);
+  if (auto* d = dynamic_cast<hil::Siimu02SerialSource*>(s.imu.get()))
+    d->setRawTap([&rec](const std::uint8_t* data, std::size_t n, TimeNs t) { rec.writeRawImu(data, n, t); });
+  if (auto* d = dynamic_cast<hil::NmeaSerialSource*>(s.gps.get()))
+    d->setRawTap([&rec](const std::uint8_t* data, std::size_t n, TimeNs t) { rec.writeRawNmea(data, n, t); });
+  return s;
+}
+
+hil::SessionOptions sessionOptionsOf(const HilArgs& a, const HilCalibration& cal) {
   hil::SessionOptions so;
   so.duration_s = a.duration_s;
   so.idle_timeout_ms = a.idle_ms;
   so.status_line = !a.quiet;
-  if (cal) {
-    so.origin = cal->origin;
-    so.gps_latency_ms = cal->gps_latency_s * 1e3;
+  if (cal.sim) {
+    so.origin = cal.sim->origin;
+    so.gps_latency_ms = cal.sim->gps_latency_s * 1e3;
   }
   if (a.gps_latency_ms >= 0) so.gps_latency_ms = a.gps_latency_ms;
-  std::signal(SIGINT, onSigint);
-  std::signal(SIGTERM, onSigint);
-  DeadReckoningOptions dr_options;
-  dr_options.front_end = frontEndOptionsOf(vo_options);
-  dr_options.hold_height = vo_options.height_sigma_m > 0.0;
-  WithDeadReckoning both(vo, dr_options);
-  const auto r = hil::runLive(cam.get(), imu.get(), gps.get(), both, &rec, so, &g_stop);
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
-  hil::writeTum((std::filesystem::path(a.out) / "trajectory.tum").string(), r.poses);
+  return so;
+}
+
+/// trajectory.tum (ours), deadreckoning.tum (the baseline) and metrics.json in the recording.
+void writeHilResults(const HilArgs& a, const HilCalibration& cal, const hil::SessionResult& r) {
+  const std::filesystem::path out(a.out);
+  eval::writeTum(eval::cameraTrajectory("paper", r.poses), out / "trajectory.tum");
   auto j = sessionSummary(r);
   {
     // The baseline, summarised like the estimator (its trajectory beside trajectory.tum).
     hil::SessionResult dr = r;
-    dr.poses = both.deadReckoningPoses();
-    hil::writeTum((std::filesystem::path(a.out) / "deadreckoning.tum").string(), dr.poses);
+    dr.poses = r.estimators.at(1).poses;
+    eval::writeTum(eval::cameraTrajectory(baselineEstimator(), dr.poses), out / (baselineEstimator() + ".tum"));
     const auto jd = sessionSummary(dr);
-    j["deadreckoning"] = {{"status", jd["status"]}};
-    if (jd.contains("vs_gps")) j["deadreckoning"]["vs_gps"] = jd["vs_gps"];
+    j[baselineEstimator()] = {{"status", jd["status"]}};
+    if (jd.contains("vs_gps")) j[baselineEstimator()]["vs_gps"] = jd["vs_gps"];
   }
-  if (!calib.empty()) j["calibration"] = calib;
-  std::ofstream(std::filesystem::path(a.out) / "metrics.json") << j.dump(2) << '\n';
+  if (!cal.source.empty()) j["calibration"] = cal.source;
+  std::ofstream(out / "metrics.json") << j.dump(2) << '\n';
   for (const auto& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   std::printf("%s\n", j.dump(2).c_str());
+}
+
+int runHil(const HilArgs& a) {
+  if (a.camera.empty() && a.imu.empty() && a.gps.empty())
+    throw std::invalid_argument("tamar hil: give at least one of --camera, --imu, --gps");
+  hil::Recorder rec(a.out);
+  const std::string sim_name = simScenario(a);
+  const HilCalibration cal = calibrate(a, sim_name, rec);
+  HilSources src = openSources(a, sim_name, cal.config.paper.camera, rec);
+  // Ours, with the dead-reckoning baseline beside it: both get every message.
+  const auto ours = makeEstimator("paper", cal.config);
+  const auto baseline = makeEstimator(baselineEstimator(), cal.config);
+  const hil::SessionOptions so = sessionOptionsOf(a, cal);
+  std::signal(SIGINT, onSigint);
+  std::signal(SIGTERM, onSigint);
+  const auto r = hil::runLive(src.camera.get(), src.imu.get(), src.gps.get(), {ours.get(), baseline.get()}, &rec, so,
+                              &g_stop);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  writeHilResults(a, cal, r);
   return 0;
 }
 

@@ -19,7 +19,6 @@
 
 #include "cli_checks.hpp"
 #include "commands.hpp"
-#include "scenario_runner.hpp"
 #include "scenario_setup.hpp"
 #include "tamar/scenes/estuary.hpp"
 #include "tamar/scenes/renderer.hpp"

@@ -15,9 +15,9 @@
 #include "cli_checks.hpp"
 #include "commands.hpp"
 #include "estimator_config.hpp"
-#include "scenario_runner.hpp"
+#include "estimator_registry.hpp"
 #include "scenario_setup.hpp"
-#include "tamar/estimator/visual_odometry.hpp"
+#include "tamar/eval/io.hpp"
 #include "tamar/hil/recording.hpp"
 #include "tamar/hil/session.hpp"
 
@@ -113,8 +113,6 @@ EstimatorConfig estimatorConfigForDataset(const fs::path& calib_dir, const fs::p
   return withCalibration(base, cal.camera, cal.T_body_cam, cal.T_body_imu);
 }
 
-VoOptions voOptionsForLog(const fs::path& dir) { return estimatorConfigForDataset(dir, dir).paper; }
-
 nlohmann::json sessionSummary(const hil::SessionResult& r) {
   nlohmann::json j;
   j["imu"] = r.imu;
@@ -209,7 +207,7 @@ int runReplay(const ReplayArgs& a) {
   if (!calib.empty()) j["calibration"] = calib;
   if (!a.out.empty()) {
     fs::create_directories(a.out);
-    hil::writeTum((fs::path(a.out) / "trajectory.tum").string(), r.poses);
+    eval::writeTum(eval::cameraTrajectory(a.estimator, r.poses), fs::path(a.out) / "trajectory.tum");
     std::ofstream(fs::path(a.out) / "metrics.json") << j.dump(2) << '\n';
   }
   std::printf("%s\n", j.dump(2).c_str());

@@ -5,6 +5,7 @@
 
 #include "cli_checks.hpp"
 #include "commands.hpp"
+#include "estimator_registry.hpp"
 #include "report.hpp"
 #include "scenario_runner.hpp"
 
@@ -43,7 +44,7 @@ void printRunSummary(const nlohmann::json& m) {
     const auto& e = m["estimators"][name];
     const double bad = statusShare(e, "degraded") + statusShare(e, "lost");
     std::printf("%-14s %-9s %15s %14s %13s %20s %12s %13.1f %12s\n",
-                (name + (name == kBaselineEstimator ? "*" : "")).c_str(),
+                (name + (name == baselineEstimator() ? "*" : "")).c_str(),
                 formatNumber(jsonAt(e, {"health", "verdict"})).c_str(), cell(jsonAt(e, {"truth", "final_m"}), 15).c_str(),
                 cell(jsonAt(e, {"truth", "final_pct"}), 14).c_str(), cell(jsonAt(e, {"truth", "rmse_m"}), 13).c_str(),
                 cell(jsonAt(e, {"paper_metric", "max_m"}), 20).c_str(),
@@ -55,12 +56,12 @@ void printRunSummary(const nlohmann::json& m) {
     if (formatNumber(jsonAt(h, {"verdict"})) != "healthy")
       std::printf("  %s: %s\n", name.c_str(), formatNumber(jsonAt(h, {"reason"})).c_str());
   }
-  if (m["estimators"].contains(kBaselineEstimator)) std::printf("  * baseline (dead reckoning, no images)\n");
+  if (m["estimators"].contains(baselineEstimator())) std::printf("  * baseline (dead reckoning, no images)\n");
 }
 
 Command runCommand() {
   auto req = std::make_shared<RunRequest>();
-  auto estimators = std::make_shared<std::string>("paper,essential5pt,opengv2pt,deadreckoning");
+  auto estimators = std::make_shared<std::string>(defaultEstimatorList());
   auto seed = std::make_shared<std::int64_t>(-1);
   auto no_plots = std::make_shared<bool>(false);
   auto no_pipeline = std::make_shared<bool>(false);
@@ -85,14 +86,7 @@ Command runCommand() {
     return sub;
   };
   c.run = [=]() {
-    req->estimators.clear();
-    std::string s = *estimators;
-    for (std::size_t p = 0; p != std::string::npos;) {
-      const auto q = s.find(',', p);
-      const std::string item = s.substr(p, q == std::string::npos ? q : q - p);
-      if (!item.empty()) req->estimators.push_back(item);
-      p = q == std::string::npos ? q : q + 1;
-    }
+    req->estimators = splitEstimatorList(*estimators);
     if (*seed >= 0) req->seed = static_cast<std::uint64_t>(*seed);
     req->plots = !*no_plots;
     req->pipeline = !*no_pipeline;

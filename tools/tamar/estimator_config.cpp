@@ -201,21 +201,11 @@ void applyPeers(const YAML::Node& n, const std::string& where, const std::string
 
 }  // namespace
 
-FrontEndOptions frontEndOptionsOf(const VoOptions& v) {
-  FrontEndOptions f;
-  f.orientation = v.orientation;
-  f.R_world_imu_initial = v.R_world_imu_initial;
-  f.R_body_imu = v.R_body_imu;
-  f.min_heading_speed_mps = v.min_heading_speed_mps;
-  f.gps_timeout_s = v.gps_timeout_s;
-  f.velocity_smoothing_fixes = v.velocity_smoothing_fixes;
-  f.gps_smoothing_fixes = v.gps_smoothing_fixes;
-  f.gps_smoothing_window_s = v.gps_smoothing_window_s;
-  f.estimate_gyro_bias = v.estimate_gyro_bias;
-  f.static_window_s = v.static_window_s;
-  f.static_gyro_std_radps = v.static_gyro_std_radps;
-  f.static_accel_std_mps2 = v.static_accel_std_mps2;
-  return f;
+void sharePaperFrontEnd(EstimatorConfig& c) {
+  c.peers.front_end = c.paper.frontEnd();
+  c.peers.water_mask_below_horizon_deg = c.paper.water_mask_below_horizon_deg;
+  c.deadreckoning.front_end = c.paper.frontEnd();
+  c.deadreckoning.hold_height = c.paper.height_sigma_m > 0.0;
 }
 
 EstimatorConfig loadEstimatorConfig(const YAML::Node& node, const std::string& where, EstimatorConfig c) {
@@ -249,11 +239,7 @@ EstimatorConfig withCalibration(EstimatorConfig c, const PinholeRadtan& camera, 
   c.paper.R_body_imu = T_body_imu.linear();
   c.peers.camera = camera;
   c.peers.vo.setFocal(c.peers.camera.fx_px);
-  // The peers are exactly as informed as ours: our front end and our water mask.
-  c.peers.front_end = frontEndOptionsOf(c.paper);
-  c.peers.water_mask_below_horizon_deg = c.paper.water_mask_below_horizon_deg;
-  c.deadreckoning.front_end = frontEndOptionsOf(c.paper);
-  c.deadreckoning.hold_height = c.paper.height_sigma_m > 0.0;
+  sharePaperFrontEnd(c);
   c.paper.validate();
   c.peers.validate();
   c.deadreckoning.validate();

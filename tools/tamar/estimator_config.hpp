@@ -37,9 +37,6 @@ struct EstimatorConfig {
   DeadReckoningOptions deadreckoning;
 };
 
-/// The front-end part of the paper's options (what the dead-reckoning baseline shares with it).
-FrontEndOptions frontEndOptionsOf(const VoOptions& paper);
-
 /// Applies `node` (the scenario's `estimator:` section; null or {} = defaults) onto `base`.
 /// `where` names the file for messages. Throws std::invalid_argument.
 EstimatorConfig loadEstimatorConfig(const YAML::Node& node, const std::string& where, EstimatorConfig base = {});
@@ -47,6 +44,10 @@ EstimatorConfig loadEstimatorConfig(const YAML::Node& node, const std::string& w
 /// What `tamar run` gives the estimators for a scenario: its `estimator:` section over the
 /// defaults, then the simulated camera's intrinsics and mounting (R_cam_imu, R_body_imu).
 EstimatorConfig estimatorConfigFor(const sim::Scenario& scenario, const sim::Simulator& simulator);
+
+/// The peers and the baseline take the paper's front end (VoOptions::frontEnd) and water mask,
+/// and the baseline its height hold: exactly as informed as ours.
+void sharePaperFrontEnd(EstimatorConfig& config);
 
 /// `config` with a camera's intrinsics and mounting (T_body_cam, T_body_imu) set for every
 /// estimator, validated: what estimatorConfigFor does with the simulator's, and replay with a

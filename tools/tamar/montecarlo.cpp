@@ -1,5 +1,8 @@
 #include "montecarlo.hpp"
 
+#include "estimator_registry.hpp"
+#include "tamar/estimator/percentile.hpp"
+
 #include <mpi.h>
 
 #include <algorithm>
@@ -44,15 +47,6 @@ std::string csvField(const std::string& s) {
   return q + "\"";
 }
 
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const auto hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
-
 }  // namespace
 
 std::string formatRunsCsv(std::vector<RunRow> rows) {
@@ -94,8 +88,8 @@ nlohmann::json summarise(const std::vector<RunRow>& rows, const std::vector<std:
       for (double x : v) sum += x;
       e["metrics"][name] = {{"n", v.size()},
                             {"mean", sum / static_cast<double>(v.size())},
-                            {"median", quantile(v, 0.5)},
-                            {"p90", quantile(v, 0.9)}};
+                            {"median", percentile(v, 0.5, std::nan(""))},
+                            {"p90", percentile(v, 0.9, std::nan(""))}};
     }
   }
   // Best share: per run, the estimator with the lowest finite value of the metric wins; a run
@@ -125,12 +119,12 @@ nlohmann::json summarise(const std::vector<RunRow>& rows, const std::vector<std:
     if (metric.rfind("truth.", 0) != 0) continue;
     std::map<int, double> dr;
     for (const auto& r : rows)
-      if (r.estimator == "deadreckoning")
+      if (r.estimator == baselineEstimator())
         if (const auto it = r.metrics.find(metric); it != r.metrics.end()) dr[r.run] = it->second;
     if (dr.empty()) continue;
     std::map<std::string, int> beats, runs;
     for (const auto& r : rows) {
-      if (r.estimator == "deadreckoning") continue;
+      if (r.estimator == baselineEstimator()) continue;
       ++runs[r.estimator];
       const auto it = r.metrics.find(metric);
       const auto d = dr.find(r.run);
@@ -139,7 +133,7 @@ nlohmann::json summarise(const std::vector<RunRow>& rows, const std::vector<std:
         ++beats[r.estimator];
     }
     for (const auto& [est, n] : runs)
-      j["beats_deadreckoning_share"][metric][est] = static_cast<double>(beats[est]) / static_cast<double>(n);
+      j["beats_" + baselineEstimator() + "_share"][metric][est] = static_cast<double>(beats[est]) / static_cast<double>(n);
   }
   j["runs"] = [&] {
     std::set<int> s;

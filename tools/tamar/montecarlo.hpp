@@ -18,7 +18,7 @@ namespace tamar::tools {
 struct RunRow {
   int run = 0;                        ///< run index in [0, N)
   std::uint64_t seed = 0;             ///< the run's seed, from runSeed(seed_base, run)
-  std::string estimator;              ///< "paper", "essential5pt", "opengv2pt"
+  std::string estimator;              ///< a registered name (estimator_registry.hpp)
   std::string status;                 ///< "ok" or the reason the run failed
   std::map<std::string, double> metrics;  ///< "truth.final_m" -> value; NaN where not computed
 };

@@ -9,6 +9,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "estimator_registry.hpp"
+
 namespace tamar::tools {
 namespace {
 
@@ -31,13 +33,6 @@ std::string esc(const std::string& s) {
 std::string str(const json& j, const std::string& fallback = "?") { return j.is_string() ? j.get<std::string>() : fallback; }
 
 double number(const json& j) { return j.is_number() ? j.get<double>() : std::nan(""); }
-
-int rank(const std::string& name) {
-  static const std::vector<std::string> order = {"tamar", "paper", "essential5pt", "opengv2pt"};
-  const auto it = std::find(order.begin(), order.end(), name);
-  if (it != order.end()) return static_cast<int>(it - order.begin());
-  return name == kBaselineEstimator ? 1000 : 100;
-}
 
 /// Share (0..1) of the estimator's frames in each status, and the total frame count.
 std::map<std::string, double> statusShares(const json& e, long* total_out = nullptr) {
@@ -91,8 +86,8 @@ void headline(std::ostringstream& h, const json& ests, const std::vector<std::st
   h << "<p><b>" << esc(names.front()) << "</b> (ours): " << esc(str(jsonAt(ours, {"health", "verdict"})))
     << ", final error " << formatNumber(jsonAt(ours, {"truth", "final_m"})) << " m ("
     << formatNumber(jsonAt(ours, {"truth", "final_pct"})) << " % of the outage distance)";
-  if (ests.contains(kBaselineEstimator)) {
-    const double b = number(jsonAt(ests[kBaselineEstimator], {"truth", "final_m"}));
+  if (ests.contains(baselineEstimator())) {
+    const double b = number(jsonAt(ests[baselineEstimator()], {"truth", "final_m"}));
     const double o = number(jsonAt(ours, {"truth", "final_m"}));
     if (std::isfinite(b) && std::isfinite(o) && o > 0) {
       char buf[160];
@@ -145,7 +140,7 @@ void mainTable(std::ostringstream& h, const json& m, const std::vector<std::stri
   for (const auto& n : names) {
     const auto& e = ests[n];
     const std::string verdict = str(jsonAt(e, {"health", "verdict"}), "-");
-    h << "<tr><td>" << esc(n) << (n == kBaselineEstimator ? " (baseline)" : "") << (n == names.front() ? " (ours)" : "")
+    h << "<tr><td>" << esc(n) << (n == baselineEstimator() ? " (baseline)" : "") << (n == names.front() ? " (ours)" : "")
       << "</td><td class=\"" << esc(verdict) << "\">" << esc(verdict) << "</td><td>"
       << formatNumber(jsonAt(e, {"truth", "final_m"})) << "</td><td>" << formatNumber(jsonAt(e, {"truth", "final_pct"}))
       << "</td><td>" << formatNumber(jsonAt(e, {"truth", "rmse_m"})) << "</td><td>"
@@ -267,7 +262,7 @@ const json& jsonAt(const json& j, std::initializer_list<const char*> path) {
 
 std::vector<std::string> orderedEstimators(std::vector<std::string> names) {
   std::stable_sort(names.begin(), names.end(), [](const std::string& a, const std::string& b) {
-    const int ra = rank(a), rb = rank(b);
+    const int ra = displayRank(a), rb = displayRank(b);
     return ra != rb ? ra < rb : a < b;
   });
   return names;
@@ -382,7 +377,7 @@ void studyTables(std::ostringstream& h, const json& summary, const std::vector<s
     if (!mm.is_object()) continue;
     for (const auto& [metric, st] : mm.items()) {
       if (metric.rfind("vary.", 0) == 0) continue;
-      h << "<tr><td>" << esc(n) << (n == kBaselineEstimator ? " (baseline)" : "") << "</td><td>" << esc(metric)
+      h << "<tr><td>" << esc(n) << (n == baselineEstimator() ? " (baseline)" : "") << "</td><td>" << esc(metric)
         << "</td><td>" << formatNumber(jsonAt(st, {"n"}), "%.0f") << "</td><td>" << formatNumber(jsonAt(st, {"median"}))
         << "</td><td>" << formatNumber(jsonAt(st, {"mean"})) << "</td><td>" << formatNumber(jsonAt(st, {"p90"}))
         << "</td></tr>\n";

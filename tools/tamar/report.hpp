@@ -18,12 +18,9 @@ struct ReportFigure {
   std::string file;      ///< path relative to the report
 };
 
-/// The estimator drawn dashed and marked "baseline" (dead reckoning: gyro heading + last speed).
-inline constexpr const char* kBaselineEstimator = "deadreckoning";
-
 /// The names of `estimators` (metrics.json "estimators" object, or an array of names) in the
-/// report's order: ours (`tamar`, else `paper`) first, then `paper`, `essential5pt`,
-/// `opengv2pt`, any other name alphabetically, and the baseline `deadreckoning` last.
+/// report's order: the registry's (estimator_registry.hpp: ours first, then the peers), any
+/// other name alphabetically, and the baseline (drawn dashed, marked "baseline") last.
 std::vector<std::string> orderedEstimators(const nlohmann::json& estimators);
 std::vector<std::string> orderedEstimators(std::vector<std::string> names);
 

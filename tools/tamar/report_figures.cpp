@@ -1,5 +1,7 @@
 #include "report_figures.hpp"
 
+#include "estimator_registry.hpp"
+
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
@@ -127,7 +129,7 @@ RunReport drawRunFigures(const RunFigureInput& in, const nlohmann::json& metrics
           "Unaligned error against truth over the outage, every estimator (log scale).",
           "The paper's metric over the outage, every estimator, and its floor (the true track scored against GPS)."};
       int k = 0;
-      for (const auto& png : eval::plotRunOverview(in.out_dir, order, kBaselineEstimator))
+      for (const auto& png : eval::plotRunOverview(in.out_dir, order, baselineEstimator()))
         report.overview.push_back({captions[k++], fs::relative(png, in.out_dir).string()});
     } catch (const std::exception& e) {
       spdlog::warn("overview plots failed: {}", e.what());

@@ -20,8 +20,8 @@
 #include "report.hpp"
 #include "report_figures.hpp"
 #include "scenario_setup.hpp"
-#include "tamar/estimator/dead_reckoning.hpp"
-#include "tamar/estimator/visual_odometry.hpp"
+#include "tamar/estimator/percentile.hpp"
+#include "tamar/hil/dispatcher.hpp"
 #include "tamar/eval/io.hpp"
 #include "tamar/hil/recording.hpp"
 #include "tamar/eval/metrics.hpp"
@@ -45,30 +45,6 @@ struct Overloaded : Ts... {
 };
 template <class... Ts>
 Overloaded(Ts...) -> Overloaded<Ts...>;
-
-struct EstimatorRun {
-  std::unique_ptr<Odometry> odometry;
-  eval::Trajectory trajectory;
-  std::vector<double> frame_ms;
-  std::map<std::string, int> status_counts;
-};
-
-eval::StampedPose toStamped(TimeNs t, const Eigen::Isometry3d& T_world_cam) {
-  eval::StampedPose p;
-  p.t_ns = t;
-  p.p_body_in_world_m = T_world_cam.translation();
-  p.q_world_body = Eigen::Quaterniond(T_world_cam.linear()).normalized();
-  return p;
-}
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const auto hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
 
 nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
@@ -96,15 +72,6 @@ hil::GroundTruthRow groundTruthOf(const sim::BoatState& s, const sim::Simulator&
 }
 
 }  // namespace
-
-
-std::unique_ptr<Odometry> makeEstimator(const std::string& name, const EstimatorConfig& config) {
-  if (name == "paper") return std::make_unique<VisualOdometry>(config.paper);
-  if (name == "deadreckoning") return std::make_unique<DeadReckoning>(config.deadreckoning);
-  if (name == "essential5pt") return std::make_unique<peers::PeerOdometry>(peers::PeerMethod::kEssential5pt, config.peers);
-  if (name == "opengv2pt") return std::make_unique<peers::PeerOdometry>(peers::PeerMethod::kOpengv2pt, config.peers);
-  throw std::invalid_argument("unknown estimator '" + name + "' (known: " + knownEstimatorList() + ")");
-}
 
 namespace {
 
@@ -181,30 +148,11 @@ std::filesystem::path defaultRunDir(const std::filesystem::path& root, const std
   }
 }
 
-std::vector<std::string> knownEstimators() { return {"paper", "essential5pt", "opengv2pt", "deadreckoning"}; }
-
-std::string knownEstimatorList() {
-  std::string s;
-  for (const auto& e : knownEstimators()) s += (s.empty() ? "" : ", ") + e;
-  return s;
-}
-
 void RunRequest::validate() const {
   if (scenario.empty()) throw std::invalid_argument("run: scenario must not be empty");
   if (estimators.empty()) throw std::invalid_argument("run: at least one estimator is needed");
   if (render_ahead < 1 || render_ahead > 256) throw std::invalid_argument("run: render_ahead must be in [1, 256]");
-  const auto known = knownEstimators();
-  for (const auto& e : estimators)
-    if (std::find(known.begin(), known.end(), e) == known.end())
-      throw std::invalid_argument("run: unknown estimator '" + e + "' (known: " + knownEstimatorList() + ")");
-}
-
-std::filesystem::path resolveScenario(const std::string& s) {
-  if (s.find('/') != std::string::npos || s.ends_with(".yaml") || s.ends_with(".yml")) {
-    if (!std::filesystem::exists(s)) throw std::runtime_error("scenario file not found: " + s);
-    return s;
-  }
-  return sim::builtinScenarioPath(s);
+  for (const auto& e : estimators) requireKnownEstimator(e, "run: ");
 }
 
 namespace {
@@ -225,8 +173,6 @@ class LazyEstuary {
   std::unique_ptr<scenes::Estuary> estuary_;
 };
 
-/// An event on its way to the estimators, with what had to be read off the simulator when it
-/// was emitted (the simulator runs ahead of the estimators in a pipelined run).
 /// metrics.json `frame_cache`: what the cache did in this run and how big it is; also logged.
 nlohmann::json frameCacheReport(const FrameCache& cache) {
   const FrameCacheStats& s = cache.stats();
@@ -243,10 +189,356 @@ nlohmann::json frameCacheReport(const FrameCache& cache) {
           {"key_bytes", key_bytes},       {"size_bytes", all_bytes}};
 }
 
+/// An event on its way to the estimators, with what had to be read off the simulator when it
+/// was emitted (the simulator runs ahead of the estimators in a pipelined run).
 struct PendingEvent {
   sim::SimEvent event;
   hil::GroundTruthRow truth;  ///< TruthEvent with a recorder only
 };
+
+/// The run folder's EuRoC log (`out_dir`/log), a dataset EuRoC readers accept: sensor.yaml with
+/// its noise model, ground truth, the Kalibr files, and the estimators' tuning, so that
+/// `tamar replay --calib` needs no scenario. Null without a run folder.
+std::unique_ptr<hil::Recorder> openRunLog(const std::filesystem::path& out_dir, const sim::Scenario& scenario,
+                                          const sim::Simulator& sim) {
+  if (out_dir.empty()) return nullptr;
+  auto recorder = std::make_unique<hil::Recorder>(out_dir / "log");
+  recorder->setWorldOrigin(scenario.origin);
+  recorder->writeCalibration(sim.intrinsics(), scenario.camera.timing.rate_hz, sim.T_body_cam(), sim.T_body_imu(),
+                             imuNoiseOf(scenario));
+  recorder->writeEstimatorOptions(YAML::Dump(scenario.estimator));
+  return recorder;
+}
+
+/// What the run saw beside the estimators: truth, GPS, the world at the boat, sample frames.
+struct RunRecord {
+  eval::Trajectory truth, gps, gps_received;  ///< every epoch's measurement; the fixes the estimators could use
+  std::vector<WorldSample> world;
+  std::vector<SampleFrames> samples;          ///< the report's frames at the outage start and end
+  std::size_t frames = 0;
+  double render_ms_total = 0.0;
+  RunRecord() {
+    truth.source = "truth";
+    gps.source = "gps";
+    gps.has_orientation = false;
+    gps_received.source = "gps_received";
+    gps_received.has_orientation = false;
+  }
+};
+
+/// The event loop of a run: the simulator runs ahead until the renderer has max_ahead frames in
+/// hand (one in the serial order); the estimators take the events in the simulator's order, each
+/// frame when it is ready, through the one dispatcher (hil/dispatcher.hpp).
+class RunFeeder {
+ public:
+  RunFeeder(const RunRequest& req, const sim::Scenario& scenario, sim::Simulator& sim, FrameProducer& producer,
+            hil::EventDispatcher& dispatcher, hil::Recorder* recorder, const std::filesystem::path& out_dir,
+            std::size_t history_frames, std::chrono::steady_clock::time_point wall0)
+      : req_(req), scenario_(scenario), sim_(sim), producer_(producer), dispatcher_(dispatcher), recorder_(recorder),
+        out_dir_(out_dir), history_(history_frames), sample_frames_(history_frames > 0 && scenario.outage.enabled),
+        outage_start_ns_(scenario.outage.enabled ? secondsToNs(scenario.outage.start_s) : -1),
+        outage_end_ns_(scenario.outage.enabled ? secondsToNs(scenario.outage.end_s) : -1), wall0_(wall0),
+        last_progress_(std::chrono::steady_clock::now()) {}
+
+  /// Runs the scenario to its end.
+  RunRecord run() {
+    for (;;) {
+      while (!sim_done_ && !producer_.full()) advance();
+      if (pending_.empty()) break;
+      const PendingEvent p = std::move(pending_.front());
+      pending_.pop_front();
+      std::visit(Overloaded{
+                     [&](const sim::ImuEvent& e) { onImu(e); },
+                     [&](const sim::GpsEvent& e) { onGps(e); },
+                     [&](const sim::TruthEvent& e) { onTruth(e, p.truth); },
+                     [&](const sim::CameraEvent& e) { onCamera(e); },
+                     [](const auto&) {},
+                 },
+                 p.event);
+    }
+    if (req_.progress) std::fprintf(stderr, "\n");
+    return std::move(record_);
+  }
+
+ private:
+  void advance() {
+    auto ev = sim_.next();
+    if (!ev) {
+      sim_done_ = true;
+      return;
+    }
+    PendingEvent p{std::move(*ev), {}};
+    if (const auto* t = std::get_if<sim::TruthEvent>(&p.event); t && recorder_) p.truth = groundTruthOf(t->state, sim_);
+    if (const auto* c = std::get_if<sim::CameraEvent>(&p.event)) producer_.submit(*c);
+    pending_.push_back(std::move(p));
+  }
+
+  void onImu(const sim::ImuEvent& e) {
+    dispatcher_.imu(e.sample);
+    if (recorder_) {
+      const auto bytes = sim::encodeSiimu02(e.raw);
+      recorder_->writeRawImu(bytes.data(), bytes.size(), e.sample.t_ns);
+    }
+  }
+
+  void onGps(const sim::GpsEvent& e) {
+    eval::StampedPose p;
+    p.t_ns = e.measurement.fix.t_ns;
+    p.p_body_in_world_m = e.measurement.p_measured_in_world_m;
+    record_.gps.poses.push_back(p);
+    // The estimators drop fixes the receiver marks invalid (the scheduled outage, random
+    // dropouts): FrontEnd::addGps.
+    if (e.measurement.fix.fix_valid) record_.gps_received.poses.push_back(p);
+    dispatcher_.gps(e.measurement.fix, e.measurement.p_measured_in_world_m);
+    if (recorder_)
+      recorder_->writeRawNmea(reinterpret_cast<const std::uint8_t*>(e.nmea.data()), e.nmea.size(), e.t_arrival_ns);
+  }
+
+  void onTruth(const sim::TruthEvent& e, const hil::GroundTruthRow& truth) {
+    if (recorder_) recorder_->writeGroundTruth(truth);
+    const auto& st = e.state;
+    const Eigen::Matrix3d& R = st.T_world_body.linear();
+    record_.world.push_back({st.t_ns, st.T_world_body.translation().head<2>(), std::atan2(R(1, 0), R(0, 0)),
+                             st.current_in_world_mps.head<2>(), st.wind_in_world_mps.head<2>(),
+                             st.v_water_in_world_mps.head<2>(), st.crab_rad});
+  }
+
+  void onCamera(const sim::CameraEvent& e) {
+    ProducedFrame produced = producer_.take();
+    const CameraFrame& frame = produced.frame;
+    record_.render_ms_total += produced.render_ms;
+    if (sample_frames_) keepSampleFrames(e, frame);
+    record_.truth.poses.push_back(eval::stampedPose(e.t_ns, e.T_world_cam));
+    if (recorder_ && req_.log_frames) writeLabels(out_dir_ / "log", frame.t_ns, produced.labels);
+    dispatcher_.frame(frame);
+    ++record_.frames;
+    if (req_.progress) printProgress(e.t_ns);
+  }
+
+  /// The report's sample frames: the few frames up to the outage start and to its end.
+  void keepSampleFrames(const sim::CameraEvent& e, const CameraFrame& frame) {
+    auto& samples = record_.samples;
+    history_.push(frame, e.T_world_cam.linear());
+    if (samples.empty() && e.t_ns >= outage_start_ns_) samples.push_back(history_.snapshot("outage_start", "GPS lost"));
+    if (e.t_ns <= outage_end_ns_ && !samples.empty()) {
+      if (samples.size() < 2) samples.push_back({});
+      samples[1] = history_.snapshot("outage_end", "last frame of the outage");
+    }
+  }
+
+  void printProgress(TimeNs t_ns) {
+    if (std::chrono::steady_clock::now() - last_progress_ <= std::chrono::seconds(2)) return;
+    last_progress_ = std::chrono::steady_clock::now();
+    const double wall = std::chrono::duration<double>(last_progress_ - wall0_).count();
+    const double sim_t = nsToSeconds(t_ns);
+    const double duration_s = scenario_.duration_s;
+    const double eta = sim_t > 0 ? wall / sim_t * (duration_s - sim_t) : 0.0;
+    std::fprintf(stderr, "\r[%s] frame %zu  t %.1f/%.1f s  distance %.0f m  ETA %.0f s   ", scenario_.name.c_str(),
+                 record_.frames, sim_t, duration_s, eval::pathLength(record_.truth), eta);
+  }
+
+  const RunRequest& req_;
+  const sim::Scenario& scenario_;
+  sim::Simulator& sim_;
+  FrameProducer& producer_;
+  hil::EventDispatcher& dispatcher_;
+  hil::Recorder* recorder_;
+  std::filesystem::path out_dir_;
+  FrameHistory history_;
+  bool sample_frames_;
+  TimeNs outage_start_ns_, outage_end_ns_;
+  std::chrono::steady_clock::time_point wall0_, last_progress_;
+  std::deque<PendingEvent> pending_;
+  bool sim_done_ = false;
+  RunRecord record_;
+};
+
+/// The outage window clipped to the run, and whether it is long enough to score.
+struct OutageWindow {
+  double begin_s, end_s;
+  eval::TimeWindow window;
+  bool have_outage;
+  std::optional<eval::TimeWindow> scored() const { return have_outage ? std::optional(window) : std::nullopt; }
+};
+
+OutageWindow outageWindowOf(const sim::Scenario& scenario) {
+  const double duration_s = scenario.duration_s;
+  OutageWindow o;
+  o.begin_s = scenario.outage.enabled ? scenario.outage.start_s : duration_s;
+  o.end_s = scenario.outage.enabled ? std::min(scenario.outage.end_s, duration_s) : duration_s;
+  o.window = eval::TimeWindow{secondsToNs(o.begin_s), secondsToNs(o.end_s)};
+  o.have_outage = scenario.outage.enabled && o.end_s > o.begin_s + 1.0;
+  return o;
+}
+
+/// metrics.json's run-level part: the scenario, frames, timing, the pipeline, the world.
+nlohmann::json runFigures(const sim::Scenario& scenario, const RunRecord& rec, const OutageWindow& outage, double wall_s,
+                          const FrameProducer::Options& producer_options, const FrameProducerStats& produced) {
+  const double duration_s = scenario.duration_s;
+  const double outage_distance_m =
+      outage.have_outage ? eval::pathLength(eval::cropToWindow(rec.truth, outage.window)) : 0.0;
+  nlohmann::json m;
+  m["scenario"] = scenario.name;
+  m["scenario_file"] = scenario.source;
+  m["seed"] = scenario.seed;
+  m["frames"] = rec.frames;
+  m["duration_s"] = duration_s;
+  m["distance_m"] = eval::pathLength(rec.truth);
+  m["outage"] = {{"start_s", outage.begin_s}, {"end_s", outage.end_s}, {"distance_m", outage_distance_m}};
+  m["wall_s"] = wall_s;
+  m["realtime_factor"] = duration_s / wall_s;
+  m["render_ms_mean"] = rec.render_ms_total / static_cast<double>(rec.frames);
+  // How the frames were made (not results: they are the same either way).
+  m["pipeline"] = {{"threaded", producer_options.threaded},
+                   {"render_ahead_frames", producer_options.max_ahead},
+                   {"frames_rendered", produced.rendered},
+                   {"frames_from_cache", produced.cached},
+                   {"catch_up_renders", produced.catch_up},
+                   {"estimators_waited_s", produced.wait_ms / 1000.0}};
+  // The world the outage was sailed in, from the truth (docs/scenarios.md, "The world").
+  m["world"] = worldFigures(rec.world, outage.window.begin_ns, outage.window.end_ns);
+  return m;
+}
+
+/// Every estimator scored against truth and against GPS (the paper's metric), with the figures'
+/// inputs kept.
+struct Scores {
+  std::map<std::string, eval::TruthResult> truth;
+  std::map<std::string, eval::PaperMetricResult> paper;
+  std::optional<eval::PaperMetricResult> paper_floor;
+};
+
+/// metrics.json `estimators.NAME`: statuses, timing, the peers' map, the two scores, health.
+nlohmann::json scoreEstimator(const hil::EstimatorFeed& feed, const eval::Trajectory& trajectory, const RunRecord& rec,
+                              const OutageWindow& outage, Scores& scores) {
+  const std::string name = feed.odometry->name();
+  nlohmann::json e;
+  e["statuses"] = feed.status_counts;
+  e["timing"] = {{"median_ms", percentile(feed.frame_ms, 0.5, std::nan(""))},
+                 {"p99_ms", percentile(feed.frame_ms, 0.99, std::nan(""))}};
+  if (const auto* peer = dynamic_cast<const peers::PeerOdometry*>(feed.odometry)) {
+    // The peers' map: keyframes, points, losses and the similarity scale (docs/peers.md).
+    const peers::PeerStats ps = peer->stats();
+    e["map"] = {{"keyframes", ps.keyframes},       {"map_points", ps.map_points},
+                {"map_points_created", ps.map_points_created}, {"map_losses", ps.map_losses},
+                {"registrations", ps.registrations}, {"scale", num(ps.scale)},
+                {"vo_statuses", ps.vo_statuses}};
+  }
+  std::string status = "ok";
+  try {
+    eval::TruthOptions to;
+    to.association.max_diff_s = 1e-3;
+    if (outage.have_outage) to.window = outage.window;
+    const auto tr = eval::evaluateAgainstTruth(rec.truth, trajectory, to);
+    e["truth"] = {{"max_m", num(tr.stats.max)},
+                  {"rmse_m", num(tr.stats.rmse)},
+                  {"mean_m", num(tr.stats.mean)},
+                  {"final_m", num(tr.final_error_m)},
+                  {"final_pct", num(tr.final_error_pct)},
+                  {"distance_m", num(tr.distance_travelled_m)}};
+    scores.truth.emplace(name, tr);
+  } catch (const std::exception& ex) {
+    status = std::string("truth evaluation failed: ") + ex.what();
+  }
+  try {
+    eval::PaperMetricOptions po;
+    const auto pr = eval::evaluatePaperMetric(rec.gps, trajectory, po, outage.scored());
+    e["paper_metric"] = {{"max_m", num(pr.stats.max)},
+                         {"mean_m", num(pr.stats.mean)},
+                         {"rmse_m", num(pr.stats.rmse)},
+                         {"median_m", num(pr.stats.median)},
+                         {"affine_scale", num(pr.affine_scale)}};
+    scores.paper.emplace(name, pr);
+  } catch (const std::exception& ex) {
+    if (status == "ok") status = std::string("paper evaluation failed: ") + ex.what();
+  }
+  e["status"] = status;
+  e["health"] = assessHealth(e);
+  return e;
+}
+
+/// Scores every estimator into `m`: the paper metric's floor (the true camera track against the
+/// noisy GPS fixes: no estimator can do much better), each estimator, and what the images earn
+/// (the baseline's truth error over each other estimator's, > 1: better).
+Scores scoreEstimators(const std::vector<hil::EstimatorFeed>& feeds, const std::vector<eval::Trajectory>& trajectories,
+                       const RunRecord& rec, const OutageWindow& outage, nlohmann::json& m) {
+  Scores scores;
+  try {
+    const auto& fr = scores.paper_floor.emplace(
+        eval::evaluatePaperMetric(rec.gps, rec.truth, eval::PaperMetricOptions{}, outage.scored()));
+    m["paper_floor"] = {{"max_m", num(fr.stats.max)}, {"mean_m", num(fr.stats.mean)}, {"rmse_m", num(fr.stats.rmse)}};
+  } catch (const std::exception& ex) {
+    m["paper_floor"] = {{"error", ex.what()}};
+  }
+  for (std::size_t i = 0; i < feeds.size(); ++i)
+    m["estimators"][feeds[i].odometry->name()] = scoreEstimator(feeds[i], trajectories[i], rec, outage, scores);
+  if (const auto dr = scores.truth.find(baselineEstimator()); dr != scores.truth.end()) {
+    for (const auto& [name, tr] : scores.truth) {
+      if (name == baselineEstimator()) continue;
+      m["estimators"][name]["vision_gain"] = {{"final", num(dr->second.final_error_m / tr.final_error_m)},
+                                              {"rmse", num(dr->second.stats.rmse / tr.stats.rmse)}};
+    }
+  }
+  return scores;
+}
+
+/// map.png under the run folder and metrics.json `map`; the figures' background.
+eval::MapBackground writeMap(const std::filesystem::path& out_dir, LazyEstuary& estuary, nlohmann::json& m) {
+  const scenes::MapImage map = scenes::renderMap(estuary.get());
+  cv::imwrite((out_dir / "map.png").string(), map.bgr);
+  m["map"] = {{"image", "map.png"},
+              {"x_min_m", map.extent_m.min().x()},
+              {"x_max_m", map.extent_m.max().x()},
+              {"y_min_m", map.extent_m.min().y()},
+              {"y_max_m", map.extent_m.max().y()}};
+  return eval::MapBackground{out_dir / "map.png", map.extent_m.min().x(), map.extent_m.max().x(),
+                             map.extent_m.min().y(), map.extent_m.max().y()};
+}
+
+void writeMetrics(const std::filesystem::path& out_dir, const nlohmann::json& m) {
+  std::ofstream f(out_dir / "metrics.json");
+  if (!f) throw std::runtime_error("cannot write " + (out_dir / "metrics.json").string());
+  f << m.dump(2) << "\n";
+}
+
+/// Everything the run folder holds beside the log: trajectories, the world, metrics.json and,
+/// with figures, the map, the plots and report.html.
+struct RunFolder {
+  const std::filesystem::path& out_dir;
+  const sim::Scenario& scenario;
+  const EstimatorConfig& config;
+  bool figures;
+};
+
+void writeRunFolder(const RunFolder& f, const RunRecord& rec, const std::vector<eval::Trajectory>& trajectories,
+                    const Scores& scores, LazyEstuary& estuary, nlohmann::json& m) {
+  std::filesystem::create_directories(f.out_dir);
+  eval::writeTum(rec.truth, f.out_dir / "truth.tum");
+  eval::writeTum(rec.gps, f.out_dir / "gps.tum");
+  eval::writeTum(rec.gps_received, f.out_dir / "gps_received.tum");
+  writeWorldCsv(rec.world, f.out_dir / "truth_world.csv");
+  for (const auto& t : trajectories) eval::writeTum(t, f.out_dir / (t.source + ".tum"));
+  RunFigureInput fig;
+  if (f.figures) fig.background = writeMap(f.out_dir, estuary, m);
+  m["route_enu_m"] = nlohmann::json::array();
+  for (const auto& w : f.scenario.route.waypoints_enu_m) m["route_enu_m"].push_back({w.x(), w.y()});
+  writeMetrics(f.out_dir, m);  // the overview plots read it
+  if (!f.figures) return;
+  fig.out_dir = f.out_dir;
+  fig.title = f.scenario.name;
+  for (const auto& t : trajectories) fig.estimators.push_back(t.source);
+  for (const auto& [name, tr] : scores.truth) fig.truth[name] = &tr;
+  for (const auto& [name, pr] : scores.paper) fig.paper[name] = &pr;
+  if (scores.paper_floor) fig.paper_floor = &*scores.paper_floor;
+  fig.samples = rec.samples;
+  fig.features = {f.config.paper.camera, f.config.paper.tracker, f.config.paper.water_mask_below_horizon_deg};
+  const RunReport report = drawRunFigures(fig, m);
+  if (!report.plots_note.empty()) {
+    m["plots"] = report.plots_note;
+    writeMetrics(f.out_dir, m);
+  }
+  writeReport(f.out_dir, report);
+}
 
 }  // namespace
 
@@ -271,293 +563,43 @@ RunOutcome runScenario(const RunRequest& req) {
   auto producer = std::make_unique<FrameProducer>(
       [&] { return cameraRendererFor(scenario, estuary.get(), sim); }, cache.get(), producer_options);
 
-  std::vector<EstimatorRun> runs;
+  std::vector<std::unique_ptr<Odometry>> estimators;
+  std::vector<Odometry*> fed;
   for (const auto& name : req.estimators) {
-    EstimatorRun r;
-    r.odometry = makeEstimator(name, estimator_config);
-    r.trajectory.source = name;
-    runs.push_back(std::move(r));
+    estimators.push_back(makeEstimator(name, estimator_config));
+    fed.push_back(estimators.back().get());
   }
-
-  // The sensor log in EuRoC layout (imu0, gps0 extension, cam0 with --frames) plus the raw
-  // SiIMU02 bytes and NMEA text, exactly as the HIL bench records them: it replays with
-  // `tamar replay DIR/log`.
+  // The run folder: the trajectories, metrics and report ...
   std::filesystem::path out_dir = req.out_dir;
   if (out_dir.empty() && !req.out_root.empty()) out_dir = defaultRunDir(req.out_root, scenario.name, scenario.seed);
-  // ... and a dataset EuRoC readers accept: sensor.yaml with its noise model, ground truth, the
-  // Kalibr files, and the estimators' tuning, so that `tamar replay --calib` needs no scenario.
-  std::unique_ptr<hil::Recorder> recorder;
-  if (!out_dir.empty()) {
-    recorder = std::make_unique<hil::Recorder>(out_dir / "log");
-    recorder->setWorldOrigin(scenario.origin);
-    recorder->writeCalibration(sim.intrinsics(), scenario.camera.timing.rate_hz, sim.T_body_cam(), sim.T_body_imu(),
-                               imuNoiseOf(scenario));
-    recorder->writeEstimatorOptions(YAML::Dump(scenario.estimator));
-  }
-  // Sample frames for the report: the few frames up to the outage start and to its end.
+  // ... and the log.
+  const std::unique_ptr<hil::Recorder> recorder = openRunLog(out_dir, scenario, sim);
   const bool figures = !out_dir.empty() && req.plots;
-  FrameHistory history(figures ? static_cast<std::size_t>(estimator_config.paper.tracker.max_track_frames) : 0);
-  std::vector<SampleFrames> samples;
-  const TimeNs outage_start_ns = scenario.outage.enabled ? secondsToNs(scenario.outage.start_s) : -1;
-  const TimeNs outage_end_ns = scenario.outage.enabled ? secondsToNs(scenario.outage.end_s) : -1;
-
-  eval::Trajectory truth, gps, gps_received;  // every epoch's measurement; the fixes the estimators could use
-  truth.source = "truth";
-  gps.source = "gps";
-  gps.has_orientation = false;
-  gps_received.source = "gps_received";
-  gps_received.has_orientation = false;
-  std::vector<WorldSample> world;
-  std::size_t frames = 0;
-  double render_ms_total = 0.0;
-  const double duration_s = scenario.duration_s;
-  auto last_progress = std::chrono::steady_clock::now();
-
-  // The simulator runs ahead until the renderer has max_ahead frames in hand (one in the serial
-  // order); the estimators take the events in the simulator's order, each frame when it is ready.
-  std::deque<PendingEvent> pending;
-  bool sim_done = false;
-  const auto advance = [&] {
-    auto ev = sim.next();
-    if (!ev) {
-      sim_done = true;
-      return;
-    }
-    PendingEvent p{std::move(*ev), {}};
-    if (const auto* t = std::get_if<sim::TruthEvent>(&p.event); t && recorder) p.truth = groundTruthOf(t->state, sim);
-    if (const auto* c = std::get_if<sim::CameraEvent>(&p.event)) producer->submit(*c);
-    pending.push_back(std::move(p));
-  };
-  for (;;) {
-    while (!sim_done && !producer->full()) advance();
-    if (pending.empty()) break;
-    const PendingEvent p = std::move(pending.front());
-    pending.pop_front();
-    std::visit(Overloaded{
-                   [&](const sim::ImuEvent& e) {
-                     for (auto& r : runs) r.odometry->addImu(e.sample);
-                     if (recorder) {
-                       recorder->writeImu(e.sample);
-                       const auto bytes = sim::encodeSiimu02(e.raw);
-                       recorder->writeRawImu(bytes.data(), bytes.size(), e.sample.t_ns);
-                     }
-                   },
-                   [&](const sim::GpsEvent& e) {
-                     eval::StampedPose p;
-                     p.t_ns = e.measurement.fix.t_ns;
-                     p.p_body_in_world_m = e.measurement.p_measured_in_world_m;
-                     gps.poses.push_back(p);
-                     // The estimators drop fixes the receiver marks invalid (the scheduled outage,
-                     // random dropouts): FrontEnd::addGps.
-                     if (e.measurement.fix.fix_valid) gps_received.poses.push_back(p);
-                     for (auto& r : runs) r.odometry->addGps(e.measurement.fix, e.measurement.p_measured_in_world_m);
-                     if (recorder) {
-                       recorder->writeGps(e.measurement.fix);
-                       recorder->writeRawNmea(reinterpret_cast<const std::uint8_t*>(e.nmea.data()), e.nmea.size(),
-                                              e.t_arrival_ns);
-                     }
-                   },
-                   [&](const sim::TruthEvent& e) {
-                     if (recorder) recorder->writeGroundTruth(p.truth);
-                     const auto& st = e.state;
-                     const Eigen::Matrix3d& R = st.T_world_body.linear();
-                     world.push_back({st.t_ns, st.T_world_body.translation().head<2>(), std::atan2(R(1, 0), R(0, 0)),
-                                      st.current_in_world_mps.head<2>(), st.wind_in_world_mps.head<2>(),
-                                      st.v_water_in_world_mps.head<2>(), st.crab_rad});
-                   },
-                   [&](const sim::CameraEvent& e) {
-                     ProducedFrame produced = producer->take();
-                     const CameraFrame& frame = produced.frame;
-                     render_ms_total += produced.render_ms;
-                     if (figures && outage_start_ns >= 0) {
-                       history.push(frame, e.T_world_cam.linear());
-                       if (samples.empty() && e.t_ns >= outage_start_ns)
-                         samples.push_back(history.snapshot("outage_start", "GPS lost"));
-                       if (e.t_ns <= outage_end_ns && !samples.empty()) {
-                         if (samples.size() < 2) samples.push_back({});
-                         samples[1] = history.snapshot("outage_end", "last frame of the outage");
-                       }
-                     }
-                     truth.poses.push_back(toStamped(e.t_ns, e.T_world_cam));
-                     if (recorder && req.log_frames) {
-                       recorder->writeFrame(frame);
-                       writeLabels(out_dir / "log", frame.t_ns, produced.labels);
-                     }
-                     for (auto& r : runs) {
-                       const auto t0 = std::chrono::steady_clock::now();
-                       const PoseEstimate pose = r.odometry->addFrame(frame);
-                       r.frame_ms.push_back(
-                           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-                       ++r.status_counts[std::string(toString(pose.status))];
-                       r.trajectory.poses.push_back(toStamped(pose.t_ns, pose.T_world_cam));
-                     }
-                     ++frames;
-                     if (req.progress && std::chrono::steady_clock::now() - last_progress > std::chrono::seconds(2)) {
-                       last_progress = std::chrono::steady_clock::now();
-                       const double wall = std::chrono::duration<double>(last_progress - wall0).count();
-                       const double sim_t = nsToSeconds(e.t_ns);
-                       const double eta = sim_t > 0 ? wall / sim_t * (duration_s - sim_t) : 0.0;
-                       std::fprintf(stderr, "\r[%s] frame %zu  t %.1f/%.1f s  distance %.0f m  ETA %.0f s   ",
-                                    scenario.name.c_str(), frames, sim_t, duration_s, eval::pathLength(truth), eta);
-                     }
-                   },
-                   [](const auto&) {},
-               },
-               p.event);
-  }
-  if (req.progress) std::fprintf(stderr, "\n");
+  hil::EventDispatcher::Options dispatch_options;
+  dispatch_options.record_frames = req.log_frames;
+  hil::EventDispatcher dispatcher(fed, recorder.get(), dispatch_options);
+  RunFeeder feeder(req, scenario, sim, *producer, dispatcher, recorder.get(), out_dir,
+                   figures ? static_cast<std::size_t>(estimator_config.paper.tracker.max_track_frames) : 0, wall0);
+  const RunRecord rec = feeder.run();
   const FrameProducerStats produced = producer->stats();
   producer.reset();  // the render thread ends here, with its renderer
   if (recorder) recorder->finish();
-  if (frames < 2) throw std::runtime_error("scenario produced fewer than 2 camera frames");
+  if (rec.frames < 2) throw std::runtime_error("scenario produced fewer than 2 camera frames");
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
 
-  // The outage window, clipped to the run.
-  const double out_begin_s = scenario.outage.enabled ? scenario.outage.start_s : duration_s;
-  const double out_end_s = scenario.outage.enabled ? std::min(scenario.outage.end_s, duration_s) : duration_s;
-  eval::TimeWindow window{secondsToNs(out_begin_s), secondsToNs(out_end_s)};
-  const bool have_outage = scenario.outage.enabled && out_end_s > out_begin_s + 1.0;
-  const double outage_distance_m = have_outage ? eval::pathLength(eval::cropToWindow(truth, window)) : 0.0;
-
-  nlohmann::json m;
-  m["scenario"] = scenario.name;
-  m["scenario_file"] = scenario.source;
-  m["seed"] = scenario.seed;
-  m["frames"] = frames;
-  m["duration_s"] = duration_s;
-  m["distance_m"] = eval::pathLength(truth);
-  m["outage"] = {{"start_s", out_begin_s}, {"end_s", out_end_s}, {"distance_m", outage_distance_m}};
-  m["wall_s"] = wall_s;
-  m["realtime_factor"] = duration_s / wall_s;
-  m["render_ms_mean"] = render_ms_total / static_cast<double>(frames);
-  // How the frames were made (not results: they are the same either way).
-  m["pipeline"] = {{"threaded", producer_options.threaded},
-                   {"render_ahead_frames", producer_options.max_ahead},
-                   {"frames_rendered", produced.rendered},
-                   {"frames_from_cache", produced.cached},
-                   {"catch_up_renders", produced.catch_up},
-                   {"estimators_waited_s", produced.wait_ms / 1000.0}};
+  const OutageWindow outage = outageWindowOf(scenario);
+  nlohmann::json m = runFigures(scenario, rec, outage, wall_s, producer_options, produced);
   if (cache) m["frame_cache"] = frameCacheReport(*cache);
-  // The world the outage was sailed in, from the truth (docs/scenarios.md, "The world").
-  m["world"] = worldFigures(world, window.begin_ns, window.end_ns);
-
-  // The floor of the paper's metric: the true camera track scored against the noisy GPS fixes
-  // it is compared with. No estimator can do much better than this (the reference is the noise).
-  std::optional<eval::PaperMetricResult> floor_result;
-  try {
-    const auto& fr = floor_result.emplace(eval::evaluatePaperMetric(
-        gps, truth, eval::PaperMetricOptions{}, have_outage ? std::optional(window) : std::nullopt));
-    m["paper_floor"] = {{"max_m", num(fr.stats.max)}, {"mean_m", num(fr.stats.mean)}, {"rmse_m", num(fr.stats.rmse)}};
-  } catch (const std::exception& ex) {
-    m["paper_floor"] = {{"error", ex.what()}};
-  }
-
-  std::map<std::string, eval::TruthResult> truth_results;
-  std::map<std::string, eval::PaperMetricResult> paper_results;
-  for (auto& r : runs) {
-    const std::string name = r.odometry->name();
-    nlohmann::json e;
-    e["statuses"] = r.status_counts;
-    e["timing"] = {{"median_ms", percentile(r.frame_ms, 0.5)}, {"p99_ms", percentile(r.frame_ms, 0.99)}};
-    if (const auto* peer = dynamic_cast<const peers::PeerOdometry*>(r.odometry.get())) {
-      // The peers' map: keyframes, points, losses and the similarity scale (docs/peers.md).
-      const peers::PeerStats ps = peer->stats();
-      e["map"] = {{"keyframes", ps.keyframes},       {"map_points", ps.map_points},
-                  {"map_points_created", ps.map_points_created}, {"map_losses", ps.map_losses},
-                  {"registrations", ps.registrations}, {"scale", num(ps.scale)},
-                  {"vo_statuses", ps.vo_statuses}};
-    }
-    std::string status = "ok";
-    try {
-      eval::TruthOptions to;
-      to.association.max_diff_s = 1e-3;
-      if (have_outage) to.window = window;
-      const auto tr = eval::evaluateAgainstTruth(truth, r.trajectory, to);
-      e["truth"] = {{"max_m", num(tr.stats.max)},
-                    {"rmse_m", num(tr.stats.rmse)},
-                    {"mean_m", num(tr.stats.mean)},
-                    {"final_m", num(tr.final_error_m)},
-                    {"final_pct", num(tr.final_error_pct)},
-                    {"distance_m", num(tr.distance_travelled_m)}};
-      truth_results.emplace(name, tr);
-    } catch (const std::exception& ex) {
-      status = std::string("truth evaluation failed: ") + ex.what();
-    }
-    try {
-      eval::PaperMetricOptions po;
-      const auto pr = eval::evaluatePaperMetric(gps, r.trajectory, po, have_outage ? std::optional(window) : std::nullopt);
-      e["paper_metric"] = {{"max_m", num(pr.stats.max)},
-                    {"mean_m", num(pr.stats.mean)},
-                    {"rmse_m", num(pr.stats.rmse)},
-                    {"median_m", num(pr.stats.median)},
-                    {"affine_scale", num(pr.affine_scale)}};
-      paper_results.emplace(name, pr);
-    } catch (const std::exception& ex) {
-      if (status == "ok") status = std::string("paper evaluation failed: ") + ex.what();
-    }
-    e["status"] = status;
-    e["health"] = assessHealth(e);
-    m["estimators"][name] = e;
-  }
-
-  // What the images earn: dead reckoning's truth error over each other estimator's (> 1: better).
-  if (const auto dr = truth_results.find("deadreckoning"); dr != truth_results.end()) {
-    for (const auto& [name, tr] : truth_results) {
-      if (name == "deadreckoning") continue;
-      m["estimators"][name]["vision_gain"] = {{"final", num(dr->second.final_error_m / tr.final_error_m)},
-                                              {"rmse", num(dr->second.stats.rmse / tr.stats.rmse)}};
-    }
-  }
-
-  if (!out_dir.empty()) {
-    std::filesystem::create_directories(out_dir);
-    eval::writeTum(truth, out_dir / "truth.tum");
-    eval::writeTum(gps, out_dir / "gps.tum");
-    eval::writeTum(gps_received, out_dir / "gps_received.tum");
-    writeWorldCsv(world, out_dir / "truth_world.csv");
-    for (const auto& r : runs) eval::writeTum(r.trajectory, out_dir / (r.odometry->name() + ".tum"));
-    RunFigureInput fig;
-    if (figures) {
-      const scenes::MapImage map = scenes::renderMap(estuary.get());
-      cv::imwrite((out_dir / "map.png").string(), map.bgr);
-      fig.background = eval::MapBackground{out_dir / "map.png", map.extent_m.min().x(), map.extent_m.max().x(),
-                                           map.extent_m.min().y(), map.extent_m.max().y()};
-      m["map"] = {{"image", "map.png"},
-                  {"x_min_m", map.extent_m.min().x()},
-                  {"x_max_m", map.extent_m.max().x()},
-                  {"y_min_m", map.extent_m.min().y()},
-                  {"y_max_m", map.extent_m.max().y()}};
-    }
-    m["route_enu_m"] = nlohmann::json::array();
-    for (const auto& w : scenario.route.waypoints_enu_m) m["route_enu_m"].push_back({w.x(), w.y()});
-    const auto write_metrics = [&] {
-      std::ofstream f(out_dir / "metrics.json");
-      if (!f) throw std::runtime_error("cannot write " + (out_dir / "metrics.json").string());
-      f << m.dump(2) << "\n";
-    };
-    write_metrics();  // the overview plots read it
-    if (figures) {
-      fig.out_dir = out_dir;
-      fig.title = scenario.name;
-      for (const auto& r : runs) fig.estimators.push_back(r.odometry->name());
-      for (const auto& [name, tr] : truth_results) fig.truth[name] = &tr;
-      for (const auto& [name, pr] : paper_results) fig.paper[name] = &pr;
-      if (floor_result) fig.paper_floor = &*floor_result;
-      fig.samples = samples;
-      fig.features = {estimator_config.paper.camera, estimator_config.paper.tracker,
-                      estimator_config.paper.water_mask_below_horizon_deg};
-      const RunReport report = drawRunFigures(fig, m);
-      if (!report.plots_note.empty()) {
-        m["plots"] = report.plots_note;
-        write_metrics();
-      }
-      writeReport(out_dir, report);
-    }
-  }
+  const std::vector<hil::EstimatorFeed> feeds = dispatcher.takeFeeds();
+  std::vector<eval::Trajectory> trajectories;
+  for (const auto& f : feeds) trajectories.push_back(eval::cameraTrajectory(f.odometry->name(), f.poses));
+  const Scores scores = scoreEstimators(feeds, trajectories, rec, outage, m);
+  if (!out_dir.empty())
+    writeRunFolder({out_dir, scenario, estimator_config, figures}, rec, trajectories, scores, estuary, m);
   RunOutcome out;
   out.metrics = m;
   out.out_dir = out_dir;
-  for (const auto& [name, pr] : paper_results) out.paper_errors_m[name] = pr.error_m;
+  for (const auto& [name, pr] : scores.paper) out.paper_errors_m[name] = pr.error_m;
   return out;
 }
 

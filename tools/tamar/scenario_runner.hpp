@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "estimator_config.hpp"
+#include "estimator_registry.hpp"
 #include "tamar/estimator/odometry.hpp"
 
 namespace tamar::tools {
@@ -21,7 +22,7 @@ struct RunRequest {
   std::string scenario = "halton_quay";     ///< built-in name or a YAML file
   std::vector<std::string> overrides;        ///< "dotted.key=value", applied in order
   std::optional<std::uint64_t> seed;         ///< replaces the scenario's seed
-  std::vector<std::string> estimators = {"paper", "essential5pt", "opengv2pt", "deadreckoning"};
+  std::vector<std::string> estimators = defaultEstimators();  ///< registered names (estimator_registry.hpp)
   std::filesystem::path out_dir;             ///< created; empty: metrics only, nothing written
   std::filesystem::path out_root;            ///< out_dir empty and this set: defaultRunDir(out_root, ...)
   bool plots = true;                         ///< PNG plots and report.html (needs matplotlib)
@@ -33,20 +34,9 @@ struct RunRequest {
   void validate() const;                     ///< throws std::invalid_argument naming the field
 };
 
-/// The estimator names `tamar run` accepts (every one runs by default).
-std::vector<std::string> knownEstimators();
-/// The same, comma-separated (for messages and --help).
-std::string knownEstimatorList();
-
-/// A fresh estimator by name, with the run's options (throws std::invalid_argument when unknown).
-std::unique_ptr<Odometry> makeEstimator(const std::string& name, const EstimatorConfig& config);
-
 /// `runs/<scenario>-s<seed>-<n>` under `root` with the smallest n >= 1 not yet taken: where
 /// `tamar run` writes without --out.
 std::filesystem::path defaultRunDir(const std::filesystem::path& root, const std::string& scenario, std::uint64_t seed);
-
-/// Resolves a built-in scenario name or a path.
-std::filesystem::path resolveScenario(const std::string& name_or_path);
 
 struct RunOutcome {
   nlohmann::json metrics;                                   ///< what metrics.json holds

@@ -5,10 +5,10 @@
 #include <nlohmann/json.hpp>
 #include <cmath>
 #include <memory>
+#include <stdexcept>
 #include <variant>
 
 #include "estimator_config.hpp"
-#include "scenario_runner.hpp"
 #include "tamar/scenes/estuary.hpp"
 #include "tamar/scenes/offscreen_context.hpp"
 #include "tamar/scenes/renderer.hpp"
@@ -19,6 +19,14 @@
 #endif
 
 namespace tamar::tools {
+
+std::filesystem::path resolveScenario(const std::string& s) {
+  if (s.find('/') != std::string::npos || s.ends_with(".yaml") || s.ends_with(".yml")) {
+    if (!std::filesystem::exists(s)) throw std::runtime_error("scenario file not found: " + s);
+    return s;
+  }
+  return sim::builtinScenarioPath(s);
+}
 
 sim::Scenario loadScenarioFor(const std::string& name_or_path, const std::vector<std::string>& overrides,
                               std::optional<std::uint64_t> seed) {
@@ -90,7 +98,7 @@ hil::ImuNoiseModel imuNoiseOf(const sim::Scenario& scenario) {
 namespace {
 ScenarioCalibration calibrationOf(const sim::Scenario& scenario, const sim::Simulator& sim) {
   ScenarioCalibration c;
-  c.paper = estimatorConfigFor(scenario, sim).paper;
+  c.estimators = estimatorConfigFor(scenario, sim);
   c.origin = scenario.origin;
   c.camera = sim.intrinsics();
   c.camera_rate_hz = scenario.camera.timing.rate_hz;

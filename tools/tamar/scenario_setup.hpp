@@ -28,6 +28,9 @@
 
 namespace tamar::tools {
 
+/// Resolves a built-in scenario name or a path (a path must exist).
+std::filesystem::path resolveScenario(const std::string& name_or_path);
+
 /// Loads a built-in name or a YAML file, applies `overrides` ("dotted.key=value") in order and
 /// then the seed, exactly as `tamar run` does.
 sim::Scenario loadScenarioFor(const std::string& name_or_path, const std::vector<std::string>& overrides,
@@ -59,7 +62,7 @@ std::unique_ptr<scenes::EstuaryRenderer> cameraRendererFor(const sim::Scenario& 
 
 /// What the live bench needs to estimate like `tamar run` does for this scenario.
 struct ScenarioCalibration {
-  VoOptions paper;                 ///< the "paper" estimator's options of `tamar run` (estimatorConfigFor)
+  EstimatorConfig estimators;      ///< every estimator's options as `tamar run` gives them (estimatorConfigFor)
   sim::GeodeticPoint origin;       ///< the world ENU origin
   PinholeRadtan camera;
   double camera_rate_hz = 0.0;

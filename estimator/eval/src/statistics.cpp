@@ -1,5 +1,7 @@
 #include "tamar/eval/statistics.hpp"
 
+#include "tamar/estimator/percentile.hpp"
+
 #include <unsupported/Eigen/SpecialFunctions>
 
 #include <algorithm>
@@ -11,10 +13,7 @@ namespace tamar::eval {
 
 double quantileSorted(const std::vector<double>& sorted, double q) {
   if (sorted.empty()) throw std::invalid_argument("quantileSorted: no values");
-  const double h = (static_cast<double>(sorted.size()) - 1.0) * std::clamp(q, 0.0, 1.0);
-  const auto lo = static_cast<std::size_t>(std::floor(h));
-  if (lo + 1 >= sorted.size()) return sorted.back();
-  return sorted[lo] + (h - static_cast<double>(lo)) * (sorted[lo + 1] - sorted[lo]);
+  return quantileOfSorted(sorted, q);
 }
 
 ErrorStats computeErrorStats(const std::vector<double>& errors) {

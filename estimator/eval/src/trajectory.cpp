@@ -6,6 +6,21 @@
 
 namespace tamar::eval {
 
+StampedPose stampedPose(TimeNs t_ns, const Eigen::Isometry3d& T_world_frame) {
+  StampedPose p;
+  p.t_ns = t_ns;
+  p.p_body_in_world_m = T_world_frame.translation();
+  p.q_world_body = Eigen::Quaterniond(T_world_frame.linear()).normalized();
+  return p;
+}
+
+Trajectory cameraTrajectory(const std::string& source, const std::vector<PoseEstimate>& poses) {
+  Trajectory t;
+  t.source = source;
+  for (const auto& pose : poses) t.poses.push_back(stampedPose(pose.t_ns, pose.T_world_cam));
+  return t;
+}
+
 Eigen::Matrix3Xd positions(const Trajectory& traj) {
   Eigen::Matrix3Xd p(3, static_cast<Eigen::Index>(traj.poses.size()));
   for (std::size_t k = 0; k < traj.poses.size(); ++k) p.col(static_cast<Eigen::Index>(k)) = traj.poses[k].p_body_in_world_m;

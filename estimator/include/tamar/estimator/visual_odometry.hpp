@@ -143,8 +143,39 @@ class VisualOdometry : public Odometry {
     bool gps_anchored = false;
   };
 
+  /// One frame's working set, from stage to stage of addFrame.
+  struct FrameSolve {
+    TimeNs t_ns = 0;
+    Eigen::Matrix3d R_world_cam = Eigen::Matrix3d::Identity();  ///< the gyro orientation
+    std::vector<KnownView> known;       ///< views_ as the solvers take them
+    std::vector<Correspondence> corrs;  ///< tracks whose home view has a known pose
+    std::vector<double> parallax_rad;   ///< per correspondence: its unrotated parallax
+    std::vector<char> inlier;           ///< per correspondence
+    Eigen::Vector3d p_pred = Eigen::Vector3d::Zero();  ///< the motion prior's position
+    PositionPrior prior;
+    View cur;                           ///< the view being made
+    TrackingStatus status = TrackingStatus::kTracking;
+    PoseQuality q;
+    double refinement_ms = 0.0;
+  };
+
+  // The stages of addFrame, in order.
+  std::optional<PoseEstimate> rejectFrame(const CameraFrame& frame);  ///< invalid or out of order: lost
+  const std::vector<Track>& trackFeatures(const CameraFrame& frame, const Eigen::Matrix3d& R_world_cam);
+  void gatherCorrespondences(const std::vector<Track>& tracks, FrameSolve& f) const;
+  void predict(FrameSolve& f);                                ///< the motion prior
+  void anchor(const Eigen::Vector3d& p_gps, FrameSolve& f);   ///< GPS-anchored: position given, inliers counted
+  void solve(FrameSolve& f);                                  ///< VO only: lost, degenerate, or solved (+ refined)
+  MlesacResult solveTranslation(FrameSolve& f);               ///< first pair by direction, else eq. 15 MLESAC
+  void refine(FrameSolve& f);                                 ///< eq. 16 over the window
+  void keepInliers(FrameSolve& f);                            ///< quality, stored inliers, map points
+  PoseEstimate record(FrameSolve& f);                         ///< the view kept, the pose emitted
+
   PoseEstimate emit(TimeNs t, const Eigen::Matrix3d& R_world_cam, const Eigen::Vector3d& p, TrackingStatus st,
                     const PoseQuality& q);
+
+  /// mapPoints() stops growing here (a memory bound: 12 MB of points).
+  static constexpr std::size_t kMaxMapPoints = 500000;
 
   VoOptions options_;
   FrontEnd front_;  ///< attitude, gyro, heading alignment, anchoring, speed and crab (shared)

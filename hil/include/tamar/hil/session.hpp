@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "tamar/estimator/odometry.hpp"
+#include "tamar/hil/dispatcher.hpp"
 #include "tamar/hil/recording.hpp"
 #include "tamar/hil/sources.hpp"
 #include "tamar/sim/geodesy.hpp"
@@ -46,7 +47,8 @@ struct SessionOptions {
 };
 
 struct SessionResult {
-  std::vector<PoseEstimate> poses;
+  std::vector<PoseEstimate> poses;  ///< the first estimator's (estimators[0].poses)
+  std::vector<EstimatorFeed> estimators;  ///< per estimator, in the order given: poses, statuses, frame times
   std::vector<std::pair<TimeNs, Eigen::Vector3d>> gps_track_world;  ///< valid fixes in ENU
   std::uint64_t imu = 0, gps = 0, frames = 0;
   std::vector<std::pair<std::string, SourceCounters>> counters;
@@ -58,13 +60,16 @@ struct SessionResult {
   double max_reorder_wait_ms = 0.0;      ///< live: the longest a message waited in the buffer
 };
 
-/// Any source may be null (not used). The recorder, when given, gets every message.
+/// Any source may be null (not used). Every estimator gets every message, in one order, through
+/// one EventDispatcher (dispatcher.hpp); the recorder, when given, gets every message too.
+SessionResult runReplay(CameraSource* camera, ImuSource* imu, GpsSource* gps, const std::vector<Odometry*>& estimators,
+                        Recorder* recorder, const SessionOptions& options = {});
+SessionResult runLive(CameraSource* camera, ImuSource* imu, GpsSource* gps, const std::vector<Odometry*>& estimators,
+                      Recorder* recorder, const SessionOptions& options, const std::atomic<bool>* stop = nullptr);
+/// One estimator.
 SessionResult runReplay(CameraSource* camera, ImuSource* imu, GpsSource* gps, Odometry& odometry, Recorder* recorder,
                         const SessionOptions& options = {});
 SessionResult runLive(CameraSource* camera, ImuSource* imu, GpsSource* gps, Odometry& odometry, Recorder* recorder,
                       const SessionOptions& options, const std::atomic<bool>* stop = nullptr);
-
-/// TUM trajectory: "t_s x y z qx qy qz qw" of T_world_cam per pose.
-void writeTum(const std::string& path, const std::vector<PoseEstimate>& poses);
 
 }  // namespace tamar::hil

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "tamar/estimator/messages.hpp"
+#include "tamar/estimator/odometry.hpp"
 
 namespace tamar::eval {
 
@@ -33,6 +34,14 @@ struct Trajectory {
   std::size_t repeated_timestamps = 0;
   std::vector<StampedPose> poses;
 };
+
+/// One pose of the frame a trajectory tracks, from its T_world_frame. "body" in StampedPose is
+/// that frame: the camera for the estimators' poses (PoseEstimate::T_world_cam) and for the
+/// true camera track tamar run scores them against.
+StampedPose stampedPose(TimeNs t_ns, const Eigen::Isometry3d& T_world_frame);
+
+/// An estimator's poses as the trajectory of its camera, named `source`.
+Trajectory cameraTrajectory(const std::string& source, const std::vector<PoseEstimate>& poses);
 
 /// Positions as a 3xN matrix (column k = pose k).
 Eigen::Matrix3Xd positions(const Trajectory& traj);

@@ -1,0 +1,97 @@
+#include "estimator_registry.hpp"
+
+#include <stdexcept>
+
+#include "tamar/estimator/dead_reckoning.hpp"
+#include "tamar/estimator/visual_odometry.hpp"
+#include "tamar/peers/peer_odometry.hpp"
+
+namespace tamar::tools {
+
+const std::vector<EstimatorEntry>& estimatorRegistry() {
+  static const std::vector<EstimatorEntry> registry = {
+      {"paper", "the paper's structure-less monocular VO (docs/estimator.md)", "paper",
+       [](const EstimatorConfig& c) { return std::make_unique<VisualOdometry>(c.paper); }},
+      {"essential5pt", "keyframe VO peer: 5-point essential matrix + PnP + windowed BA (docs/peers.md)", "peers",
+       [](const EstimatorConfig& c) {
+         return std::make_unique<peers::PeerOdometry>(peers::PeerMethod::kEssential5pt, c.peers);
+       }},
+      {"opengv2pt", "keyframe VO peer: gyro rotation + 2-point translation (docs/peers.md)", "peers",
+       [](const EstimatorConfig& c) {
+         return std::make_unique<peers::PeerOdometry>(peers::PeerMethod::kOpengv2pt, c.peers);
+       }},
+      {"deadreckoning", "baseline: the paper's motion prior alone, no images (gyro heading + GPS speed)", "paper",
+       [](const EstimatorConfig& c) { return std::make_unique<DeadReckoning>(c.deadreckoning); }, true, true},
+  };
+  return registry;
+}
+
+const EstimatorEntry* findEstimator(const std::string& name) {
+  for (const auto& e : estimatorRegistry())
+    if (e.name == name) return &e;
+  return nullptr;
+}
+
+std::vector<std::string> defaultEstimators() {
+  std::vector<std::string> out;
+  for (const auto& e : estimatorRegistry())
+    if (e.runs_by_default) out.push_back(e.name);
+  return out;
+}
+
+std::string defaultEstimatorList(const std::string& separator) {
+  std::string s;
+  for (const auto& name : defaultEstimators()) s += (s.empty() ? "" : separator) + name;
+  return s;
+}
+
+std::vector<std::string> knownEstimators() {
+  std::vector<std::string> out;
+  for (const auto& e : estimatorRegistry()) out.push_back(e.name);
+  return out;
+}
+
+std::string knownEstimatorList(const std::string& separator) {
+  std::string s;
+  for (const auto& e : estimatorRegistry()) s += (s.empty() ? "" : separator) + e.name;
+  return s;
+}
+
+void requireKnownEstimator(const std::string& name, const std::string& what) {
+  if (!findEstimator(name))
+    throw std::invalid_argument(what + "unknown estimator '" + name + "' (known: " + knownEstimatorList() + ")");
+}
+
+std::unique_ptr<Odometry> makeEstimator(const std::string& name, const EstimatorConfig& config) {
+  requireKnownEstimator(name, "");
+  return findEstimator(name)->make(config);
+}
+
+std::vector<std::string> splitEstimatorList(const std::string& s) {
+  std::vector<std::string> out;
+  for (std::size_t p = 0; p != std::string::npos;) {
+    const auto q = s.find(',', p);
+    const std::string item = s.substr(p, q == std::string::npos ? q : q - p);
+    if (!item.empty()) out.push_back(item);
+    p = q == std::string::npos ? q : q + 1;
+  }
+  return out;
+}
+
+int displayRank(const std::string& name) {
+  const auto& r = estimatorRegistry();
+  for (std::size_t i = 0; i < r.size(); ++i)
+    if (r[i].name == name) return r[i].baseline ? 1000 : static_cast<int>(i);
+  return 100;
+}
+
+const std::string& baselineEstimator() {
+  static const std::string name = [] {
+    for (const auto& e : estimatorRegistry())
+      if (e.baseline) return e.name;
+    return std::string();
+  }();
+  return name;
+}
+
+}  // namespace tamar::tools
