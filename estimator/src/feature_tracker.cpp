@@ -65,66 +65,7 @@ const std::vector<Track>& FeatureTracker::track(const cv::Mat& image, const std:
   });
 
   if (!tracks_.empty() && !prev_pyramid_.empty()) {
-    std::vector<cv::Point2f> p0, p1;
-    p0.reserve(tracks_.size());
-    p1.reserve(tracks_.size());
-    for (const auto& t : tracks_) {
-      p0.emplace_back(static_cast<float>(t.px_cur.x()), static_cast<float>(t.px_cur.y()));
-      Eigen::Vector2d pred = t.px_cur;
-      if (R_cur_prev && options_.use_gyro_prediction) {
-        // A point at infinity moves by the rotation alone: m_cur ~ R_cur_prev m_prev.
-        const auto q = camera_.project(*R_cur_prev * t.m_cur);
-        if (q && camera_.inImage(*q)) pred = *q;
-      }
-      p1.emplace_back(static_cast<float>(pred.x()), static_cast<float>(pred.y()));
-    }
-    const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, options_.klt_max_iterations,
-                                options_.klt_epsilon);
-    // The per-point error is not used: cv::noArray() spares its extra window pass. Each point is
-    // tracked independently, so the backward pass runs only on the forward survivors (inside the
-    // border, off the mask): the same tracks as a backward pass over all of them, for less work.
-    std::vector<uchar> st_f, st_b;
-    cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid, p0, p1, st_f, cv::noArray(), win, options_.klt_pyramid_levels,
-                             crit, cv::OPTFLOW_USE_INITIAL_FLOW);
-    std::vector<std::size_t> fwd;
-    fwd.reserve(tracks_.size());
-    std::vector<cv::Point2f> q1, pb;
-    q1.reserve(tracks_.size());
-    pb.reserve(tracks_.size());
-    for (std::size_t i = 0; i < tracks_.size(); ++i) {
-      const Eigen::Vector2d q(p1[i].x, p1[i].y);
-      const bool inside = camera_.inImage(q, options_.border_px);
-      const bool masked = inside && !mask.empty() &&
-                          mask.at<uchar>(static_cast<int>(std::lround(q.y())), static_cast<int>(std::lround(q.x()))) == 0;
-      if (!st_f[i] || !inside || masked) {
-        ++stats_.lost_klt;
-        continue;
-      }
-      fwd.push_back(i);
-      q1.push_back(p1[i]);
-      pb.push_back(p0[i]);
-    }
-    if (!q1.empty())
-      cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, q1, pb, st_b, cv::noArray(), win, options_.klt_pyramid_levels,
-                               crit, cv::OPTFLOW_USE_INITIAL_FLOW);
-    std::vector<Track> kept;
-    kept.reserve(fwd.size());
-    const double fb2 = options_.fb_max_error_px * options_.fb_max_error_px;
-    for (std::size_t j = 0; j < fwd.size(); ++j) {
-      const std::size_t i = fwd[j];
-      const double dx = pb[j].x - p0[i].x, dy = pb[j].y - p0[i].y;
-      if (!st_b[j] || dx * dx + dy * dy > fb2) {
-        ++stats_.lost_fb;
-        continue;
-      }
-      Track t = tracks_[i];
-      t.px_cur = Eigen::Vector2d(p1[i].x, p1[i].y);
-      t.m_cur = camera_.unproject(t.px_cur);
-      t.age = static_cast<int>(frame_index_ - t.home_frame);
-      kept.push_back(t);
-    }
-    tracks_ = std::move(kept);
-    stats_.tracked = static_cast<int>(tracks_.size());
+    followTracks(pyramid, R_cur_prev, mask);
   } else {
     tracks_.clear();
   }
@@ -132,6 +73,71 @@ const std::vector<Track>& FeatureTracker::track(const cv::Mat& image, const std:
   prev_image_ = image;
   std::swap(prev_pyramid_, spare_pyramid_);
   return tracks_;
+}
+
+void FeatureTracker::followTracks(const std::vector<cv::Mat>& pyramid, const std::optional<Eigen::Matrix3d>& R_cur_prev,
+                                  const cv::Mat& mask) {
+  const cv::Size win(options_.klt_window_px, options_.klt_window_px);
+  std::vector<cv::Point2f> p0, p1;
+  p0.reserve(tracks_.size());
+  p1.reserve(tracks_.size());
+  for (const auto& t : tracks_) {
+    p0.emplace_back(static_cast<float>(t.px_cur.x()), static_cast<float>(t.px_cur.y()));
+    Eigen::Vector2d pred = t.px_cur;
+    if (R_cur_prev && options_.use_gyro_prediction) {
+      // A point at infinity moves by the rotation alone: m_cur ~ R_cur_prev m_prev.
+      const auto q = camera_.project(*R_cur_prev * t.m_cur);
+      if (q && camera_.inImage(*q)) pred = *q;
+    }
+    p1.emplace_back(static_cast<float>(pred.x()), static_cast<float>(pred.y()));
+  }
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, options_.klt_max_iterations,
+                              options_.klt_epsilon);
+  // The per-point error is not used: cv::noArray() spares its extra window pass. Each point is
+  // tracked independently, so the backward pass runs only on the forward survivors (inside the
+  // border, off the mask): the same tracks as a backward pass over all of them, for less work.
+  std::vector<uchar> st_f, st_b;
+  cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid, p0, p1, st_f, cv::noArray(), win, options_.klt_pyramid_levels,
+                           crit, cv::OPTFLOW_USE_INITIAL_FLOW);
+  std::vector<std::size_t> fwd;
+  fwd.reserve(tracks_.size());
+  std::vector<cv::Point2f> q1, pb;
+  q1.reserve(tracks_.size());
+  pb.reserve(tracks_.size());
+  for (std::size_t i = 0; i < tracks_.size(); ++i) {
+    const Eigen::Vector2d q(p1[i].x, p1[i].y);
+    const bool inside = camera_.inImage(q, options_.border_px);
+    const bool masked = inside && !mask.empty() &&
+                        mask.at<uchar>(static_cast<int>(std::lround(q.y())), static_cast<int>(std::lround(q.x()))) == 0;
+    if (!st_f[i] || !inside || masked) {
+      ++stats_.lost_klt;
+      continue;
+    }
+    fwd.push_back(i);
+    q1.push_back(p1[i]);
+    pb.push_back(p0[i]);
+  }
+  if (!q1.empty())
+    cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, q1, pb, st_b, cv::noArray(), win, options_.klt_pyramid_levels,
+                             crit, cv::OPTFLOW_USE_INITIAL_FLOW);
+  std::vector<Track> kept;
+  kept.reserve(fwd.size());
+  const double fb2 = options_.fb_max_error_px * options_.fb_max_error_px;
+  for (std::size_t j = 0; j < fwd.size(); ++j) {
+    const std::size_t i = fwd[j];
+    const double dx = pb[j].x - p0[i].x, dy = pb[j].y - p0[i].y;
+    if (!st_b[j] || dx * dx + dy * dy > fb2) {
+      ++stats_.lost_fb;
+      continue;
+    }
+    Track t = tracks_[i];
+    t.px_cur = Eigen::Vector2d(p1[i].x, p1[i].y);
+    t.m_cur = camera_.unproject(t.px_cur);
+    t.age = static_cast<int>(frame_index_ - t.home_frame);
+    kept.push_back(t);
+  }
+  tracks_ = std::move(kept);
+  stats_.tracked = static_cast<int>(tracks_.size());
 }
 
 void FeatureTracker::detect(const cv::Mat& image, const cv::Mat& user_mask, const std::vector<cv::Mat>& pyramid) {

@@ -7,6 +7,10 @@
 namespace tamar::sim {
 namespace {
 
+/// What is due next in Simulator::next, in its tie order.
+enum class Due { kTruth, kImu, kLegacyImu, kGpsEpoch, kCamera };
+constexpr int kDueCount = 5;
+
 enum Stream : std::uint64_t { kWaves = 1, kBoat, kImu, kGps, kTruthClock, kImuClock, kLegacyClock, kGpsClock, kCamClock, kCurrent, kWind };
 
 SensorTiming legacyTiming(const ImuOptions& o) { return SensorTiming{o.legacy_log_rate_hz, 0.0, 0.0}; }
@@ -63,13 +67,15 @@ std::optional<SimEvent> Simulator::next() {
   const TimeNs half_exposure = secondsToNs(scenario_.camera.exposure_s / 2.0);
   constexpr TimeNs kNever = std::numeric_limits<TimeNs>::max();
   while (true) {
-    // Candidates in a fixed tie order: truth, imu, legacy log, gps epoch, camera.
-    const TimeNs t[5] = {truth_sched_.next(), imu_sched_.next(), scenario_.imu.legacy_log ? legacy_sched_.next() : kNever,
-                         gps_sched_.next(), cam_sched_.next() + half_exposure};
-    int kind = 0;
-    for (int i = 1; i < 5; ++i)
-      if (t[i] < t[kind]) kind = i;
-    const TimeNs t_min = t[kind];
+    // Candidates in a fixed tie order: truth, imu, legacy log, gps epoch, camera (the order of Due).
+    const TimeNs t[kDueCount] = {truth_sched_.next(), imu_sched_.next(),
+                                 scenario_.imu.legacy_log ? legacy_sched_.next() : kNever, gps_sched_.next(),
+                                 cam_sched_.next() + half_exposure};
+    int first = 0;
+    for (int i = 1; i < kDueCount; ++i)
+      if (t[i] < t[first]) first = i;
+    const Due due = static_cast<Due>(first);
+    const TimeNs t_min = t[first];
     if (!pending_.empty() && pending_.top().t_ns <= t_min) {
       if (pending_.top().t_ns > end_ns_) return std::nullopt;
       GpsEvent ev = pending_.top().event;
@@ -78,11 +84,11 @@ std::optional<SimEvent> Simulator::next() {
     }
     if (t_min > end_ns_) return std::nullopt;
     const BoatState s = truthAt(t_min);
-    switch (kind) {
-      case 0:
+    switch (due) {
+      case Due::kTruth:
         truth_sched_.advance();
         return TruthEvent{s};
-      case 1: {
+      case Due::kImu: {
         imu_sched_.advance();
         ImuEvent ev;
         ev.raw = imu_->measure(s, imu_count_);
@@ -92,11 +98,11 @@ std::optional<SimEvent> Simulator::next() {
         last_imu_ = ev;
         return ev;
       }
-      case 2:
+      case Due::kLegacyImu:
         legacy_sched_.advance();
         if (last_imu_) return ImuLegacyEvent{t_min, last_imu_->sample, last_imu_->raw};
         break;
-      case 3: {
+      case Due::kGpsEpoch: {
         gps_sched_.advance();
         GpsEvent ev;
         ev.measurement = gps_->measure(s);
@@ -106,7 +112,7 @@ std::optional<SimEvent> Simulator::next() {
         pending_.push(Pending{ev.t_arrival_ns, pending_order_++, std::move(ev)});
         break;
       }
-      default: {
+      case Due::kCamera: {
         CameraEvent ev;
         ev.t_ns = t_min;
         ev.frame_id = cam_sched_.index();

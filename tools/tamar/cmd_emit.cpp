@@ -77,6 +77,163 @@ std::vector<hil::PacedChunk> simChunks(const EmitArgs& a, const std::string& sce
   return chunks;
 }
 
+/// The render-ahead ring's options: the camera emitter's lead and lateness.
+hil::RenderAheadOptions renderAheadOptionsOf(const EmitArgs& a, const hil::GigeCameraEmitterOptions& co) {
+  hil::RenderAheadOptions ro;
+  ro.ring_frames = a.ring_frames;
+  ro.lead_ms = co.lead_ms;
+  ro.first_lead_ms = co.first_lead_ms;
+  ro.max_lag_ms = co.max_late_ms;
+  ro.validate();
+  return ro;
+}
+
+/// Pre-roll: the render thread fills the ring (or renders the whole route, if shorter; at most
+/// --preroll seconds) before the clock starts; it then keeps the ring full while the camera
+/// drains it.
+void preroll(const EmitArgs& a, hil::RenderAhead& render, std::size_t expected) {
+  const auto ring = render.ring();
+  const TimeNs preroll_end = hil::monotonicNowNs() + secondsToNs(a.preroll_s);
+  while (!g_emit_stop.load() && ring->size() < ring->capacity() && !ring->finished() &&
+         hil::monotonicNowNs() < preroll_end) {
+    ring->waitFullOrFinished(std::min(preroll_end, hil::monotonicNowNs() + 2 * kNsPerSecond));
+    std::fprintf(stderr, "\rpre-roll: rendered %zu/%zu frames", static_cast<std::size_t>(ring->pushed()),
+                 std::min(expected, ring->capacity()));
+  }
+}
+
+/// The sensors' interfaces and writers of `emit all`, and its start instant.
+struct EmitAllBench {
+  hil::PtyPair imu_pty;  // 460800 8N2, as the SiIMU02
+  hil::PtyPair gps_pty{hil::SerialOptions{.baud = 9600, .stop_bits = 1, .low_latency = false}};
+  hil::GpsdProcess gpsd{gps_pty.slavePath()};
+  hil::GigeCameraEmitter camera;
+  hil::PacedWriter imu_w, gps_w;
+  TimeNs t0 = 0;
+  std::int64_t utc_t0 = 0;
+  double end_lag_s = 0.0;  ///< how long after the scenario's end the streams finished
+  explicit EmitAllBench(const hil::GigeCameraEmitterOptions& co) : camera(co) {}
+};
+
+/// Tells the client where every sensor is and when T0 is ("ready" last).
+void announce(const EmitAllBench& b, const sim::Scenario& scenario) {
+  std::printf("imu serial:%s\n", b.imu_pty.slavePath().c_str());
+  std::printf("gps gpsd:127.0.0.1:%s\n", b.gpsd.port().c_str());
+  std::printf("camera aravis:%s\n", b.camera.deviceId().c_str());
+  std::printf("camera_trigger Software\n");
+  std::printf("t0_monotonic_ns %lld\n", static_cast<long long>(b.t0));
+  std::printf("t0_utc_ns %lld\n", static_cast<long long>(b.utc_t0));
+  std::printf("duration_s %.3f\n", scenario.duration_s);
+  std::printf("ready\n");
+  std::fflush(stdout);
+}
+
+/// Serves the three streams from T0 until they end (or a signal), lets the readers drain, stops.
+void serve(const EmitArgs& a, const sim::Scenario& scenario, EmitAllBench& b, hil::RenderAhead& render) {
+  b.imu_w.start(b.imu_pty.masterFd(), simImuChunks(scenario), b.t0);
+  b.gps_w.start(b.gps_pty.masterFd(), simGpsChunks(scenario, b.utc_t0), b.t0);
+  b.camera.start(render.ring(), b.t0, b.t0);  // device timestamp T0 + t (the ring carries simulation time)
+  while (!g_emit_stop.load() && !(b.imu_w.finished() && b.gps_w.finished() && b.camera.finished()))
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  b.end_lag_s = nsToSeconds(hil::monotonicNowNs() - b.t0) - scenario.duration_s;
+  // Let the readers drain (gpsd forwards the last fix, the client pops the last frame).
+  const TimeNs linger_end = hil::monotonicNowNs() + secondsToNs(a.linger_s);
+  while (!g_emit_stop.load() && hil::monotonicNowNs() < linger_end)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  b.imu_w.stop();
+  b.gps_w.stop();
+  b.camera.stop();
+  render.stop();
+  b.imu_w.join();
+  b.gps_w.join();
+  b.camera.join();
+  render.join();
+}
+
+double meanRenderMs(const hil::RenderAheadStats& rs) {
+  return rs.rendered > 0 ? rs.render_ms_total / static_cast<double>(rs.rendered) : 0.0;
+}
+
+/// What every stream did, on stderr.
+void reportEmitAll(const EmitAllBench& b, const hil::RenderAheadStats& rs, double preroll_s, bool stopped) {
+  const auto cs = b.camera.stats();
+  const auto& imu_w = b.imu_w;
+  const auto& gps_w = b.gps_w;
+  std::fprintf(stderr,
+               "emit all: imu %llu bytes (%llu writes late > 2 ms, max %.1f ms; %llu bytes not accepted); gps %llu "
+               "bytes (%llu late, %llu not accepted); camera %llu triggered, %llu sent (%llu late > 5 ms), %llu dropped "
+               "(trigger not taken), %llu fills without a frame, %llu triggers never taken%s\n",
+               static_cast<unsigned long long>(imu_w.bytesWritten()), static_cast<unsigned long long>(imu_w.chunksLate()),
+               imu_w.maxLateMs(), static_cast<unsigned long long>(imu_w.bytesUnwritten()),
+               static_cast<unsigned long long>(gps_w.bytesWritten()), static_cast<unsigned long long>(gps_w.chunksLate()),
+               static_cast<unsigned long long>(gps_w.bytesUnwritten()), static_cast<unsigned long long>(cs.triggered),
+               static_cast<unsigned long long>(cs.served), static_cast<unsigned long long>(cs.late),
+               static_cast<unsigned long long>(cs.not_taken), static_cast<unsigned long long>(cs.underruns),
+               static_cast<unsigned long long>(cs.triggers_abandoned), stopped ? " (stopped by signal)" : "");
+  std::fprintf(stderr,
+               "emit all: render ahead: %llu of %llu frames rendered (%llu in the pre-roll, %.1f s), %.1f ms mean, %.1f "
+               "ms max; ring %zu frames, at most %zu queued; behind real time: %llu frames late (max lag %.0f ms), %llu "
+               "skipped; ended %.2f s after the scenario\n",
+               static_cast<unsigned long long>(rs.rendered), static_cast<unsigned long long>(rs.events),
+               static_cast<unsigned long long>(rs.preroll_frames), preroll_s, meanRenderMs(rs), rs.render_ms_max,
+               rs.ring_capacity, rs.ring_max_occupancy, static_cast<unsigned long long>(rs.late), rs.max_lag_ms,
+               static_cast<unsigned long long>(rs.skipped), b.end_lag_s);
+  if (rs.late > 0 || rs.skipped > 0)
+    std::fprintf(stderr, "emit all: WARNING: rendering fell behind real time (%llu frames late, max lag %.0f ms, %llu skipped)\n",
+                 static_cast<unsigned long long>(rs.late), rs.max_lag_ms, static_cast<unsigned long long>(rs.skipped));
+  for (const auto& [what, err] : {std::pair<const char*, std::string>{"rendering", rs.error},
+                                  {"imu stream", imu_w.error()}, {"gps stream", gps_w.error()}})
+    if (!err.empty()) std::fprintf(stderr, "tamar emit all: %s failed: %s\n", what, err.c_str());
+}
+
+/// Every byte accepted, every frame taken, nothing failed, not stopped.
+bool emitAllComplete(const EmitAllBench& b, const hil::RenderAheadStats& rs, bool stopped) {
+  const auto cs = b.camera.stats();
+  return b.imu_w.bytesUnwritten() == 0 && b.gps_w.bytesUnwritten() == 0 && cs.not_taken == 0 && cs.underruns == 0 &&
+         rs.skipped == 0 && rs.error.empty() && b.imu_w.error().empty() && b.gps_w.error().empty() && rs.events > 0 &&
+         cs.served == rs.events && !stopped;
+}
+
+/// --summary: the figures of the report as JSON.
+nlohmann::json emitAllSummary(const sim::Scenario& scenario, const EmitAllBench& b, const hil::RenderAheadStats& rs,
+                              double preroll_s, double wall_s, bool stopped, bool complete) {
+  const auto cs = b.camera.stats();
+  nlohmann::json j;
+  j["scenario"] = scenario.name;
+  j["seed"] = scenario.seed;
+  j["duration_s"] = scenario.duration_s;
+  j["t0_monotonic_ns"] = b.t0;
+  j["t0_utc_ns"] = b.utc_t0;
+  j["preroll_s"] = preroll_s;
+  j["wall_s"] = wall_s;
+  j["ended_after_scenario_s"] = b.end_lag_s;
+  j["stopped_by_signal"] = stopped;
+  j["complete"] = complete;
+  auto writer = [](const hil::PacedWriter& w) {
+    return nlohmann::json{{"bytes_written", w.bytesWritten()},  {"writes", w.chunksWritten()},
+                          {"writes_late", w.chunksLate()},       {"max_late_ms", w.maxLateMs()},
+                          {"bytes_not_accepted", w.bytesUnwritten()}, {"writes_not_accepted", w.chunksUnwritten()},
+                          {"error", w.error()}};
+  };
+  j["imu"] = writer(b.imu_w);
+  j["gps"] = writer(b.gps_w);
+  j["camera"] = {{"triggered", cs.triggered}, {"sent", cs.served},          {"sent_late", cs.late},
+                 {"dropped_not_taken", cs.not_taken}, {"fills_without_frame", cs.underruns},
+                 {"triggers_never_taken", cs.triggers_abandoned}};
+  j["render"] = {{"events", rs.events},
+                 {"rendered", rs.rendered},
+                 {"preroll_frames", rs.preroll_frames},
+                 {"late", rs.late},
+                 {"skipped", rs.skipped},
+                 {"max_lag_ms", rs.max_lag_ms},
+                 {"mean_ms", meanRenderMs(rs)},
+                 {"max_ms", rs.render_ms_max},
+                 {"ring_capacity", rs.ring_capacity},
+                 {"ring_max_occupancy", rs.ring_max_occupancy},
+                 {"error", rs.error}};
+  return j;
+}
+
 /// `emit all`: every sensor of a simulated scenario through its real interface, one clock. The
 /// frames are rendered ahead into a bounded ring by a render thread (memory does not grow with
 /// the route); IMU and GPS are generated as they are written, each stream by its own simulator
@@ -89,39 +246,20 @@ int runEmitAll(const EmitArgs& a) {
   const sim::Scenario scenario = loadScenarioFor(spec.arg, a.overrides, scenarioSeed(a));
   hil::GigeCameraEmitterOptions co;
   co.interface_address = a.camera_address;
-  hil::RenderAheadOptions ro;
-  ro.ring_frames = a.ring_frames;
-  ro.lead_ms = co.lead_ms;
-  ro.first_lead_ms = co.first_lead_ms;
-  ro.max_lag_ms = co.max_late_ms;
-  ro.validate();
+  const hil::RenderAheadOptions ro = renderAheadOptionsOf(a, co);
   const auto expected =
       static_cast<std::size_t>(std::ceil(scenario.duration_s * scenario.camera.timing.rate_hz));
   std::fprintf(stderr, "emit all: %s seed %llu, %.1f s (%zu frames): rendering ahead into a ring of %zu frames\n",
                scenario.name.c_str(), static_cast<unsigned long long>(scenario.seed), scenario.duration_s, expected,
                ro.ring_frames);
-  // The interfaces, before the start instant is chosen.
-  hil::PtyPair imu_pty;  // 460800 8N2, as the SiIMU02
-  hil::PtyPair gps_pty(hil::SerialOptions{.baud = 9600, .stop_bits = 1, .low_latency = false});
-  hil::GpsdProcess gpsd(gps_pty.slavePath());
-  hil::GigeCameraEmitter camera(co);
+  EmitAllBench bench(co);  // the interfaces, before the start instant is chosen
   std::signal(SIGINT, onEmitSignal);
   std::signal(SIGTERM, onEmitSignal);
-  // Pre-roll: the render thread fills the ring (or renders the whole route, if shorter; at most
-  // --preroll seconds) before the clock starts; it then keeps the ring full while the camera
-  // drains it.
   hil::RenderAhead render(ro);
   render.start([&scenario]() -> std::unique_ptr<hil::FrameProducer> { return std::make_unique<RenderedRoute>(scenario); });
-  const auto ring = render.ring();
-  const TimeNs preroll_end = hil::monotonicNowNs() + secondsToNs(a.preroll_s);
-  while (!g_emit_stop.load() && ring->size() < ring->capacity() && !ring->finished() &&
-         hil::monotonicNowNs() < preroll_end) {
-    ring->waitFullOrFinished(std::min(preroll_end, hil::monotonicNowNs() + 2 * kNsPerSecond));
-    std::fprintf(stderr, "\rpre-roll: rendered %zu/%zu frames", static_cast<std::size_t>(ring->pushed()),
-                 std::min(expected, ring->capacity()));
-  }
+  preroll(a, render, expected);
   const double preroll_s = wallS();
-  std::fprintf(stderr, "\nemit all: pre-roll of %zu frames in %.1f s\n", ring->size(), preroll_s);
+  std::fprintf(stderr, "\nemit all: pre-roll of %zu frames in %.1f s\n", render.ring()->size(), preroll_s);
   if (!render.stats().error.empty() || g_emit_stop.load()) {
     render.stop();
     render.join();
@@ -136,106 +274,19 @@ int runEmitAll(const EmitArgs& a) {
   }
   // One start instant T0 on CLOCK_MONOTONIC, at a whole second of UTC: simulation time t is
   // served at T0 + t, NMEA says UTC(T0) + t, the camera's device clock reads T0 + t.
-  std::int64_t utc_t0 = 0;
-  const TimeNs t0 = hil::wholeSecondStart(secondsToNs(a.start_delay_s < 0 ? 3.0 : a.start_delay_s), &utc_t0);
-  render.setStart(t0);
-  std::printf("imu serial:%s\n", imu_pty.slavePath().c_str());
-  std::printf("gps gpsd:127.0.0.1:%s\n", gpsd.port().c_str());
-  std::printf("camera aravis:%s\n", camera.deviceId().c_str());
-  std::printf("camera_trigger Software\n");
-  std::printf("t0_monotonic_ns %lld\n", static_cast<long long>(t0));
-  std::printf("t0_utc_ns %lld\n", static_cast<long long>(utc_t0));
-  std::printf("duration_s %.3f\n", scenario.duration_s);
-  std::printf("ready\n");
-  std::fflush(stdout);
-  hil::PacedWriter imu_w, gps_w;
-  imu_w.start(imu_pty.masterFd(), simImuChunks(scenario), t0);
-  gps_w.start(gps_pty.masterFd(), simGpsChunks(scenario, utc_t0), t0);
-  camera.start(ring, t0, t0);  // device timestamp T0 + t (the ring carries simulation time)
-  while (!g_emit_stop.load() && !(imu_w.finished() && gps_w.finished() && camera.finished()))
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  const double end_lag_s = nsToSeconds(hil::monotonicNowNs() - t0) - scenario.duration_s;
-  // Let the readers drain (gpsd forwards the last fix, the client pops the last frame).
-  const TimeNs linger_end = hil::monotonicNowNs() + secondsToNs(a.linger_s);
-  while (!g_emit_stop.load() && hil::monotonicNowNs() < linger_end) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  imu_w.stop();
-  gps_w.stop();
-  camera.stop();
-  render.stop();
-  imu_w.join();
-  gps_w.join();
-  camera.join();
-  render.join();
+  bench.t0 = hil::wholeSecondStart(secondsToNs(a.start_delay_s < 0 ? 3.0 : a.start_delay_s), &bench.utc_t0);
+  render.setStart(bench.t0);
+  announce(bench, scenario);
+  serve(a, scenario, bench, render);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   const bool stopped = g_emit_stop.load();
-  const auto cs = camera.stats();
   const auto rs = render.stats();
-  std::fprintf(stderr,
-               "emit all: imu %llu bytes (%llu writes late > 2 ms, max %.1f ms; %llu bytes not accepted); gps %llu "
-               "bytes (%llu late, %llu not accepted); camera %llu triggered, %llu sent (%llu late > 5 ms), %llu dropped "
-               "(trigger not taken), %llu fills without a frame, %llu triggers never taken%s\n",
-               static_cast<unsigned long long>(imu_w.bytesWritten()), static_cast<unsigned long long>(imu_w.chunksLate()),
-               imu_w.maxLateMs(), static_cast<unsigned long long>(imu_w.bytesUnwritten()),
-               static_cast<unsigned long long>(gps_w.bytesWritten()), static_cast<unsigned long long>(gps_w.chunksLate()),
-               static_cast<unsigned long long>(gps_w.bytesUnwritten()), static_cast<unsigned long long>(cs.triggered),
-               static_cast<unsigned long long>(cs.served), static_cast<unsigned long long>(cs.late),
-               static_cast<unsigned long long>(cs.not_taken), static_cast<unsigned long long>(cs.underruns),
-               static_cast<unsigned long long>(cs.triggers_abandoned), stopped ? " (stopped by signal)" : "");
-  const double mean_ms = rs.rendered > 0 ? rs.render_ms_total / static_cast<double>(rs.rendered) : 0.0;
-  std::fprintf(stderr,
-               "emit all: render ahead: %llu of %llu frames rendered (%llu in the pre-roll, %.1f s), %.1f ms mean, %.1f "
-               "ms max; ring %zu frames, at most %zu queued; behind real time: %llu frames late (max lag %.0f ms), %llu "
-               "skipped; ended %.2f s after the scenario\n",
-               static_cast<unsigned long long>(rs.rendered), static_cast<unsigned long long>(rs.events),
-               static_cast<unsigned long long>(rs.preroll_frames), preroll_s, mean_ms, rs.render_ms_max, rs.ring_capacity,
-               rs.ring_max_occupancy, static_cast<unsigned long long>(rs.late), rs.max_lag_ms,
-               static_cast<unsigned long long>(rs.skipped), end_lag_s);
-  if (rs.late > 0 || rs.skipped > 0)
-    std::fprintf(stderr, "emit all: WARNING: rendering fell behind real time (%llu frames late, max lag %.0f ms, %llu skipped)\n",
-                 static_cast<unsigned long long>(rs.late), rs.max_lag_ms, static_cast<unsigned long long>(rs.skipped));
-  for (const auto& [what, err] : {std::pair<const char*, std::string>{"rendering", rs.error},
-                                  {"imu stream", imu_w.error()}, {"gps stream", gps_w.error()}})
-    if (!err.empty()) std::fprintf(stderr, "tamar emit all: %s failed: %s\n", what, err.c_str());
-  const bool complete = imu_w.bytesUnwritten() == 0 && gps_w.bytesUnwritten() == 0 && cs.not_taken == 0 &&
-                        cs.underruns == 0 && rs.skipped == 0 && rs.error.empty() && imu_w.error().empty() &&
-                        gps_w.error().empty() && rs.events > 0 && cs.served == rs.events && !stopped;
+  reportEmitAll(bench, rs, preroll_s, stopped);
+  const bool complete = emitAllComplete(bench, rs, stopped);
   if (!a.summary.empty()) {
-    nlohmann::json j;
-    j["scenario"] = scenario.name;
-    j["seed"] = scenario.seed;
-    j["duration_s"] = scenario.duration_s;
-    j["t0_monotonic_ns"] = t0;
-    j["t0_utc_ns"] = utc_t0;
-    j["preroll_s"] = preroll_s;
-    j["wall_s"] = wallS();
-    j["ended_after_scenario_s"] = end_lag_s;
-    j["stopped_by_signal"] = stopped;
-    j["complete"] = complete;
-    auto writer = [](const hil::PacedWriter& w) {
-      return nlohmann::json{{"bytes_written", w.bytesWritten()},  {"writes", w.chunksWritten()},
-                            {"writes_late", w.chunksLate()},       {"max_late_ms", w.maxLateMs()},
-                            {"bytes_not_accepted", w.bytesUnwritten()}, {"writes_not_accepted", w.chunksUnwritten()},
-                            {"error", w.error()}};
-    };
-    j["imu"] = writer(imu_w);
-    j["gps"] = writer(gps_w);
-    j["camera"] = {{"triggered", cs.triggered}, {"sent", cs.served},          {"sent_late", cs.late},
-                   {"dropped_not_taken", cs.not_taken}, {"fills_without_frame", cs.underruns},
-                   {"triggers_never_taken", cs.triggers_abandoned}};
-    j["render"] = {{"events", rs.events},
-                   {"rendered", rs.rendered},
-                   {"preroll_frames", rs.preroll_frames},
-                   {"late", rs.late},
-                   {"skipped", rs.skipped},
-                   {"max_lag_ms", rs.max_lag_ms},
-                   {"mean_ms", mean_ms},
-                   {"max_ms", rs.render_ms_max},
-                   {"ring_capacity", rs.ring_capacity},
-                   {"ring_max_occupancy", rs.ring_max_occupancy},
-                   {"error", rs.error}};
     std::ofstream f(a.summary);
-    f << j.dump(2) << "\n";
+    f << emitAllSummary(scenario, bench, rs, preroll_s, wallS(), stopped, complete).dump(2) << "\n";
     if (!f) {
       std::fprintf(stderr, "tamar emit all: cannot write the summary '%s'\n", a.summary.c_str());
       return 1;

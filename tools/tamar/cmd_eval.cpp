@@ -82,6 +82,70 @@ nlohmann::json trajectoryJson(const eval::Trajectory& t, const std::string& form
   return j;
 }
 
+nlohmann::json paperMetricJson(const eval::PaperMetricResult& p) {
+  nlohmann::json j = statsJson(p.stats, "m");
+  j["affine"] = {{"A_ref_est", {{p.A_ref_est(0, 0), p.A_ref_est(0, 1), p.A_ref_est(0, 2)},
+                                {p.A_ref_est(1, 0), p.A_ref_est(1, 1), p.A_ref_est(1, 2)}}},
+                 {"scale", p.affine_scale},
+                 {"anisotropy", p.affine_anisotropy}};
+  j["reference_length_m"] = p.reference_length_m;
+  j["estimate_length"] = p.estimate_length_m;
+  j["points_dropped"] = {{"reference", p.reference_points_dropped}, {"estimate", p.estimate_points_dropped}};
+  j["chi2_fit"] = {{"valid", p.fit.valid},          {"dof", p.fit.dof},
+                   {"scale_m", p.fit.scale},        {"ks_distance", p.fit.ks_distance},
+                   {"rayleigh_sigma_m", p.fit.rayleigh_sigma}, {"rayleigh_ks_distance", p.fit.rayleigh_ks_distance}};
+  if (!p.fit.valid) j["chi2_fit"]["reason"] = p.fit.reason;
+  return j;
+}
+
+nlohmann::json ateJson(const eval::AteResult& ate, eval::Alignment alignment) {
+  nlohmann::json j = statsJson(ate.stats, "m");
+  j["alignment"] = std::string(eval::toString(alignment));
+  j["scale"] = ate.T_ref_est.scale;
+  j["pairs_unmatched"] = ate.pairs_unmatched;
+  if (ate.rotation_deg) j["rotation"] = statsJson(*ate.rotation_deg, "deg");
+  return j;
+}
+
+nlohmann::json rpeJson(const eval::RpeResult& r, eval::Alignment alignment) {
+  nlohmann::json j = statsJson(r.translation_m, "m");
+  j["drift_pct"] = r.drift_pct;
+  j["alignment"] = std::string(eval::toString(alignment));
+  j["scale"] = r.scale;
+  for (const auto& l : r.lengths) {
+    nlohmann::json lj = statsJson(l.translation_m, "m");
+    lj["length_m"] = l.length_m;
+    lj["mean_pct"] = l.translation_pct.mean;
+    lj["median_pct"] = l.translation_pct.median;
+    if (l.rotation_deg) lj["rotation_mean_deg"] = l.rotation_deg->mean;
+    j["lengths"].push_back(lj);
+  }
+  return j;
+}
+
+nlohmann::json truthJson(const eval::TruthResult& t) {
+  nlohmann::json j = statsJson(t.stats, "m");
+  j["start_error_m"] = t.start_error_m;
+  j["final_error_m"] = t.final_error_m;
+  j["distance_travelled_m"] = t.distance_travelled_m;
+  j["final_error_pct"] = t.final_error_pct;
+  j["pairs_unmatched"] = t.pairs_unmatched;
+  return j;
+}
+
+/// --plots: the paper's figures of what ran; the PNGs' paths.
+nlohmann::json plotEval(const EvalArgs& a, const std::optional<eval::PaperMetricResult>& paper,
+                        const std::optional<eval::AteResult>& ate, const std::optional<eval::TruthResult>& truth) {
+  eval::RunPlotInput in;
+  in.paper = paper ? &*paper : nullptr;
+  in.ate = ate ? &*ate : nullptr;
+  in.truth = truth ? &*truth : nullptr;
+  in.title = a.title.empty() ? std::filesystem::path(a.estimate).filename().string() : a.title;
+  nlohmann::json plots;
+  for (const auto& p : eval::plotRun(in, a.plots_dir)) plots.push_back(p.string());
+  return plots;
+}
+
 int runEval(const EvalArgs& a) {
   const auto origin = parseOrigin(a.origin);
   std::string ref_fmt, est_fmt;
@@ -131,20 +195,7 @@ int runEval(const EvalArgs& a) {
     o.samples = a.samples;
     o.spline.min_point_spacing_m = a.min_spacing_m;
     paper = eval::evaluatePaperMetric(ref, est, o, window);
-    const auto& p = *paper;
-    nlohmann::json j = statsJson(p.stats, "m");
-    j["affine"] = {{"A_ref_est", {{p.A_ref_est(0, 0), p.A_ref_est(0, 1), p.A_ref_est(0, 2)},
-                                  {p.A_ref_est(1, 0), p.A_ref_est(1, 1), p.A_ref_est(1, 2)}}},
-                   {"scale", p.affine_scale},
-                   {"anisotropy", p.affine_anisotropy}};
-    j["reference_length_m"] = p.reference_length_m;
-    j["estimate_length"] = p.estimate_length_m;
-    j["points_dropped"] = {{"reference", p.reference_points_dropped}, {"estimate", p.estimate_points_dropped}};
-    j["chi2_fit"] = {{"valid", p.fit.valid},          {"dof", p.fit.dof},
-                     {"scale_m", p.fit.scale},        {"ks_distance", p.fit.ks_distance},
-                     {"rayleigh_sigma_m", p.fit.rayleigh_sigma}, {"rayleigh_ks_distance", p.fit.rayleigh_ks_distance}};
-    if (!p.fit.valid) j["chi2_fit"]["reason"] = p.fit.reason;
-    out["paper_metric"] = j;
+    out["paper_metric"] = paperMetricJson(*paper);
   });
   guarded("ate", [&] {
     eval::AteOptions o;
@@ -152,12 +203,7 @@ int runEval(const EvalArgs& a) {
     o.association = assoc;
     o.window = window;
     ate = eval::evaluateAte(ref, est, o);
-    nlohmann::json j = statsJson(ate->stats, "m");
-    j["alignment"] = std::string(eval::toString(alignment));
-    j["scale"] = ate->T_ref_est.scale;
-    j["pairs_unmatched"] = ate->pairs_unmatched;
-    if (ate->rotation_deg) j["rotation"] = statsJson(*ate->rotation_deg, "deg");
-    out["ate"] = j;
+    out["ate"] = ateJson(*ate, alignment);
   });
   guarded("rpe", [&] {
     eval::RpeOptions o;
@@ -165,45 +211,19 @@ int runEval(const EvalArgs& a) {
     o.association = assoc;
     o.window = window;
     o.lengths_m = a.rpe_lengths_m;
-    const auto r = eval::evaluateRpe(ref, est, o);
-    nlohmann::json j = statsJson(r.translation_m, "m");
-    j["drift_pct"] = r.drift_pct;
-    j["alignment"] = std::string(eval::toString(alignment));
-    j["scale"] = r.scale;
-    for (const auto& l : r.lengths) {
-      nlohmann::json lj = statsJson(l.translation_m, "m");
-      lj["length_m"] = l.length_m;
-      lj["mean_pct"] = l.translation_pct.mean;
-      lj["median_pct"] = l.translation_pct.median;
-      if (l.rotation_deg) lj["rotation_mean_deg"] = l.rotation_deg->mean;
-      j["lengths"].push_back(lj);
-    }
-    out["rpe"] = j;
+    out["rpe"] = rpeJson(eval::evaluateRpe(ref, est, o), alignment);
   });
   guarded("truth", [&] {
     eval::TruthOptions o;
     o.association = assoc;
     o.window = window;
     truth = eval::evaluateAgainstTruth(ref, est, o);
-    nlohmann::json j = statsJson(truth->stats, "m");
-    j["start_error_m"] = truth->start_error_m;
-    j["final_error_m"] = truth->final_error_m;
-    j["distance_travelled_m"] = truth->distance_travelled_m;
-    j["final_error_pct"] = truth->final_error_pct;
-    j["pairs_unmatched"] = truth->pairs_unmatched;
-    out["truth"] = j;
+    out["truth"] = truthJson(*truth);
   });
   if (!all && !out.contains(method)) throw std::invalid_argument("unknown method '" + method + "'");
 
-  if (!a.plots_dir.empty()) {
-    eval::RunPlotInput in;
-    in.paper = paper ? &*paper : nullptr;
-    in.ate = ate ? &*ate : nullptr;
-    in.truth = truth ? &*truth : nullptr;
-    in.title = a.title.empty() ? std::filesystem::path(a.estimate).filename().string() : a.title;
-    const auto pngs = eval::plotRun(in, a.plots_dir);
-    for (const auto& p : pngs) out["plots"].push_back(p.string());
-  }
+  if (!a.plots_dir.empty())
+    if (auto plots = plotEval(a, paper, ate, truth); !plots.is_null()) out["plots"] = std::move(plots);
   std::printf("%s\n", out.dump(2).c_str());
   return 0;
 }

@@ -123,11 +123,8 @@ void writeJson(const std::filesystem::path& p, const nlohmann::json& j) {
   if (!f) throw std::runtime_error("render: write failed: " + p.string());
 }
 
-int runRender(const RenderRequest& req) {
-  if (req.out_dir.empty()) throw std::invalid_argument("render: --out DIR is required");
-  const sim::Scenario scenario = loadScenarioFor(
-      req.scenario, req.overrides, req.seed >= 0 ? std::optional<std::uint64_t>(static_cast<std::uint64_t>(req.seed)) : std::nullopt);
-  const std::uint64_t seed = scenario.seed;
+/// The time to render: --frame, else --time (0 by default); within the route.
+double renderTime(const RenderRequest& req, const sim::Scenario& scenario) {
   double t_s = 0.0;
   if (req.frame >= 0) t_s = static_cast<double>(req.frame) / scenario.camera.timing.rate_hz;
   else if (std::isfinite(req.time_s)) t_s = req.time_s;
@@ -140,33 +137,19 @@ int runRender(const RenderRequest& req) {
                   routeLength(scenario.route.waypoints_enu_m), scenario.route.speed_kn, t_end_s);
     throw std::invalid_argument(buf);
   }
+  return t_s;
+}
 
-  const scenes::Estuary estuary = estuaryFor(scenario);
-  const sim::WaveField waves(scenario.waves, seed);
-  const PinholeRadtan& cam = scenario.camera.intrinsics;
-  scenes::EstuaryRenderer renderer(estuary, cam, scenes::surfaceOf(waves));
-  renderer.setSensor(scenario.camera.sensor, scenario.camera.exposure_s, seed);
-  auto poseAt = [&](double t) {
-    return routePose(scenario.route.waypoints_enu_m, speed_mps, t, waves) * scenario.camera.T_body_cam();
-  };
-  const Eigen::Isometry3d T_world_cam = poseAt(t_s);
-  // The kinematic motion over the exposure (the pose 10 ms later, scaled to exposure_s).
-  const Eigen::Isometry3d motion =
-      scenes::exposureMotion(T_world_cam, t_s, poseAt(t_s + 0.01), t_s + 0.01, scenario.camera.exposure_s);
-  const scenes::RenderedFrame f = renderer.render(T_world_cam, t_s, motion);
-
-  const std::filesystem::path dir(req.out_dir);
-  std::filesystem::create_directories(dir);
-  if (!cv::imwrite((dir / "image.png").string(), f.bgr)) throw std::runtime_error("render: cannot write image.png");
-  if (!cv::imwrite((dir / "depth.tiff").string(), f.depth_m)) throw std::runtime_error("render: cannot write depth.tiff");
-  if (!cv::imwrite((dir / "labels.png").string(), f.labels)) throw std::runtime_error("render: cannot write labels.png");
-  double mn = 0, mx = 0;
+/// stats.json of a rendered frame (without the renderer's and the pose's part); the finite depth
+/// range in mn, mx (0 when there is none).
+nlohmann::json frameStats(const sim::Scenario& scenario, double t_s, const scenes::RenderedFrame& f, double& mn,
+                          double& mx) {
   const cv::Mat finite = f.depth_m < std::numeric_limits<float>::infinity();
   const int n_finite = cv::countNonZero(finite);
   if (n_finite > 0) cv::minMaxLoc(f.depth_m, &mn, &mx, nullptr, nullptr, finite);
   nlohmann::json stats;
   stats["scenario"] = scenario.name;
-  stats["seed"] = seed;
+  stats["seed"] = scenario.seed;
   stats["time_s"] = t_s;
   stats["min_depth_m"] = n_finite > 0 ? nlohmann::json(mn) : nlohmann::json(nullptr);
   stats["max_depth_m"] = n_finite > 0 ? nlohmann::json(mx) : nlohmann::json(nullptr);
@@ -189,20 +172,55 @@ int runRender(const RenderRequest& req) {
                         {"readback", f.timing.readback_ms}, {"post", f.timing.post_ms},
                         {"reflection", f.timing.reflection_ms}, {"sensor", f.timing.sensor_ms}};
   stats["triangles_drawn"] = f.triangles_drawn;
+  stats["depth_tiff"] = "z along the optical axis, metres, float32; +inf where only sky";
+  return stats;
+}
+
+/// --map: the top-down map beside the frame.
+void writeMap(const std::filesystem::path& dir, const scenes::Estuary& estuary) {
+  const scenes::MapImage m = scenes::renderMap(estuary);
+  if (!cv::imwrite((dir / "map.png").string(), m.bgr)) throw std::runtime_error("render: cannot write map.png");
+  writeJson(dir / "map.json", {{"x_min_m", m.extent_m.min().x()}, {"x_max_m", m.extent_m.max().x()},
+                               {"y_min_m", m.extent_m.min().y()}, {"y_max_m", m.extent_m.max().y()},
+                               {"metres_per_px", m.metres_per_px}, {"width_px", m.bgr.cols},
+                               {"height_px", m.bgr.rows}, {"frame", "world ENU; north up, east right"}});
+}
+
+int runRender(const RenderRequest& req) {
+  if (req.out_dir.empty()) throw std::invalid_argument("render: --out DIR is required");
+  const sim::Scenario scenario = loadScenarioFor(
+      req.scenario, req.overrides, req.seed >= 0 ? std::optional<std::uint64_t>(static_cast<std::uint64_t>(req.seed)) : std::nullopt);
+  const std::uint64_t seed = scenario.seed;
+  const double t_s = renderTime(req, scenario);
+  const double speed_mps = scenario.route.speed_kn * 1852.0 / 3600.0;
+
+  const scenes::Estuary estuary = estuaryFor(scenario);
+  const sim::WaveField waves(scenario.waves, seed);
+  const PinholeRadtan& cam = scenario.camera.intrinsics;
+  scenes::EstuaryRenderer renderer(estuary, cam, scenes::surfaceOf(waves));
+  renderer.setSensor(scenario.camera.sensor, scenario.camera.exposure_s, seed);
+  auto poseAt = [&](double t) {
+    return routePose(scenario.route.waypoints_enu_m, speed_mps, t, waves) * scenario.camera.T_body_cam();
+  };
+  const Eigen::Isometry3d T_world_cam = poseAt(t_s);
+  // The kinematic motion over the exposure (the pose 10 ms later, scaled to exposure_s).
+  const Eigen::Isometry3d motion =
+      scenes::exposureMotion(T_world_cam, t_s, poseAt(t_s + 0.01), t_s + 0.01, scenario.camera.exposure_s);
+  const scenes::RenderedFrame f = renderer.render(T_world_cam, t_s, motion);
+
+  const std::filesystem::path dir(req.out_dir);
+  std::filesystem::create_directories(dir);
+  if (!cv::imwrite((dir / "image.png").string(), f.bgr)) throw std::runtime_error("render: cannot write image.png");
+  if (!cv::imwrite((dir / "depth.tiff").string(), f.depth_m)) throw std::runtime_error("render: cannot write depth.tiff");
+  if (!cv::imwrite((dir / "labels.png").string(), f.labels)) throw std::runtime_error("render: cannot write labels.png");
+  double mn = 0, mx = 0;
+  nlohmann::json stats = frameStats(scenario, t_s, f, mn, mx);
   stats["triangles_scene"] = renderer.sceneTriangles();
   const Eigen::Quaterniond q(T_world_cam.linear());
   stats["T_world_cam"] = {{"p_m", {T_world_cam.translation().x(), T_world_cam.translation().y(), T_world_cam.translation().z()}},
                           {"q_xyzw", {q.x(), q.y(), q.z(), q.w()}}};
-  stats["depth_tiff"] = "z along the optical axis, metres, float32; +inf where only sky";
   writeJson(dir / "stats.json", stats);
-  if (req.map) {
-    const scenes::MapImage m = scenes::renderMap(estuary);
-    if (!cv::imwrite((dir / "map.png").string(), m.bgr)) throw std::runtime_error("render: cannot write map.png");
-    writeJson(dir / "map.json", {{"x_min_m", m.extent_m.min().x()}, {"x_max_m", m.extent_m.max().x()},
-                                 {"y_min_m", m.extent_m.min().y()}, {"y_max_m", m.extent_m.max().y()},
-                                 {"metres_per_px", m.metres_per_px}, {"width_px", m.bgr.cols},
-                                 {"height_px", m.bgr.rows}, {"frame", "world ENU; north up, east right"}});
-  }
+  if (req.map) writeMap(dir, estuary);
   std::printf("rendered %s t=%.3f s seed %llu: %d corners, depth %.2f..%.1f m, %.1f ms -> %s\n", scenario.name.c_str(),
               t_s, static_cast<unsigned long long>(seed), stats["corners"].get<int>(), mn, mx, f.timing.total_ms,
               dir.string().c_str());

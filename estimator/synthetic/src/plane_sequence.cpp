@@ -37,21 +37,18 @@ Eigen::Vector3d planeSequencePosition(const PlaneSequenceOptions& o, double t) {
 }
 
 
-PlaneSequence makePlaneSequence(const PlaneSequenceOptions& o) {
-  o.validate();
-  PlaneSequence seq;
-  seq.camera = o.camera;
-  const PinholeRadtan& cam = o.camera;
-  std::mt19937_64 rng(o.seed);
-  Eigen::Matrix3d K;
-  K << cam.fx_px, 0, cam.cx_px, 0, cam.fy_px, cam.cy_px, 0, 0, 1;
+namespace {
 
-  // One textured strip per depth: it covers its image band at t = 0 with a margin, and is wide
-  // enough for the whole motion. One texel ~ one image pixel at that depth.
-  struct Plane {
-    double depth, scale, x0, y0;
-    cv::Mat tex;
-  };
+/// A textured strip at one depth.
+struct Plane {
+  double depth, scale, x0, y0;
+  cv::Mat tex;
+};
+
+/// One textured strip per depth: it covers its image band at t = 0 with a margin, and is wide
+/// enough for the whole motion. One texel ~ one image pixel at that depth.
+std::vector<Plane> texturedPlanes(const PlaneSequenceOptions& o, std::mt19937_64& rng) {
+  const PinholeRadtan& cam = o.camera;
   std::vector<Plane> planes;
   const int nb = static_cast<int>(o.plane_depths_m.size());
   const double travel = o.speed_mps * o.duration_s;
@@ -75,38 +72,98 @@ PlaneSequence makePlaneSequence(const PlaneSequenceOptions& o) {
     noise.convertTo(p.tex, CV_8UC1);
     planes.push_back(p);
   }
+  return planes;
+}
 
-  const int n_frames = static_cast<int>(std::floor(o.duration_s * o.frame_rate_hz)) + 1;
-  // Image noise: one seeded Gaussian field drawn once, read at a fresh seeded offset per frame
-  // (drawing 480k normals per frame would dominate the generator's cost).
+constexpr int kNoiseMargin = 97;
+
+/// Image noise: one seeded Gaussian field drawn once, read at a fresh seeded offset per frame
+/// (drawing 480k normals per frame would dominate the generator's cost).
+cv::Mat imageNoiseField(const PlaneSequenceOptions& o, std::mt19937_64& rng) {
   std::normal_distribution<double> Ng(0.0, 1.0);
-  const int margin = 97;
-  cv::Mat noise_field(cam.height_px + margin, cam.width_px + margin, CV_16SC1);
+  cv::Mat noise_field(o.camera.height_px + kNoiseMargin, o.camera.width_px + kNoiseMargin, CV_16SC1);
   for (int r = 0; r < noise_field.rows; ++r)
     for (int c = 0; c < noise_field.cols; ++c)
       noise_field.at<short>(r, c) = static_cast<short>(std::lround(Ng(rng) * o.image_noise_grey));
-  std::uniform_int_distribution<int> offset(0, margin - 1);
+  return noise_field;
+}
+
+/// The planes seen from (R_wc, p_wc), far to near (painter's order).
+cv::Mat renderPlanes(const PinholeRadtan& cam, const std::vector<Plane>& planes, const Eigen::Matrix3d& R_wc,
+                     const Eigen::Vector3d& p_wc) {
+  Eigen::Matrix3d K;
+  K << cam.fx_px, 0, cam.cx_px, 0, cam.fy_px, cam.cy_px, 0, 0, 1;
+  cv::Mat img(cam.height_px, cam.width_px, CV_8UC1, cv::Scalar(128));
+  for (const Plane& p : planes) {
+    // Texel (u, v) -> X_world = (x0 + u s, y0 + v s, depth); pixel ~ K R_cw (X - p).
+    Eigen::Matrix3d A;
+    A.col(0) = Eigen::Vector3d(p.scale, 0, 0);
+    A.col(1) = Eigen::Vector3d(0, p.scale, 0);
+    A.col(2) = Eigen::Vector3d(p.x0, p.y0, p.depth) - p_wc;
+    const Eigen::Matrix3d H = K * R_wc.transpose() * A;
+    cv::Mat Hcv(3, 3, CV_64F);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) Hcv.at<double>(r, c) = H(r, c);
+    cv::Mat warped, mask;
+    cv::warpPerspective(p.tex, warped, Hcv, img.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::warpPerspective(cv::Mat(p.tex.size(), CV_8UC1, cv::Scalar(255)), mask, Hcv, img.size(), cv::INTER_NEAREST,
+                        cv::BORDER_CONSTANT, cv::Scalar(0));
+    warped.copyTo(img, mask);
+  }
+  return img;
+}
+
+/// Gyro: w_imu = Log(R_world_imu(t - h)^T R_world_imu(t + h)) / 2h, R_world_imu = R_world_cam R_cam_imu.
+void addImuSamples(const PlaneSequenceOptions& o, PlaneSequence& seq) {
+  const int n_imu = static_cast<int>(std::floor(o.duration_s * o.imu_rate_hz)) + 1;
+  const double h = 1e-4;
+  for (int i = 0; i < n_imu; ++i) {
+    const double t = i / o.imu_rate_hz;
+    const Eigen::Matrix3d Ra = planeSequenceRotation(o, t - h) * o.R_cam_imu;
+    const Eigen::Matrix3d Rb = planeSequenceRotation(o, t + h) * o.R_cam_imu;
+    ImuSample s;
+    s.t_ns = secondsToNs(t);
+    s.gyro_radps = so3Log(Ra.transpose() * Rb) / (2.0 * h);
+    // Generator world: y down, so gravity specific force points along world -y.
+    s.accel_mps2 = (planeSequenceRotation(o, t) * o.R_cam_imu).transpose() * Eigen::Vector3d(0, -9.80665, 0);
+    s.sequence = static_cast<std::uint32_t>(i);
+    seq.imu.push_back(s);
+  }
+}
+
+void addGpsFixes(const PlaneSequenceOptions& o, PlaneSequence& seq) {
+  const int n_gps = static_cast<int>(std::floor(o.duration_s * o.gps_rate_hz)) + 1;
+  for (int i = 0; i < n_gps; ++i) {
+    const double t = i / o.gps_rate_hz;
+    seq.gps_t_ns.push_back(secondsToNs(t));
+    seq.gps_p_in_world.push_back(planeSequencePosition(o, t));
+    const Eigen::Vector3d v = (planeSequencePosition(o, t + 1e-3) - planeSequencePosition(o, t - 1e-3)) / 2e-3;
+    seq.gps_speed_mps.push_back(v.head<2>().norm());
+    // Course over ground: clockwise from north, ENU x east, y north, in [0, 360).
+    double course = std::atan2(v.x(), v.y()) * 180.0 / M_PI;
+    if (course < 0.0) course += 360.0;
+    if (course >= 360.0) course -= 360.0;
+    seq.gps_course_deg.push_back(course);
+  }
+}
+
+}  // namespace
+
+PlaneSequence makePlaneSequence(const PlaneSequenceOptions& o) {
+  o.validate();
+  PlaneSequence seq;
+  seq.camera = o.camera;
+  const PinholeRadtan& cam = o.camera;
+  std::mt19937_64 rng(o.seed);
+  const std::vector<Plane> planes = texturedPlanes(o, rng);
+  const int n_frames = static_cast<int>(std::floor(o.duration_s * o.frame_rate_hz)) + 1;
+  const cv::Mat noise_field = imageNoiseField(o, rng);
+  std::uniform_int_distribution<int> offset(0, kNoiseMargin - 1);
   for (int f = 0; f < n_frames; ++f) {
     const double t = f / o.frame_rate_hz;
     const Eigen::Matrix3d R_wc = planeSequenceRotation(o, t);
     const Eigen::Vector3d p_wc = planeSequencePosition(o, t);
-    cv::Mat img(cam.height_px, cam.width_px, CV_8UC1, cv::Scalar(128));
-    for (const Plane& p : planes) {  // far to near: painter's order
-      // Texel (u, v) -> X_world = (x0 + u s, y0 + v s, depth); pixel ~ K R_cw (X - p).
-      Eigen::Matrix3d A;
-      A.col(0) = Eigen::Vector3d(p.scale, 0, 0);
-      A.col(1) = Eigen::Vector3d(0, p.scale, 0);
-      A.col(2) = Eigen::Vector3d(p.x0, p.y0, p.depth) - p_wc;
-      const Eigen::Matrix3d H = K * R_wc.transpose() * A;
-      cv::Mat Hcv(3, 3, CV_64F);
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) Hcv.at<double>(r, c) = H(r, c);
-      cv::Mat warped, mask;
-      cv::warpPerspective(p.tex, warped, Hcv, img.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
-      cv::warpPerspective(cv::Mat(p.tex.size(), CV_8UC1, cv::Scalar(255)), mask, Hcv, img.size(), cv::INTER_NEAREST,
-                          cv::BORDER_CONSTANT, cv::Scalar(0));
-      warped.copyTo(img, mask);
-    }
+    cv::Mat img = renderPlanes(cam, planes, R_wc, p_wc);
     if (o.image_noise_grey > 0.0) {
       const int ox = offset(rng), oy = offset(rng);
       const cv::Mat n = noise_field(cv::Rect(ox, oy, cam.width_px, cam.height_px));
@@ -123,34 +180,8 @@ PlaneSequence makePlaneSequence(const PlaneSequenceOptions& o) {
     seq.R_world_cam.push_back(R_wc);
     seq.p_cam_in_world.push_back(p_wc);
   }
-  // Gyro: w_imu = Log(R_world_imu(t - h)^T R_world_imu(t + h)) / 2h, R_world_imu = R_world_cam R_cam_imu.
-  const int n_imu = static_cast<int>(std::floor(o.duration_s * o.imu_rate_hz)) + 1;
-  const double h = 1e-4;
-  for (int i = 0; i < n_imu; ++i) {
-    const double t = i / o.imu_rate_hz;
-    const Eigen::Matrix3d Ra = planeSequenceRotation(o, t - h) * o.R_cam_imu;
-    const Eigen::Matrix3d Rb = planeSequenceRotation(o, t + h) * o.R_cam_imu;
-    ImuSample s;
-    s.t_ns = secondsToNs(t);
-    s.gyro_radps = so3Log(Ra.transpose() * Rb) / (2.0 * h);
-    // Generator world: y down, so gravity specific force points along world -y.
-    s.accel_mps2 = (planeSequenceRotation(o, t) * o.R_cam_imu).transpose() * Eigen::Vector3d(0, -9.80665, 0);
-    s.sequence = static_cast<std::uint32_t>(i);
-    seq.imu.push_back(s);
-  }
-  const int n_gps = static_cast<int>(std::floor(o.duration_s * o.gps_rate_hz)) + 1;
-  for (int i = 0; i < n_gps; ++i) {
-    const double t = i / o.gps_rate_hz;
-    seq.gps_t_ns.push_back(secondsToNs(t));
-    seq.gps_p_in_world.push_back(planeSequencePosition(o, t));
-    const Eigen::Vector3d v = (planeSequencePosition(o, t + 1e-3) - planeSequencePosition(o, t - 1e-3)) / 2e-3;
-    seq.gps_speed_mps.push_back(v.head<2>().norm());
-    // Course over ground: clockwise from north, ENU x east, y north, in [0, 360).
-    double course = std::atan2(v.x(), v.y()) * 180.0 / M_PI;
-    if (course < 0.0) course += 360.0;
-    if (course >= 360.0) course -= 360.0;
-    seq.gps_course_deg.push_back(course);
-  }
+  addImuSamples(o, seq);
+  addGpsFixes(o, seq);
   return seq;
 }
 

@@ -75,6 +75,9 @@ class FeatureTracker {
   void reset();
 
  private:
+  /// KLT forward (gyro-predicted) and backward: the tracks that survive both, moved to this frame.
+  void followTracks(const std::vector<cv::Mat>& pyramid, const std::optional<Eigen::Matrix3d>& R_cur_prev,
+                    const cv::Mat& mask);
   void detect(const cv::Mat& image, const cv::Mat& mask, const std::vector<cv::Mat>& pyramid);
 
   PinholeRadtan camera_;
