@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <span>
 #include <stdexcept>
 
 #include "tamar/estimator/epipolar.hpp"
@@ -13,6 +15,61 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 
 double angleOf(double c) { return std::acos(std::clamp(c, -1.0, 1.0)); }
+
+/// The correspondences whose angle is below the cut-off.
+std::vector<int> below(const std::vector<double>& angles, double cut) {
+  std::vector<int> in;
+  for (std::size_t i = 0; i < angles.size(); ++i)
+    if (angles[i] < cut) in.push_back(static_cast<int>(i));
+  return in;
+}
+
+/// The MLESAC hypothesis loop shared by estimate() (a position) and estimateDirection() (a
+/// baseline direction): sample 3 of `pool`, solve, score the angles (`angles_for` fills `angles`);
+/// the best so far is refit on its inliers (LO-RANSAC, beyond the paper: cheap, and it rescues
+/// near-degenerate samples) and kept when the refit scores better; the iteration count adapts to
+/// the inlier share of the pool. Returns the best hypothesis, nullopt when none scored.
+template <class Sample, class Solve, class AnglesFor, class Score, class Needed>
+std::optional<Eigen::Vector3d> hypothesisLoop(const std::vector<int>& pool, int max_iterations, double cut,
+                                              std::vector<double>& angles, Sample sample3, Solve solve,
+                                              AnglesFor angles_for, Score score, Needed required_iterations,
+                                              int& iterations) {
+  double best_ll = -std::numeric_limits<double>::infinity();
+  Eigen::Vector3d best = Eigen::Vector3d::Zero();
+  int needed = max_iterations;
+  int it = 0;
+  for (; it < needed && it < max_iterations; ++it) {
+    int s[3];
+    if (!sample3(s)) break;
+    const std::optional<Eigen::Vector3d> h = solve(std::span<const int>(s, 3), false);
+    if (!h) continue;
+    angles_for(*h);
+    double gamma = 0.0;
+    const double ll = score(angles, &gamma);
+    if (!(ll > best_ll)) continue;
+    best_ll = ll;
+    best = *h;
+    const std::vector<int> in = below(angles, cut);
+    if (in.size() >= 6) {
+      if (const std::optional<Eigen::Vector3d> lo = solve(in, true)) {
+        angles_for(*lo);
+        const double ll_lo = score(angles, nullptr);
+        if (ll_lo > best_ll) {
+          best_ll = ll_lo;
+          best = *lo;
+        } else {
+          angles_for(best);
+        }
+      }
+    }
+    const auto count = std::count_if(pool.begin(), pool.end(), [&](int i) { return angles[static_cast<std::size_t>(i)] < cut; });
+    needed = required_iterations(static_cast<double>(count) / static_cast<double>(pool.size()));
+  }
+  iterations = it;
+  if (!std::isfinite(best_ll)) return std::nullopt;
+  return best;
+}
+
 }  // namespace
 
 void MlesacOptions::validate() const {
@@ -105,47 +162,18 @@ MlesacResult TranslationMlesac::estimate(std::span<const KnownView> views, const
     }
   };
   const double cut = options_.cutoff_deg * kDeg;
-  double best_ll = -std::numeric_limits<double>::infinity();
-  Eigen::Vector3d best_p = Eigen::Vector3d::Zero();
-  int needed = options_.max_iterations;
-  int it = 0;
-  for (; it < needed && it < options_.max_iterations; ++it) {
-    int s[3];
-    if (!sample3(pool, s)) break;
-    const PositionSolution h = solvePosition(rows, std::span<const int>(s, 3), prior);
-    if (!h.ok) continue;
-    anglesFor(h.p_cur_in_world);
-    double gamma = 0.0;
-    const double ll = score(angles, &gamma);
-    if (ll > best_ll) {
-      best_ll = ll;
-      best_p = h.p_cur_in_world;
-      // Local optimisation (LO-RANSAC, beyond the paper): refit on this hypothesis' inliers and
-      // keep the refit when it scores better. Cheap, and it rescues near-degenerate samples.
-      std::vector<int> in;
-      for (std::size_t i = 0; i < n; ++i)
-        if (angles[i] < cut) in.push_back(static_cast<int>(i));
-      if (in.size() >= 6) {
-        const PositionSolution lo = solvePosition(rows, in, prior, true);
-        if (lo.ok) {
-          anglesFor(lo.p_cur_in_world);
-          const double ll_lo = score(angles, nullptr);
-          if (ll_lo > best_ll) {
-            best_ll = ll_lo;
-            best_p = lo.p_cur_in_world;
-          } else {
-            anglesFor(best_p);
-          }
-        }
-      }
-      const auto count = std::count_if(pool.begin(), pool.end(), [&](int i) { return angles[static_cast<std::size_t>(i)] < cut; });
-      needed = requiredIterations(static_cast<double>(count) / static_cast<double>(pool.size()));
-    }
-  }
-  res.iterations = it;
-  if (!std::isfinite(best_ll)) return res;
+  const auto best_p = hypothesisLoop(
+      pool, options_.max_iterations, cut, angles, [&](int* out) { return sample3(pool, out); },
+      [&](std::span<const int> sample, bool refit) -> std::optional<Eigen::Vector3d> {
+        const PositionSolution h = solvePosition(rows, sample, prior, refit);
+        if (!h.ok) return std::nullopt;
+        return h.p_cur_in_world;
+      },
+      anglesFor, [&](const std::vector<double>& a, double* g) { return score(a, g); },
+      [&](double ratio) { return requiredIterations(ratio); }, res.iterations);
+  if (!best_p) return res;
+  Eigen::Vector3d p = *best_p;
   // Re-estimate on all inliers, twice (the inlier set of the refit can grow).
-  Eigen::Vector3d p = best_p;
   for (int pass = 0; pass < 2; ++pass) {
     anglesFor(p);
     std::vector<int> in;
@@ -187,44 +215,17 @@ MlesacResult TranslationMlesac::estimateDirection(const Eigen::Matrix3d& R_home_
       angles[i] = angleOf(epipolarPlaneCosine(corrs[i].m_home, R_home_cur, corrs[i].m_cur, b));
   };
   const double cut = options_.cutoff_deg * kDeg;
-  double best_ll = -std::numeric_limits<double>::infinity();
-  Eigen::Vector3d best_b = Eigen::Vector3d::Zero();
-  int needed = options_.max_iterations;
-  int it = 0;
-  for (; it < needed && it < options_.max_iterations; ++it) {
-    int s[3];
-    if (!sample3(pool, s)) break;
-    const DirectionSolution h = solveBaselineDirection(R_home_cur, corrs, std::span<const int>(s, 3), 0.0, false);
-    if (h.degenerate) continue;
-    anglesFor(h.b_home_unit);
-    double gamma = 0.0;
-    const double ll = score(angles, &gamma);
-    if (ll > best_ll) {
-      best_ll = ll;
-      best_b = h.b_home_unit;
-      std::vector<int> in;  // local optimisation, as in estimate()
-      for (std::size_t i = 0; i < n; ++i)
-        if (angles[i] < cut) in.push_back(static_cast<int>(i));
-      if (in.size() >= 6) {
-        const DirectionSolution lo = solveBaselineDirection(R_home_cur, corrs, in, 0.0, false);
-        if (!lo.degenerate) {
-          anglesFor(lo.b_home_unit);
-          const double ll_lo = score(angles, nullptr);
-          if (ll_lo > best_ll) {
-            best_ll = ll_lo;
-            best_b = lo.b_home_unit;
-          } else {
-            anglesFor(best_b);
-          }
-        }
-      }
-      const auto count = std::count_if(pool.begin(), pool.end(), [&](int i) { return angles[static_cast<std::size_t>(i)] < cut; });
-      needed = requiredIterations(static_cast<double>(count) / static_cast<double>(pool.size()));
-    }
-  }
-  res.iterations = it;
-  if (!std::isfinite(best_ll)) return res;
-  Eigen::Vector3d b = best_b;
+  const auto best_b = hypothesisLoop(
+      pool, options_.max_iterations, cut, angles, [&](int* out) { return sample3(pool, out); },
+      [&](std::span<const int> sample, bool) -> std::optional<Eigen::Vector3d> {
+        const DirectionSolution h = solveBaselineDirection(R_home_cur, corrs, sample, 0.0, false);
+        if (h.degenerate) return std::nullopt;
+        return h.b_home_unit;
+      },
+      anglesFor, [&](const std::vector<double>& a, double* g) { return score(a, g); },
+      [&](double ratio) { return requiredIterations(ratio); }, res.iterations);
+  if (!best_b) return res;
+  Eigen::Vector3d b = *best_b;
   DirectionSolution fit;
   for (int pass = 0; pass < 2; ++pass) {
     anglesFor(b);

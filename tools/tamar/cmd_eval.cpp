@@ -133,6 +133,20 @@ nlohmann::json truthJson(const eval::TruthResult& t) {
   return j;
 }
 
+/// What was compared: both trajectories, the association, the window.
+nlohmann::json inputsJson(const eval::Trajectory& ref, const std::string& ref_fmt, const eval::Trajectory& est,
+                          const std::string& est_fmt, const eval::AssociationOptions& assoc,
+                          const std::optional<eval::TimeWindow>& window) {
+  nlohmann::json out;
+  out["reference"] = trajectoryJson(ref, ref_fmt);
+  out["estimate"] = trajectoryJson(est, est_fmt);
+  out["association"] = {{"by_index", !ref.has_timestamps || !est.has_timestamps},
+                        {"max_diff_s", assoc.max_diff_s},
+                        {"offset_s", assoc.offset_s}};
+  if (window) out["window"] = {{"begin_s", nsToSeconds(window->begin_ns)}, {"end_s", nsToSeconds(window->end_ns)}};
+  return out;
+}
+
 /// --plots: the paper's figures of what ran; the PNGs' paths.
 nlohmann::json plotEval(const EvalArgs& a, const std::optional<eval::PaperMetricResult>& paper,
                         const std::optional<eval::AteResult>& ate, const std::optional<eval::TruthResult>& truth) {
@@ -164,13 +178,7 @@ int runEval(const EvalArgs& a) {
   // "paper" names the estimator; the paper's metric is "paper_metric" ("paper" still accepted).
   const std::string method = a.method == "paper" ? "paper_metric" : a.method;
   const bool all = method == "all";
-  nlohmann::json out;
-  out["reference"] = trajectoryJson(ref, ref_fmt);
-  out["estimate"] = trajectoryJson(est, est_fmt);
-  out["association"] = {{"by_index", !ref.has_timestamps || !est.has_timestamps},
-                        {"max_diff_s", assoc.max_diff_s},
-                        {"offset_s", assoc.offset_s}};
-  if (window) out["window"] = {{"begin_s", nsToSeconds(window->begin_ns)}, {"end_s", nsToSeconds(window->end_ns)}};
+  nlohmann::json out = inputsJson(ref, ref_fmt, est, est_fmt, assoc, window);
 
   // With --method all, a method that cannot run on these inputs (e.g. RPE without orientations)
   // reports why under its key instead of failing the others; a single method fails loudly.

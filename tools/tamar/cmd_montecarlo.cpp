@@ -63,7 +63,9 @@ void writeStudyPage(const std::filesystem::path& out, const nlohmann::json& summ
   for (const auto& r : rows) report.rows.push_back(toJson(r));
   for (const auto& v : varies) report.vary_keys.push_back(v.key);
   std::vector<std::string> names;
-  for (const auto& [est, e] : summary["estimators"].items()) names.push_back(est);
+  // (const: [] on a missing key would be undefined; a study whose runs all failed has none)
+  if (summary.contains("estimators"))
+    for (const auto& [est, e] : summary["estimators"].items()) names.push_back(est);
   names = orderedEstimators(names);
   const auto cap = eval::probePlotting();
   if (!cap.available) {
@@ -141,7 +143,7 @@ RunRequest studyRunRequest(const StudyArgs& a, const std::vector<Vary>& varies, 
 
 /// One estimator's row of runs.csv from the run's metrics (deterministic figures only).
 RunRow studyRow(const StudyRun& run, const std::string& est, const std::map<std::string, double>& drawn,
-                const std::string& failure, const RunOutcome& outcome) {
+                const std::string& failure, RunOutcome& outcome) {
   RunRow row;
   row.run = run.run;
   row.seed = run.seed;
@@ -292,14 +294,14 @@ void plotErrorDistributions(const StudyArgs& a, const std::vector<StudyRun>& all
 }
 
 /// The terminal summary: per estimator the medians, the best share and how often it beats the baseline.
-void printStudy(const StudyArgs& a, const nlohmann::json& summary, double wall, int ranks) {
+void printStudy(const StudyArgs& a, nlohmann::json summary, double wall, int ranks) {  // a copy: [] may insert
   const double run_wall_sum = summary["run_wall_sum_s"].get<double>();
   std::printf("%d runs on %d rank(s): wall %.1f s, sum of run times %.1f s, load balance %.0f %%\n", a.runs, ranks,
               wall, run_wall_sum, 100.0 * run_wall_sum / (wall * ranks));
   std::printf("  %-14s %22s %21s %27s %22s %24s\n", "estimator", "median final error [m]", "median final [% dist]",
               "median paper_metric.max [m]", "best final error [%]", ("beats " + baselineEstimator() + " [%]").c_str());
   const std::string beats_key = "beats_" + baselineEstimator() + "_share";
-  const auto& beats = summary.contains(beats_key) ? summary[beats_key] : nlohmann::json();
+  const nlohmann::json beats = summary.contains(beats_key) ? summary[beats_key] : nlohmann::json();
   for (const auto& est : orderedEstimators(summary["estimators"])) {
     const auto& mm = summary["estimators"][est]["metrics"];
     auto med = [&](const char* k) { return mm.contains(k) ? formatNumber(mm[k]["median"]) : std::string("-"); };

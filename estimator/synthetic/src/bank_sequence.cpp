@@ -56,6 +56,38 @@ void BankSequenceOptions::validate() const {
   camera.validate();
 }
 
+namespace {
+
+/// The scene: a bank along the whole passage (`length` m), and hills.
+std::vector<Eigen::Vector3d> bankScene(const BankSequenceOptions& o, double length, std::mt19937_64& rng,
+                                       std::uniform_real_distribution<double>& u01) {
+  std::vector<Eigen::Vector3d> points;
+  const int n_bank = static_cast<int>(std::ceil((length + 400.0) * o.bank_points_per_m));
+  for (int i = 0; i < n_bank; ++i)
+    points.emplace_back(-200.0 + (length + 400.0) * u01(rng), o.bank_min_m + (o.bank_max_m - o.bank_min_m) * u01(rng),
+                        12.0 * u01(rng));
+  for (int i = 0; i < o.hill_points; ++i)
+    points.emplace_back(-3000.0 + (length + 6000.0) * u01(rng), 2000.0 + 3000.0 * u01(rng), 50.0 + 250.0 * u01(rng));
+  return points;
+}
+
+/// IMU: the rate by central differences of the attitude; accelerometer reads gravity only.
+void addBankImu(const BankSequenceOptions& o, const Motion& motion, BankSequence& seq) {
+  const auto n_imu = static_cast<int>(std::floor(o.duration_s * o.imu_rate_hz)) + 1;
+  for (int k = 0; k < n_imu; ++k) {
+    const double t = k / o.imu_rate_hz, h = 1e-4;
+    const Eigen::AngleAxisd d(motion.R_world_imu(std::max(t - h, 0.0)).transpose() * motion.R_world_imu(t + h));
+    ImuSample s;
+    s.t_ns = secondsToNs(t);
+    s.gyro_radps = d.angle() * d.axis() / (t + h - std::max(t - h, 0.0));
+    s.accel_mps2 = motion.R_world_imu(t).transpose() * Eigen::Vector3d(0.0, 0.0, 9.81);
+    s.sequence = static_cast<std::uint32_t>(k);
+    seq.imu.push_back(s);
+  }
+}
+
+}  // namespace
+
 BankSequence makeBankSequence(const BankSequenceOptions& o) {
   o.validate();
   const Motion motion{o};
@@ -67,15 +99,7 @@ BankSequence makeBankSequence(const BankSequenceOptions& o) {
   const Eigen::Matrix3d R_imu_cam = cameraInImu();
   seq.R_cam_imu = R_imu_cam.transpose();
 
-  // The scene: a bank along the whole passage, and hills.
-  const double length = motion.along(o.duration_s);
-  std::vector<Eigen::Vector3d> points;
-  const int n_bank = static_cast<int>(std::ceil((length + 400.0) * o.bank_points_per_m));
-  for (int i = 0; i < n_bank; ++i)
-    points.emplace_back(-200.0 + (length + 400.0) * u01(rng), o.bank_min_m + (o.bank_max_m - o.bank_min_m) * u01(rng),
-                        12.0 * u01(rng));
-  for (int i = 0; i < o.hill_points; ++i)
-    points.emplace_back(-3000.0 + (length + 6000.0) * u01(rng), 2000.0 + 3000.0 * u01(rng), 50.0 + 250.0 * u01(rng));
+  const std::vector<Eigen::Vector3d> points = bankScene(o, motion.along(o.duration_s), rng, u01);
   std::vector<std::uint32_t> generation(points.size(), 0);
   std::vector<char> visible(points.size(), 0), drifting(points.size(), 0);
   std::vector<Eigen::Vector2d> drift(points.size(), Eigen::Vector2d::Zero()), drift_step(points.size());
@@ -119,18 +143,7 @@ BankSequence makeBankSequence(const BankSequenceOptions& o) {
     seq.T_world_cam.push_back(T);
   }
 
-  // IMU: the rate by central differences of the attitude; accelerometer reads gravity only.
-  const auto n_imu = static_cast<int>(std::floor(o.duration_s * o.imu_rate_hz)) + 1;
-  for (int k = 0; k < n_imu; ++k) {
-    const double t = k / o.imu_rate_hz, h = 1e-4;
-    const Eigen::AngleAxisd d(motion.R_world_imu(std::max(t - h, 0.0)).transpose() * motion.R_world_imu(t + h));
-    ImuSample s;
-    s.t_ns = secondsToNs(t);
-    s.gyro_radps = d.angle() * d.axis() / (t + h - std::max(t - h, 0.0));
-    s.accel_mps2 = motion.R_world_imu(t).transpose() * Eigen::Vector3d(0.0, 0.0, 9.81);
-    s.sequence = static_cast<std::uint32_t>(k);
-    seq.imu.push_back(s);
-  }
+  addBankImu(o, motion, seq);
   // GPS: noisy positions, speed and course from the true velocity.
   const auto n_gps = static_cast<int>(std::floor(o.duration_s * o.gps_rate_hz));
   for (int k = 1; k <= n_gps; ++k) {

@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
 #include <stdexcept>
 
@@ -24,6 +25,30 @@ void CorrespondenceOptions::validate() const {
   if (!(max_rotation_rad >= 0.0 && max_rotation_rad < 0.5)) bad("max_rotation_rad", "must be in [0, 0.5)");
   camera.validate();
 }
+
+namespace {
+
+/// An outlier's ray in the current view: a random pixel, kept only when it is clearly off its
+/// true epipolar plane (an outlier that satisfies the epipolar constraint is invisible to any
+/// two-view method); nullopt after 1000 tries.
+std::optional<Eigen::Vector3d> offPlaneRay(const CorrespondenceOptions& o, const KnownView& vh, const KnownView& vc,
+                                           const Eigen::Vector3d& m_h, std::mt19937_64& rng,
+                                           std::uniform_real_distribution<double>& U) {
+  const PinholeRadtan& cam = o.camera;
+  const Eigen::Matrix3d R_hc = vh.R_world_cam.transpose() * vc.R_world_cam;
+  const Eigen::Vector3d b_home = vh.R_world_cam.transpose() * (vc.p_cam_in_world - vh.p_cam_in_world);
+  Eigen::Vector3d m_bad;
+  bool found = false;
+  for (int t = 0; t < 1000 && !found; ++t) {
+    m_bad = cam.unproject(Eigen::Vector2d(U(rng) * (cam.width_px - 1), U(rng) * (cam.height_px - 1)));
+    const double ang = std::acos(std::clamp(epipolarPlaneCosine(m_h, R_hc, m_bad, b_home), -1.0, 1.0));
+    found = ang > o.min_outlier_angle_deg * M_PI / 180.0;
+  }
+  if (!found) return std::nullopt;
+  return m_bad;
+}
+
+}  // namespace
 
 CorrespondenceScene makeCorrespondences(const CorrespondenceOptions& o) {
   o.validate();
@@ -76,19 +101,9 @@ CorrespondenceScene makeCorrespondences(const CorrespondenceOptions& o) {
       c.m_home = noisyM(px_h);
       const bool outlier = static_cast<int>(std::count(out.begin(), out.end(), 1)) < n_out;
       if (outlier) {
-        // A random pixel, kept only when it is clearly off its true epipolar plane: an outlier that
-        // satisfies the epipolar constraint is invisible to any two-view method.
-        const Eigen::Matrix3d R_hc = vh.R_world_cam.transpose() * vc.R_world_cam;
-        const Eigen::Vector3d b = vh.R_world_cam.transpose() * (vc.p_cam_in_world - vh.p_cam_in_world);
-        Eigen::Vector3d m_bad;
-        bool found = false;
-        for (int t = 0; t < 1000 && !found; ++t) {
-          m_bad = cam.unproject(Eigen::Vector2d(U(rng) * (cam.width_px - 1), U(rng) * (cam.height_px - 1)));
-          const double ang = std::acos(std::clamp(epipolarPlaneCosine(m_h, R_hc, m_bad, b), -1.0, 1.0));
-          found = ang > o.min_outlier_angle_deg * M_PI / 180.0;
-        }
-        if (!found) continue;
-        c.m_cur = m_bad;
+        const auto m_bad = offPlaneRay(o, vh, vc, m_h, rng, U);
+        if (!m_bad) continue;
+        c.m_cur = *m_bad;
       } else {
         c.m_cur = noisyM(*px_c);
       }
