@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include "estimator_config.hpp"
+#include "estimator_registry.hpp"
+#include "report.hpp"
 
 namespace tamar::tools {
 namespace {
@@ -70,6 +72,26 @@ TEST(EstimatorConfig, ValuesAreValidatedWithTheFileNamed) {
   const std::string e = errorOf("paper: {motion_prior_sigma_m: -1}");
   EXPECT_NE(e.find("s.yaml"), std::string::npos) << e;
   EXPECT_NE(e.find("estimator.paper"), std::string::npos) << e;
+}
+
+TEST(EstimatorRegistry, EveryEntryMakesTheEstimatorOfItsNameAndTheReportKeepsItsOrder) {
+  EstimatorConfig config;
+  sharePaperFrontEnd(config);
+  for (const auto& e : estimatorRegistry()) {
+    const auto odometry = makeEstimator(e.name, config);
+    EXPECT_EQ(odometry->name(), e.name);  // metrics.json and NAME.tum carry the estimator's own name
+  }
+  EXPECT_EQ(baselineEstimator(), "deadreckoning");
+  EXPECT_EQ(orderedEstimators(std::vector<std::string>{"deadreckoning", "zeta", "opengv2pt", "paper", "essential5pt"}),
+            (std::vector<std::string>{"paper", "essential5pt", "opengv2pt", "zeta", "deadreckoning"}));
+  EXPECT_EQ(splitEstimatorList("paper,,deadreckoning,"), (std::vector<std::string>{"paper", "deadreckoning"}));
+  try {
+    makeEstimator("papr", config);
+    ADD_FAILURE() << "an unknown name must throw";
+  } catch (const std::invalid_argument& ex) {
+    EXPECT_NE(std::string(ex.what()).find("known: paper, essential5pt, opengv2pt, deadreckoning"), std::string::npos)
+        << ex.what();
+  }
 }
 
 }  // namespace
