@@ -41,6 +41,8 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 
 add_subdirectory(estimator)
+add_subdirectory(config)
+add_subdirectory(wire)
 add_subdirectory(sim)
 add_subdirectory(scenes)
 add_subdirectory(hil)

@@ -1,4 +1,6 @@
-# tamar::hil — sensor sources (simulated, recorded, real drivers), emitters, recording.
+# tamar::hil — the bench: sensor sources (recorded, real drivers), emitters, recording. It links the
+# estimator and the wire codecs only, never the simulator or the renderer: what needs those (the
+# `sim:` sources, the rendered route) is wired in tools/ (docs/architecture.md).
 pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
 pkg_check_modules(LIBGPS REQUIRED IMPORTED_TARGET libgps)
 
@@ -16,5 +18,5 @@ tamar_add_library(NAME hil
     src/session.cpp
     src/paced_sources.cpp
     src/render_ahead.cpp
-  PUBLIC_DEPS tamar::estimator tamar::sim tamar::scenes
+  PUBLIC_DEPS tamar::estimator tamar::wire
   PRIVATE_DEPS PkgConfig::ARAVIS PkgConfig::LIBGPS util opencv_imgcodecs nlohmann_json::nlohmann_json)

@@ -17,5 +17,5 @@ tamar_add_library(NAME scenes
     src/renderer.cpp
     src/camera_sensor.cpp
   PUBLIC_DEPS tamar::sim opencv_core opencv_imgproc
-  PRIVATE_DEPS ${VTK_LIBRARIES} ${OSMESA_LIBRARY} opencv_imgcodecs)
+  PRIVATE_DEPS tamar::config ${VTK_LIBRARIES} ${OSMESA_LIBRARY} opencv_imgcodecs)
 vtk_module_autoinit(TARGETS tamar_scenes MODULES ${VTK_LIBRARIES})

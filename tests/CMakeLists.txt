@@ -10,7 +10,10 @@ target_compile_definitions(tamar_test_support PRIVATE
   TAMAR_SOURCE_DIR="${CMAKE_SOURCE_DIR}" TAMAR_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 tamar_project_options(tamar_test_support)
 
+add_subdirectory(architecture)
 add_subdirectory(estimator)
+add_subdirectory(config)
+add_subdirectory(wire)
 add_subdirectory(sim)
 add_subdirectory(scenes)
 add_subdirectory(hil)

@@ -23,7 +23,7 @@ add_library(tamar_cli STATIC
   tamar/frame_pipeline.cpp)
 target_include_directories(tamar_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tamar)
 target_link_libraries(tamar_cli PUBLIC
-  tamar::hil tamar::scenes tamar::sim tamar::estimator tamar::eval tamar::peers
+  tamar::hil tamar::scenes tamar::sim tamar::wire tamar::config tamar::estimator tamar::eval tamar::peers
   CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json MPI::MPI_CXX)
 target_compile_definitions(tamar_cli PRIVATE TAMAR_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
                                              TAMAR_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -91,7 +91,7 @@ void Siimu02FaultOptions::validate() const {
     throw std::invalid_argument("Siimu02FaultOptions.max_garbage_bytes: must be in [1, 4096]");
 }
 
-std::vector<PacedChunk> siimu02Schedule(const std::vector<sim::Siimu02Message>& messages, TimeNs period_ns,
+std::vector<PacedChunk> siimu02Schedule(const std::vector<wire::Siimu02Message>& messages, TimeNs period_ns,
                                         const Siimu02FaultOptions& faults, Siimu02EmitLog* log) {
   faults.validate();
   if (period_ns < 0) throw std::invalid_argument("siimu02Schedule: period_ns must be >= 0");
@@ -106,7 +106,7 @@ std::vector<PacedChunk> siimu02Schedule(const std::vector<sim::Siimu02Message>& 
       const int n = 1 + static_cast<int>(rng() % static_cast<std::uint64_t>(faults.max_garbage_bytes));
       for (int k = 0; k < n; ++k) {
         std::uint8_t b = static_cast<std::uint8_t>(rng());
-        if (b == sim::kSiimu02Header0) b = 0x00;  // never a fake header
+        if (b == wire::kSiimu02Header0) b = 0x00;  // never a fake header
         bytes.push_back(b);
       }
       if (log) log->garbage_bytes += static_cast<std::uint64_t>(n);
@@ -116,7 +116,7 @@ std::vector<PacedChunk> siimu02Schedule(const std::vector<sim::Siimu02Message>& 
       if (!bytes.empty()) out.push_back({due, std::move(bytes)});
       continue;
     }
-    auto msg = sim::encodeSiimu02(messages[i]);
+    auto msg = wire::encodeSiimu02(messages[i]);
     if (u(rng) < faults.corrupt_probability) {
       // A payload byte (4..63): never the header, so the decoder sees a candidate and rejects it.
       const std::size_t at = 4 + static_cast<std::size_t>(rng() % 60);
@@ -139,20 +139,20 @@ std::vector<PacedChunk> siimu02Schedule(const std::vector<sim::Siimu02Message>& 
   return out;
 }
 
-std::vector<sim::Siimu02Message> siimu02Messages(const std::vector<ImuSample>& samples, std::uint16_t first_count) {
-  std::vector<sim::Siimu02Message> out;
+std::vector<wire::Siimu02Message> siimu02Messages(const std::vector<ImuSample>& samples, std::uint16_t first_count) {
+  std::vector<wire::Siimu02Message> out;
   out.reserve(samples.size());
   std::uint16_t count = first_count;
-  for (const auto& s : samples) out.push_back(sim::fromImuSample(s, count++));
+  for (const auto& s : samples) out.push_back(wire::fromImuSample(s, count++));
   return out;
 }
 
-std::vector<PacedChunk> nmeaSchedule(const std::vector<GpsFix>& fixes, const sim::NmeaEncodeOptions& options) {
+std::vector<PacedChunk> nmeaSchedule(const std::vector<GpsFix>& fixes, const wire::NmeaEncodeOptions& options) {
   std::vector<PacedChunk> out;
   if (fixes.empty()) return out;
   const TimeNs t0 = fixes.front().t_ns;
   for (const auto& f : fixes) {
-    const std::string s = sim::encodeGga(f, options) + sim::encodeRmc(f, options) + sim::encodeVtg(f, options);
+    const std::string s = wire::encodeGga(f, options) + wire::encodeRmc(f, options) + wire::encodeVtg(f, options);
     out.push_back({f.t_ns - t0, std::vector<std::uint8_t>(s.begin(), s.end())});
   }
   return out;
@@ -174,17 +174,17 @@ std::vector<PacedChunk> nmeaLogSchedule(const std::string& path, TimeNs period_n
   return out;
 }
 
-PacedChunk siimu02TimedChunk(TimeNs due_ns, const sim::Siimu02Message& message) {
-  const auto bytes = sim::encodeSiimu02(message);
+PacedChunk siimu02TimedChunk(TimeNs due_ns, const wire::Siimu02Message& message) {
+  const auto bytes = wire::encodeSiimu02(message);
   return {due_ns, std::vector<std::uint8_t>(bytes.begin(), bytes.end())};
 }
 
-PacedChunk nmeaTimedChunk(TimeNs due_ns, const GpsFix& fix, const sim::NmeaEncodeOptions& options) {
-  const std::string s = sim::encodeGga(fix, options) + sim::encodeRmc(fix, options) + sim::encodeVtg(fix, options);
+PacedChunk nmeaTimedChunk(TimeNs due_ns, const GpsFix& fix, const wire::NmeaEncodeOptions& options) {
+  const std::string s = wire::encodeGga(fix, options) + wire::encodeRmc(fix, options) + wire::encodeVtg(fix, options);
   return {due_ns, std::vector<std::uint8_t>(s.begin(), s.end())};
 }
 
-std::vector<PacedChunk> siimu02TimedSchedule(const std::vector<std::pair<TimeNs, sim::Siimu02Message>>& messages) {
+std::vector<PacedChunk> siimu02TimedSchedule(const std::vector<std::pair<TimeNs, wire::Siimu02Message>>& messages) {
   std::vector<PacedChunk> out;
   out.reserve(messages.size());
   for (const auto& [due, msg] : messages) out.push_back(siimu02TimedChunk(due, msg));
@@ -192,7 +192,7 @@ std::vector<PacedChunk> siimu02TimedSchedule(const std::vector<std::pair<TimeNs,
 }
 
 std::vector<PacedChunk> nmeaTimedSchedule(const std::vector<std::pair<TimeNs, GpsFix>>& fixes,
-                                          const sim::NmeaEncodeOptions& options) {
+                                          const wire::NmeaEncodeOptions& options) {
   options.validate();
   std::vector<PacedChunk> out;
   out.reserve(fixes.size());

@@ -438,7 +438,7 @@ EurocLog loadEurocLog(const fs::path& dir) {
       const auto j = nlohmann::json::parse(jf);
       if (j.contains("world_origin")) {
         const auto& o = j["world_origin"];
-        log.world_origin = sim::GeodeticPoint{o.at("latitude_deg").get<double>(), o.at("longitude_deg").get<double>(),
+        log.world_origin = wire::GeodeticPoint{o.at("latitude_deg").get<double>(), o.at("longitude_deg").get<double>(),
                                               o.at("height_m").get<double>()};
       }
       if (j.contains("calibration")) {

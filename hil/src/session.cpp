@@ -44,7 +44,7 @@ class Dispatcher {
   void gps(const GpsFix& f, TimeNs arrival_ns = kArrivalUnknown) {
     if (rec_) rec_->writeGps(f, arrival_ns);
     if (!plane_ && f.fix_valid) {
-      plane_.emplace(sim::GeodeticPoint{f.latitude_deg, f.longitude_deg, f.altitude_m});
+      plane_.emplace(wire::GeodeticPoint{f.latitude_deg, f.longitude_deg, f.altitude_m});
       if (rec_) rec_->setWorldOrigin({f.latitude_deg, f.longitude_deg, f.altitude_m});
     }
     Eigen::Vector3d p = Eigen::Vector3d::Zero();
@@ -63,7 +63,7 @@ class Dispatcher {
   Odometry& odo_;
   Recorder* rec_;
   SessionResult& r_;
-  std::optional<sim::LocalTangentPlane> plane_;
+  std::optional<wire::LocalTangentPlane> plane_;
 };
 
 template <class Src>

@@ -91,7 +91,7 @@ Siimu02StreamReader::Siimu02StreamReader(const Siimu02ReaderOptions& options)
 }
 
 void Siimu02StreamReader::push(const std::uint8_t* data, std::size_t n, TimeNs arrival_ns,
-                               std::vector<ImuSample>& out, std::vector<sim::Siimu02Message>* raw) {
+                               std::vector<ImuSample>& out, std::vector<wire::Siimu02Message>* raw) {
   scratch_.clear();
   decoder_.push(data, n, scratch_);
   for (const auto& msg : scratch_) {
@@ -104,7 +104,7 @@ void Siimu02StreamReader::push(const std::uint8_t* data, std::size_t n, TimeNs a
       sequence_ += delta;  // 0: a repeated count keeps its sequence
     }
     last_count_ = msg.count;
-    if (msg.status != sim::kSiimu02StatusHealthy) ++status_not_healthy_;
+    if (msg.status != wire::kSiimu02StatusHealthy) ++status_not_healthy_;
     last_status_ = msg.status;
     TimeNs t_ns = options_.fit_host_clock ? clock_.stamp(sequence_, arrival_ns)
                                           : static_cast<TimeNs>(sequence_) * options_.clock.period_ns;
@@ -115,7 +115,7 @@ void Siimu02StreamReader::push(const std::uint8_t* data, std::size_t n, TimeNs a
       ++clamped_;  // counted: a reader starved at the start stamps its first samples late
     }
     last_t_ns_ = t_ns;
-    out.push_back(sim::toImuSample(msg, t_ns, static_cast<std::uint32_t>(sequence_)));
+    out.push_back(wire::toImuSample(msg, t_ns, static_cast<std::uint32_t>(sequence_)));
     ++delivered_;
     if (raw) raw->push_back(msg);
   }

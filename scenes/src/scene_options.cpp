@@ -1,11 +1,9 @@
 #include "tamar/scenes/scene_options.hpp"
 
 #include <cmath>
-#include <functional>
-#include <map>
 #include <stdexcept>
 
-#include "tamar/sim/key_suggestion.hpp"
+#include "tamar/config/reader.hpp"
 
 namespace tamar::scenes {
 
@@ -77,73 +75,42 @@ void SceneOptions::validate() const {
 
 SceneOptions loadSceneOptions(const YAML::Node& node, const std::string& where) {
   SceneOptions o;
-  if (!node || node.IsNull()) return o;
-  auto at = [&](const YAML::Node& n) {
-    return where + ":" + std::to_string(n.Mark().line + 1) + ": scene: ";
-  };
-  if (!node.IsMap()) throw std::invalid_argument(at(node) + "must be a mapping of options");
-  std::map<std::string, std::function<void(const YAML::Node&)>> setters;
-  auto num = [&](const char* key, double& field) {
-    setters[key] = [&field](const YAML::Node& v) { field = v.as<double>(); };
-  };
-  auto integer = [&](const char* key, int& field) {
-    setters[key] = [&field](const YAML::Node& v) { field = v.as<int>(); };
-  };
-  num("port_bank_min_m", o.port_bank_min_m);
-  num("port_bank_max_m", o.port_bank_max_m);
-  num("starboard_bank_min_m", o.starboard_bank_min_m);
-  num("starboard_bank_max_m", o.starboard_bank_max_m);
-  num("bank_wavelength_m", o.bank_wavelength_m);
-  num("route_margin_m", o.route_margin_m);
-  num("mud_flat_max_m", o.mud_flat_max_m);
-  num("quay_fraction", o.quay_fraction);
-  num("boats_per_km", o.boats_per_km);
-  num("buildings_per_km", o.buildings_per_km);
-  num("trees_per_km", o.trees_per_km);
-  num("reeds_fraction", o.reeds_fraction);
-  num("hill_height_max_m", o.hill_height_max_m);
-  num("hill_distance_min_m", o.hill_distance_min_m);
-  num("hill_distance_max_m", o.hill_distance_max_m);
-  num("sun_elevation_deg", o.sun_elevation_deg);
-  num("sun_azimuth_deg", o.sun_azimuth_deg);
-  num("cloud_cover", o.cloud_cover);
-  num("haze_visibility_m", o.haze_visibility_m);
-  num("detail_range_m", o.detail_range_m);
-  num("near_clip_m", o.near_clip_m);
-  num("far_clip_m", o.far_clip_m);
-  num("water_wave_range_m", o.water_wave_range_m);
-  integer("water_rings", o.water_rings);
-  integer("water_sectors", o.water_sectors);
-  num("valley_height_min_m", o.valley_height_min_m);
-  num("valley_height_max_m", o.valley_height_max_m);
-  num("landmark_s_m", o.landmark_s_m);
-  setters["landmark"] = [&o](const YAML::Node& v) { o.landmark = v.as<std::string>(); };
-  num("reflection_scale", o.reflection_scale);
-  num("reflection_distortion", o.reflection_distortion);
-  setters["reflections"] = [&o](const YAML::Node& v) { o.reflections = v.as<bool>(); };
-  setters["depth_mode"] = [&o](const YAML::Node& v) { o.depth_mode = depthModeFromString(v.as<std::string>()); };
-
-  for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
-    const auto it = setters.find(key);
-    if (it == setters.end()) {
-      std::vector<std::string> known;
-      for (const auto& s : setters) known.push_back(s.first);
-      throw std::invalid_argument(at(kv.first) + "unknown key '" + key + "'" + sim::unknownKeyHint(key, known, "scene"));
-    }
-    try {
-      it->second(kv.second);
-    } catch (const YAML::Exception& e) {
-      throw std::invalid_argument(at(kv.second) + "key '" + key + "': wrong type (" + e.msg + ")");
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(at(kv.second) + "key '" + key + "': " + e.what());
-    }
-  }
-  try {
-    o.validate();
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(at(node) + e.what());
-  }
+  config::Reader r(node, "scene", where);
+  r.get("port_bank_min_m", o.port_bank_min_m);
+  r.get("port_bank_max_m", o.port_bank_max_m);
+  r.get("starboard_bank_min_m", o.starboard_bank_min_m);
+  r.get("starboard_bank_max_m", o.starboard_bank_max_m);
+  r.get("bank_wavelength_m", o.bank_wavelength_m);
+  r.get("route_margin_m", o.route_margin_m);
+  r.get("mud_flat_max_m", o.mud_flat_max_m);
+  r.get("quay_fraction", o.quay_fraction);
+  r.get("boats_per_km", o.boats_per_km);
+  r.get("buildings_per_km", o.buildings_per_km);
+  r.get("trees_per_km", o.trees_per_km);
+  r.get("reeds_fraction", o.reeds_fraction);
+  r.get("hill_height_max_m", o.hill_height_max_m);
+  r.get("hill_distance_min_m", o.hill_distance_min_m);
+  r.get("hill_distance_max_m", o.hill_distance_max_m);
+  r.get("sun_elevation_deg", o.sun_elevation_deg);
+  r.get("sun_azimuth_deg", o.sun_azimuth_deg);
+  r.get("cloud_cover", o.cloud_cover);
+  r.get("haze_visibility_m", o.haze_visibility_m);
+  r.get("detail_range_m", o.detail_range_m);
+  r.get("near_clip_m", o.near_clip_m);
+  r.get("far_clip_m", o.far_clip_m);
+  r.get("water_wave_range_m", o.water_wave_range_m);
+  r.get("water_rings", o.water_rings);
+  r.get("water_sectors", o.water_sectors);
+  r.get("valley_height_min_m", o.valley_height_min_m);
+  r.get("valley_height_max_m", o.valley_height_max_m);
+  r.get("landmark_s_m", o.landmark_s_m);
+  r.get("landmark", o.landmark);
+  r.get("reflection_scale", o.reflection_scale);
+  r.get("reflection_distortion", o.reflection_distortion);
+  r.get("reflections", o.reflections);
+  r.getAs("depth_mode", o.depth_mode, depthModeFromString);
+  r.finish();
+  r.validated("scene", [&] { o.validate(); });
   return o;
 }
 

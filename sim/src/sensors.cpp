@@ -4,7 +4,7 @@
 #include <numbers>
 #include <stdexcept>
 
-#include "tamar/sim/nmea.hpp"
+#include "tamar/wire/nmea.hpp"
 
 namespace tamar::sim {
 namespace {
@@ -97,7 +97,7 @@ void ImuModel::truthAtMounting(const BoatState& truth, Eigen::Vector3d& gyro, Ei
   accel = R_imu_body * truth.specificForceAtBodyPoint(T_body_imu_.translation());
 }
 
-Siimu02Message ImuModel::measure(const BoatState& truth, std::uint16_t count) {
+wire::Siimu02Message ImuModel::measure(const BoatState& truth, std::uint16_t count) {
   Eigen::Vector3d gyro, accel;
   truthAtMounting(truth, gyro, accel);
   const double dt = last_t_ns_ < 0 ? 1.0 / o_.timing.rate_hz : std::max(1e-6, nsToSeconds(truth.t_ns - last_t_ns_));
@@ -112,12 +112,12 @@ Siimu02Message ImuModel::measure(const BoatState& truth, std::uint16_t count) {
   s.gyro_radps = g_meas;
   s.accel_mps2 = a_meas;
   s.frame = ImuFrame::kImuBody;
-  Siimu02Housekeeping hk;
+  wire::Siimu02Housekeeping hk;
   hk.temperature_c = {static_cast<float>(o_.temperature_c), static_cast<float>(o_.temperature_c),
                       static_cast<float>(o_.temperature_c)};
   hk.resonator_hz = {static_cast<float>(o_.resonator_hz), static_cast<float>(o_.resonator_hz),
                      static_cast<float>(o_.resonator_hz)};
-  return fromImuSample(s, count, hk);  // into the left-handed SiIMU02 axes (M^T), deg/s and g
+  return wire::fromImuSample(s, count, hk);  // into the left-handed SiIMU02 axes (M^T), deg/s and g
 }
 
 void GpsOptions::validate() const {
@@ -136,7 +136,7 @@ void GpsOptions::validate() const {
           "must be in [0, 3600)");
   require(dropout_mean_length_s > 0 && dropout_mean_length_s < 3600, "gps.dropout_mean_length_s",
           "must be in (0, 3600)");
-  NmeaEncodeOptions n;
+  wire::NmeaEncodeOptions n;
   n.talker = talker;
   n.geoid_separation_m = geoid_separation_m;
   try {
@@ -152,7 +152,7 @@ void OutageOptions::validate() const {
   require(end_s > start_s, "outage.end_s", "must be > outage.start_s");
 }
 
-GpsModel::GpsModel(const GpsOptions& gps, const OutageOptions& outage, const LocalTangentPlane& plane,
+GpsModel::GpsModel(const GpsOptions& gps, const OutageOptions& outage, const wire::LocalTangentPlane& plane,
                    std::uint64_t seed)
     : o_(gps), outage_(outage), plane_(plane), rng_(seed) {
   o_.validate();
@@ -194,7 +194,7 @@ GpsMeasurement GpsModel::measure(const BoatState& truth) {
   f.t_ns = truth.t_ns;
   f.fix_valid = !m.in_random_dropout && !m.in_scheduled_outage;
   f.quality = f.fix_valid ? GpsQuality::kGps : GpsQuality::kNoFix;
-  const GeodeticPoint g = plane_.toWgs84(m.p_measured_in_world_m);
+  const wire::GeodeticPoint g = plane_.toWgs84(m.p_measured_in_world_m);
   f.latitude_deg = g.latitude_deg;
   f.longitude_deg = g.longitude_deg;
   f.altitude_m = g.height_m;

@@ -2,7 +2,7 @@
 
 #include <limits>
 
-#include "tamar/sim/nmea.hpp"
+#include "tamar/wire/nmea.hpp"
 
 namespace tamar::sim {
 namespace {
@@ -86,7 +86,7 @@ std::optional<SimEvent> Simulator::next() {
         imu_sched_.advance();
         ImuEvent ev;
         ev.raw = imu_->measure(s, imu_count_);
-        ev.sample = toImuSample(ev.raw, s.t_ns, imu_count_);
+        ev.sample = wire::toImuSample(ev.raw, s.t_ns, imu_count_);
         imu_->truthAtMounting(s, ev.true_gyro_radps, ev.true_accel_mps2);
         ++imu_count_;
         last_imu_ = ev;
@@ -101,8 +101,8 @@ std::optional<SimEvent> Simulator::next() {
         GpsEvent ev;
         ev.measurement = gps_->measure(s);
         ev.t_arrival_ns = s.t_ns + secondsToNs(scenario_.gps.latency_s);
-        ev.nmea = encodeGga(ev.measurement.fix, nmea_) + encodeRmc(ev.measurement.fix, nmea_) +
-                  encodeVtg(ev.measurement.fix, nmea_);
+        ev.nmea = wire::encodeGga(ev.measurement.fix, nmea_) + wire::encodeRmc(ev.measurement.fix, nmea_) +
+                  wire::encodeVtg(ev.measurement.fix, nmea_);
         pending_.push(Pending{ev.t_arrival_ns, pending_order_++, std::move(ev)});
         break;
       }

@@ -38,7 +38,7 @@ std::string slurp(const fs::path& p) {
 TEST(HilCli, DumpImuFileCountsGoodCorruptAndDropped) {
   const fs::path dir = fs::temp_directory_path() / ("tamar-test-hil-cli-" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  std::vector<sim::Siimu02Message> msgs(300);
+  std::vector<wire::Siimu02Message> msgs(300);
   for (std::size_t i = 0; i < msgs.size(); ++i) msgs[i].count = static_cast<std::uint16_t>(i);
   Siimu02FaultOptions faults;
   faults.garbage_probability = 0.1;

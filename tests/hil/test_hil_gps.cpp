@@ -83,7 +83,7 @@ TEST(HilGps, EmitterThroughPrivateGpsdDeliversTheEmittedFixes) {
   }
   PtyPair pty(kNmeaLine);
   GpsdProcess gpsd(pty.slavePath());
-  GpsdSource client("127.0.0.1", gpsd.port(), GpsTimeMap{sim::kDefaultUtcNsAtT0});
+  GpsdSource client("127.0.0.1", gpsd.port(), GpsTimeMap{wire::kDefaultUtcNsAtT0});
   auto schedule = nmeaSchedule(fixes);
   ASSERT_TRUE(primeGpsd(pty.masterFd(), client, schedule.front().bytes));
   PacedWriter writer;
@@ -92,7 +92,7 @@ TEST(HilGps, EmitterThroughPrivateGpsdDeliversTheEmittedFixes) {
   writer.join();
   ASSERT_FALSE(seen.empty()) << client.counters().detail;
   for (const auto& f : fixes) {
-    const std::int64_t utc = sim::kDefaultUtcNsAtT0 + f.t_ns;
+    const std::int64_t utc = wire::kDefaultUtcNsAtT0 + f.t_ns;
     bool found = false;
     for (const auto& s : seen)
       if (sameTimeOfDay(s.utc_ns, utc) && std::abs(s.lat - f.latitude_deg) < 2e-7 &&
@@ -197,7 +197,7 @@ TEST(HilGps, NmeaFromAPtyWithGarbageIsCountedAndFixesArrive) {
   const std::string junk = "\x01\x02garbage$GPGGA,bad*00\r\n";
   chunks[2].bytes.insert(chunks[2].bytes.begin(), junk.begin(), junk.end());
   PtyPair pty;
-  NmeaSerialSource src(pty.slavePath(), SerialOptions{.baud = 9600, .stop_bits = 1}, GpsTimeMap{sim::kDefaultUtcNsAtT0});
+  NmeaSerialSource src(pty.slavePath(), SerialOptions{.baud = 9600, .stop_bits = 1}, GpsTimeMap{wire::kDefaultUtcNsAtT0});
   PacedWriter writer;
   writer.start(pty.masterFd(), std::move(chunks));
   std::vector<GpsFix> got;

@@ -10,12 +10,12 @@
 namespace tamar::hil {
 namespace {
 
-std::vector<sim::Siimu02Message> seededMessages(std::size_t n, std::uint16_t first_count, std::uint64_t seed) {
+std::vector<wire::Siimu02Message> seededMessages(std::size_t n, std::uint16_t first_count, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<float> noise(0.0F, 1.0F);
-  std::vector<sim::Siimu02Message> out;
+  std::vector<wire::Siimu02Message> out;
   for (std::size_t i = 0; i < n; ++i) {
-    sim::Siimu02Message m;
+    wire::Siimu02Message m;
     m.count = static_cast<std::uint16_t>(first_count + i);
     for (int a = 0; a < 3; ++a) {
       m.rate_dps[a] = 5.0F * noise(rng);
@@ -24,7 +24,7 @@ std::vector<sim::Siimu02Message> seededMessages(std::size_t n, std::uint16_t fir
       m.accel_g[a] = (a == 0 ? 1.0F : 0.0F) + 0.01F * noise(rng);
       m.temperature_c[a] = 25.0F + noise(rng);
     }
-    m.status = (i % 97 == 5) ? 0x4001 : sim::kSiimu02StatusHealthy;
+    m.status = (i % 97 == 5) ? 0x4001 : wire::kSiimu02StatusHealthy;
     out.push_back(m);
   }
   return out;
@@ -80,7 +80,7 @@ TEST(HilImu, EmitterToPtyToDriverDecodesEveryMessageExactly) {
   writer.join();
   ASSERT_EQ(got.size(), msgs.size());
   for (std::size_t i = 0; i < msgs.size(); ++i) {
-    const ImuSample expected = sim::toImuSample(msgs[i], 0, 0);
+    const ImuSample expected = wire::toImuSample(msgs[i], 0, 0);
     EXPECT_EQ(got[i].gyro_radps, expected.gyro_radps) << i;  // bit-exact through the wire
     EXPECT_EQ(got[i].accel_mps2, expected.accel_mps2) << i;
     EXPECT_EQ(got[i].sequence, 65400U + i) << i;  // unwrapped across 65535 -> 0
@@ -121,7 +121,7 @@ TEST(HilImu, GarbageSplitWritesAndBadChecksumsAreCountedAndEveryGoodMessageArriv
   writer.join();
   ASSERT_EQ(got.size(), log.good.size());
   for (std::size_t i = 0; i < got.size(); ++i) {
-    EXPECT_EQ(got[i].gyro_radps, sim::toImuSample(log.good[i], 0).gyro_radps) << i;
+    EXPECT_EQ(got[i].gyro_radps, wire::toImuSample(log.good[i], 0).gyro_radps) << i;
     EXPECT_EQ(got[i].sequence, log.good[i].count) << i;
   }
   const auto c = src.counters();

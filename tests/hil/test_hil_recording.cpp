@@ -145,7 +145,7 @@ TEST(HilRecording, RealEurocFolderLoadsAndReplaysInTimeOrder) {
 
 TEST(HilRecording, RawSiimuFileReplaysWithItsArrivalTimes) {
   const fs::path dir = tempDir("raw");
-  std::vector<sim::Siimu02Message> msgs(20);
+  std::vector<wire::Siimu02Message> msgs(20);
   for (std::size_t i = 0; i < msgs.size(); ++i) {
     msgs[i].count = static_cast<std::uint16_t>(i + 7);
     msgs[i].accel_g = {1.0F, 0.0F, 0.0F};
@@ -174,7 +174,7 @@ TEST(HilRecording, HostileRawIndexIsRejectedNamingTheLineNeverReadOutside) {
   // The .idx of a raw stream is untrusted input: a negative offset used to wrap the unsigned
   // bounds check and read memory before the buffer.
   const fs::path dir = tempDir("idx");
-  std::vector<sim::Siimu02Message> msgs(4);
+  std::vector<wire::Siimu02Message> msgs(4);
   {
     RawStreamWriter w(dir / "imu.bin");
     const auto chunks = siimu02Schedule(msgs, 0, {});

@@ -25,16 +25,16 @@ class SleepyProducer : public FrameProducer {
   SleepyProducer(int n, int period_ms, int render_ms, std::atomic<bool>* wrong_thread)
       : n_(n), period_ms_(period_ms), render_ms_(render_ms), owner_(std::this_thread::get_id()), wrong_(wrong_thread) {}
   ~SleepyProducer() override { check(); }
-  std::optional<sim::CameraEvent> nextEvent() override {
+  std::optional<FrameRequest> nextEvent() override {
     check();
     if (i_ >= n_) return std::nullopt;
-    sim::CameraEvent e;
+    FrameRequest e;
     e.t_ns = static_cast<TimeNs>(i_) * period_ms_ * 1'000'000;
     e.frame_id = static_cast<std::uint64_t>(i_);
     ++i_;
     return e;
   }
-  CameraFrame frameFor(const sim::CameraEvent& e) override {
+  CameraFrame frameFor(const FrameRequest& e) override {
     check();
     if (render_ms_ > 0) std::this_thread::sleep_for(std::chrono::milliseconds(render_ms_));
     CameraFrame f;
@@ -214,8 +214,8 @@ TEST(HilRenderAhead, StopReleasesAProducerBlockedOnAFullRing) {
 
 TEST(HilRenderAhead, ProducerErrorsEndTheRingWithTheMessage) {
   struct Failing : FrameProducer {
-    std::optional<sim::CameraEvent> nextEvent() override { return sim::CameraEvent{}; }
-    CameraFrame frameFor(const sim::CameraEvent&) override { throw std::runtime_error("no GL context"); }
+    std::optional<FrameRequest> nextEvent() override { return FrameRequest{}; }
+    CameraFrame frameFor(const FrameRequest&) override { throw std::runtime_error("no GL context"); }
   };
   RenderAhead ra;
   ra.start([] { return std::make_unique<Failing>(); });

@@ -41,7 +41,7 @@ TEST(HilSession, AllThreeSensorsOverTheirRealInterfacesAreRecordedWithoutLoss) {
   const fs::path dir = fs::temp_directory_path() / ("tamar-test-hil-session-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   // IMU: 250 messages at 250 Hz with 2 % corrupt ones.
-  std::vector<sim::Siimu02Message> msgs(250);
+  std::vector<wire::Siimu02Message> msgs(250);
   for (std::size_t i = 0; i < msgs.size(); ++i) {
     msgs[i].count = static_cast<std::uint16_t>(i);
     msgs[i].accel_g = {1.0F, 0.0F, 0.0F};
@@ -70,7 +70,7 @@ TEST(HilSession, AllThreeSensorsOverTheirRealInterfacesAreRecordedWithoutLoss) {
   PtyPair gps_pty(SerialOptions{.baud = 9600, .stop_bits = 1, .low_latency = false});
   Siimu02SerialSource imu(imu_pty.slavePath());
   NmeaSerialSource gps(gps_pty.slavePath(), SerialOptions{.baud = 9600, .stop_bits = 1, .low_latency = false},
-                       GpsTimeMap{sim::kDefaultUtcNsAtT0});
+                       GpsTimeMap{wire::kDefaultUtcNsAtT0});
   AravisCameraOptions co;
   co.device_id = "Fake_1";
   co.interfaces = {"Fake"};

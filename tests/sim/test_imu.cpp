@@ -9,6 +9,7 @@
 
 namespace tamar::sim {
 namespace {
+using namespace tamar::wire;
 
 constexpr double kG = 9.80665;
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
@@ -151,6 +152,7 @@ TEST(ImuOptions, RejectsANegativeDensityNamingTheKey) {
 
 namespace tamar::sim {
 namespace {
+using namespace tamar::wire;
 
 // GPS model on a boat at rest at the origin: noise level, slowly varying bias, dropouts.
 TEST(GpsModel, NoiseBiasAndRandomDropoutsHaveTheConfiguredStatistics) {

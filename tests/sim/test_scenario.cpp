@@ -11,6 +11,7 @@
 
 namespace tamar::sim {
 namespace {
+using namespace tamar::wire;
 
 std::filesystem::path writeTemp(const std::string& name, const std::string& text) {
   const auto p = std::filesystem::temp_directory_path() / ("tamar_test_sim_" + name + ".yaml");
@@ -148,6 +149,17 @@ TEST(Geodesy, EnuAndWgs84RoundTrip) {
   EXPECT_GT(east.longitude_deg, -4.2330);
   EXPECT_NEAR(east.latitude_deg, 50.4870, 1e-5);
   EXPECT_THROW(LocalTangentPlane({95.0, 0, 0}), std::invalid_argument);
+}
+
+TEST(Scenario, UnknownKeySuggestsTheNearest) {
+  try {
+    loadScenario(builtinScenarioPath("halton_quay"), {"waves.spectrom=jonswap"});
+    FAIL() << "an unknown key must be refused";
+  } catch (const std::exception& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("did you mean 'waves.spectrum'"), std::string::npos) << m;
+    EXPECT_NE(m.find("known: "), std::string::npos) << m;
+  }
 }
 
 }  // namespace

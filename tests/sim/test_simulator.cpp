@@ -6,11 +6,12 @@
 #include <cstring>
 #include <map>
 
-#include "tamar/sim/nmea.hpp"
+#include "tamar/wire/nmea.hpp"
 #include "tamar/sim/simulator.hpp"
 
 namespace tamar::sim {
 namespace {
+using namespace tamar::wire;
 
 Scenario shortScenario(std::vector<std::string> extra = {}) {
   std::vector<std::string> o{"duration_s=6", "outage.start_s=3"};

@@ -9,7 +9,7 @@ add_dependencies(test_tools_run tamar)
 tamar_add_gtest(NAME test_tools_montecarlo_mpi SOURCES test_montecarlo_mpi.cpp LIBS nlohmann_json::nlohmann_json
   LABELS integration TIMEOUT 900 ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
 add_dependencies(test_tools_montecarlo_mpi tamar)
-tamar_add_gtest(NAME test_tools_estimator_config SOURCES test_estimator_config.cpp LIBS tamar_cli)
+tamar_add_gtest(NAME test_tools_estimator_config SOURCES test_estimator_config.cpp test_config_lines.cpp LIBS tamar_cli)
 tamar_add_gtest(NAME test_tools_report_dataset SOURCES test_report_dataset.cpp LIBS nlohmann_json::nlohmann_json
   LABELS integration TIMEOUT 600)
 add_dependencies(test_tools_report_dataset tamar)

@@ -62,7 +62,7 @@ std::optional<std::uint64_t> scenarioSeed(const EmitArgs& a) {
 std::vector<hil::PacedChunk> simChunks(const EmitArgs& a, const std::string& scenario, const std::string& sensor,
                                        double rate_hz) {
   sim::Simulator simulator(loadScenarioFor(scenario, a.overrides, scenarioSeed(a)));
-  std::vector<sim::Siimu02Message> msgs;
+  std::vector<wire::Siimu02Message> msgs;
   std::vector<hil::PacedChunk> chunks;
   TimeNs t0 = -1;
   while (auto e = simulator.next()) {

@@ -33,7 +33,7 @@
 #include "tamar/scenes/renderer.hpp"
 #include "tamar/scenes/scene_options.hpp"
 #include "tamar/sim/scenario.hpp"
-#include "tamar/sim/siimu02.hpp"
+#include "tamar/wire/siimu02.hpp"
 #include "tamar/sim/simulator.hpp"
 
 namespace tamar::tools {
@@ -255,7 +255,7 @@ RunOutcome runScenario(const RunRequest& req) {
   const auto wall0 = std::chrono::steady_clock::now();
   const sim::Scenario scenario = loadScenarioFor(req.scenario, req.overrides, req.seed);
   // The scene section is checked here; the estuary itself is generated when first needed.
-  scenes::loadSceneOptions(scenario.scene, scenario.source + ": scene");
+  scenes::loadSceneOptions(scenario.scene, scenario.source);
   LazyEstuary estuary(scenario);
   sim::Simulator sim(scenario);
   const EstimatorConfig estimator_config = estimatorConfigFor(scenario, sim);
@@ -338,7 +338,7 @@ RunOutcome runScenario(const RunRequest& req) {
                      for (auto& r : runs) r.odometry->addImu(e.sample);
                      if (recorder) {
                        recorder->writeImu(e.sample);
-                       const auto bytes = sim::encodeSiimu02(e.raw);
+                       const auto bytes = wire::encodeSiimu02(e.raw);
                        recorder->writeRawImu(bytes.data(), bytes.size(), e.sample.t_ns);
                      }
                    },

@@ -5,6 +5,8 @@
 #include <nlohmann/json.hpp>
 #include <cmath>
 #include <memory>
+#include <stdexcept>
+#include <string>
 #include <variant>
 
 #include "estimator_config.hpp"
@@ -103,7 +105,7 @@ ScenarioCalibration calibrationOf(const sim::Scenario& scenario, const sim::Simu
 }  // namespace
 
 scenes::Estuary estuaryFor(const sim::Scenario& scenario) {
-  const scenes::SceneOptions options = scenes::loadSceneOptions(scenario.scene, scenario.source + ": scene");
+  const scenes::SceneOptions options = scenes::loadSceneOptions(scenario.scene, scenario.source);
   return scenes::EstuaryGenerator(options).generate(scenario.route.waypoints_enu_m, scenario.seed);
 }
 
@@ -167,13 +169,21 @@ RenderedRoute::RenderedRoute(const sim::Scenario& scenario)
 
 RenderedRoute::~RenderedRoute() = default;
 
-std::optional<sim::CameraEvent> RenderedRoute::nextEvent() {
+std::optional<hil::FrameRequest> RenderedRoute::nextEvent() {
   while (auto ev = sim_.next())
-    if (auto* c = std::get_if<sim::CameraEvent>(&*ev)) return *c;
+    if (auto* c = std::get_if<sim::CameraEvent>(&*ev)) {
+      pending_ = *c;
+      return hil::FrameRequest{c->t_ns, c->frame_id};
+    }
   return std::nullopt;
 }
 
-CameraFrame RenderedRoute::frameFor(const sim::CameraEvent& event) { return renderCameraFrame(*renderer_, event); }
+CameraFrame RenderedRoute::frameFor(const hil::FrameRequest& request) {
+  if (request.frame_id != pending_.frame_id || request.t_ns != pending_.t_ns)
+    throw std::logic_error("RenderedRoute::frameFor: frame " + std::to_string(request.frame_id) +
+                           " is not the last one requested (" + std::to_string(pending_.frame_id) + ")");
+  return renderCameraFrame(*renderer_, pending_);
+}
 
 hil::PacedWriter::ChunkSource simImuChunks(const sim::Scenario& scenario) {
   auto sim = std::make_shared<sim::Simulator>(scenario);
@@ -190,7 +200,7 @@ hil::PacedWriter::ChunkSource simImuChunks(const sim::Scenario& scenario) {
 
 hil::PacedWriter::ChunkSource simGpsChunks(const sim::Scenario& scenario, std::int64_t utc_ns_at_t0) {
   auto sim = std::make_shared<sim::Simulator>(scenario);
-  sim::NmeaEncodeOptions nmea = sim->nmeaOptions();
+  wire::NmeaEncodeOptions nmea = sim->nmeaOptions();
   nmea.utc_ns_at_t0 = utc_ns_at_t0;
   nmea.validate();
   return [sim, nmea](hil::PacedChunk& out) {

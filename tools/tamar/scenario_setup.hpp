@@ -60,7 +60,7 @@ std::unique_ptr<scenes::EstuaryRenderer> cameraRendererFor(const sim::Scenario& 
 /// What the live bench needs to estimate like `tamar run` does for this scenario.
 struct ScenarioCalibration {
   VoOptions paper;                 ///< the "paper" estimator's options of `tamar run` (estimatorConfigFor)
-  sim::GeodeticPoint origin;       ///< the world ENU origin
+  wire::GeodeticPoint origin;       ///< the world ENU origin
   PinholeRadtan camera;
   double camera_rate_hz = 0.0;
   double gps_latency_s = 0.0;      ///< the simulated receiver's epoch-to-output latency
@@ -90,7 +90,7 @@ hil::ImuNoiseModel imuNoiseOf(const sim::Scenario& scenario);
 /// The simulator's sensor output for a whole scenario, times in simulation ns (0 = start).
 struct SimulatedSensors {
   ScenarioCalibration calibration;
-  sim::NmeaEncodeOptions nmea;          ///< talker, geoid separation (UTC at 0 is the caller's)
+  wire::NmeaEncodeOptions nmea;          ///< talker, geoid separation (UTC at 0 is the caller's)
   std::vector<sim::ImuEvent> imu;       ///< decoded sample + the unit's raw message
   std::vector<sim::GpsEvent> gps;       ///< fix at its epoch, arriving at t_arrival_ns
   std::vector<CameraFrame> frames;      ///< rendered grey frames (empty when not rendered)
@@ -99,16 +99,18 @@ struct SimulatedSensors {
 };
 
 /// A scenario's frames in time order, rendered on the thread that calls it (the render thread of
-/// hil::RenderAhead: construct it there too). Its own simulator gives the camera events.
+/// hil::RenderAhead: construct it there too). Its own simulator gives the camera events; the
+/// bench sees only their times (hil::FrameRequest), the pose stays here.
 class RenderedRoute : public hil::FrameProducer {
  public:
   explicit RenderedRoute(const sim::Scenario& scenario);
   ~RenderedRoute() override;
-  std::optional<sim::CameraEvent> nextEvent() override;
-  CameraFrame frameFor(const sim::CameraEvent& event) override;
+  std::optional<hil::FrameRequest> nextEvent() override;
+  CameraFrame frameFor(const hil::FrameRequest& request) override;
 
  private:
   sim::Simulator sim_;
+  sim::CameraEvent pending_;  ///< the camera event of the last request
   scenes::Estuary estuary_;
   std::unique_ptr<scenes::EstuaryRenderer> renderer_;
 };

@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "tamar/estimator/messages.hpp"
-#include "tamar/sim/nmea.hpp"
-#include "tamar/sim/siimu02.hpp"
+#include "tamar/wire/nmea.hpp"
+#include "tamar/wire/siimu02.hpp"
 
 namespace tamar::hil {
 
@@ -77,7 +77,7 @@ struct Siimu02FaultOptions {
 
 /// What the emitter actually sent, for the test's bookkeeping.
 struct Siimu02EmitLog {
-  std::vector<sim::Siimu02Message> good;  ///< sent intact, in order
+  std::vector<wire::Siimu02Message> good;  ///< sent intact, in order
   std::uint64_t corrupted = 0;
   std::uint64_t dropped = 0;
   std::uint64_t garbage_bytes = 0;
@@ -85,32 +85,32 @@ struct Siimu02EmitLog {
 
 /// Encodes `messages` (their counts as given) into chunks due every `period_ns`, with faults.
 /// Garbage never contains 0x55, so it cannot fake a header.
-std::vector<PacedChunk> siimu02Schedule(const std::vector<sim::Siimu02Message>& messages, TimeNs period_ns,
+std::vector<PacedChunk> siimu02Schedule(const std::vector<wire::Siimu02Message>& messages, TimeNs period_ns,
                                         const Siimu02FaultOptions& faults, Siimu02EmitLog* log = nullptr);
 
 /// Samples (in the `imu` body frame, as the simulator produces them) to messages with counts
 /// starting at `first_count` (wrapping at 65536).
-std::vector<sim::Siimu02Message> siimu02Messages(const std::vector<ImuSample>& samples, std::uint16_t first_count);
+std::vector<wire::Siimu02Message> siimu02Messages(const std::vector<ImuSample>& samples, std::uint16_t first_count);
 
 /// NMEA for a list of fixes: GGA, RMC, VTG per fix, due at fix.t_ns - first fix's t_ns.
-std::vector<PacedChunk> nmeaSchedule(const std::vector<GpsFix>& fixes, const sim::NmeaEncodeOptions& options = {});
+std::vector<PacedChunk> nmeaSchedule(const std::vector<GpsFix>& fixes, const wire::NmeaEncodeOptions& options = {});
 
 /// A raw NMEA log (one sentence per line; '#' comment lines skipped), one line every `period_ns`.
 std::vector<PacedChunk> nmeaLogSchedule(const std::string& path, TimeNs period_ns);
 
 /// One SiIMU02 message due at `due_ns` (the chunk of siimu02TimedSchedule).
-PacedChunk siimu02TimedChunk(TimeNs due_ns, const sim::Siimu02Message& message);
+PacedChunk siimu02TimedChunk(TimeNs due_ns, const wire::Siimu02Message& message);
 
 /// GGA + RMC + VTG of one fix due at `due_ns` (the chunk of nmeaTimedSchedule; options validated by the caller).
-PacedChunk nmeaTimedChunk(TimeNs due_ns, const GpsFix& fix, const sim::NmeaEncodeOptions& options);
+PacedChunk nmeaTimedChunk(TimeNs due_ns, const GpsFix& fix, const wire::NmeaEncodeOptions& options);
 
 /// SiIMU02 messages (counts as given), each due at its own time (ns after the start).
-std::vector<PacedChunk> siimu02TimedSchedule(const std::vector<std::pair<TimeNs, sim::Siimu02Message>>& messages);
+std::vector<PacedChunk> siimu02TimedSchedule(const std::vector<std::pair<TimeNs, wire::Siimu02Message>>& messages);
 
 /// GGA + RMC + VTG of each fix, due at its own time (its arrival, ns after the start). The fix's
 /// t_ns is its epoch on the emitter's clock (0 = start); UTC = options.utc_ns_at_t0 + t_ns.
 std::vector<PacedChunk> nmeaTimedSchedule(const std::vector<std::pair<TimeNs, GpsFix>>& fixes,
-                                          const sim::NmeaEncodeOptions& options);
+                                          const wire::NmeaEncodeOptions& options);
 
 /// A common start for emitters that also send UTC: the CLOCK_MONOTONIC instant, at least
 /// `delay_ns` from now, at which CLOCK_REALTIME reads a whole second (so NMEA's centisecond

@@ -17,7 +17,7 @@
 
 #include "tamar/hil/serial_port.hpp"
 #include "tamar/hil/sources.hpp"
-#include "tamar/sim/nmea.hpp"
+#include "tamar/wire/nmea.hpp"
 
 namespace tamar::hil {
 
@@ -71,9 +71,9 @@ class NmeaStreamReader {
   void assemble(std::vector<GpsFix>& out);
   void deliver(std::vector<GpsFix>& out, std::size_t first);  ///< maps out[first..] onto the Tamar clock
   GpsTimeMap map_;
-  sim::NmeaParser parser_;
-  sim::NmeaFixAssembler assembler_;
-  std::vector<sim::NmeaSentence> sentences_;
+  wire::NmeaParser parser_;
+  wire::NmeaFixAssembler assembler_;
+  std::vector<wire::NmeaSentence> sentences_;
   std::uint64_t delivered_ = 0;
 };
 

@@ -30,7 +30,7 @@
 
 #include "tamar/estimator/camera_model.hpp"
 #include "tamar/hil/sources.hpp"
-#include "tamar/sim/geodesy.hpp"
+#include "tamar/wire/geodesy.hpp"
 
 namespace tamar::hil {
 
@@ -100,7 +100,7 @@ class Recorder {
   void writeGps(const GpsFix& f, TimeNs arrival_ns = kArrivalUnknown);
   void writeFrame(const CameraFrame& f, TimeNs arrival_ns = kArrivalUnknown);
   /// The world ENU origin the session used (recording.json "world_origin"), so replay uses it too.
-  void setWorldOrigin(const sim::GeodeticPoint& origin) { origin_ = origin; }
+  void setWorldOrigin(const wire::GeodeticPoint& origin) { origin_ = origin; }
   /// Where the live estimator's options came from (recording.json "calibration"): "sim:SCENARIO"
   /// with its overrides (replay rebuilds the very same options), or a folder.
   void setCalibrationSource(const std::string& source, const std::vector<std::string>& overrides = {}) {
@@ -132,7 +132,7 @@ class Recorder {
   std::filesystem::path dir_;
   void arrival(StreamKind s, TimeNs t_ns, TimeNs arrival_ns);
   std::ofstream imu_, gps_, cam_, arrival_, truth_;
-  std::optional<sim::GeodeticPoint> origin_;
+  std::optional<wire::GeodeticPoint> origin_;
   std::string calibration_source_;
   std::vector<std::string> calibration_overrides_;
   bool finished_ = false;
@@ -158,7 +158,7 @@ struct EurocLog {
   bool has_groundtruth = false;
   std::vector<GroundTruthRow> groundtruth;         ///< state_groundtruth_estimate0 (EuRoC's 17 columns)
   std::vector<ArrivalRow> arrival;                 ///< arrival.csv (our live recordings), else empty
-  std::optional<sim::GeodeticPoint> world_origin;  ///< recording.json "world_origin", when recorded
+  std::optional<wire::GeodeticPoint> world_origin;  ///< recording.json "world_origin", when recorded
   std::string calibration_source;                  ///< recording.json "calibration" (empty when absent)
   std::vector<std::string> calibration_overrides;
   /// Rows skipped, per channel: a value that is not finite (NaN, inf), or a timestamp that does

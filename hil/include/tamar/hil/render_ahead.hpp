@@ -23,7 +23,6 @@
 #include <thread>
 
 #include "tamar/estimator/messages.hpp"
-#include "tamar/sim/simulator.hpp"
 
 namespace tamar::hil {
 
@@ -72,15 +71,24 @@ class FrameRing {
   std::uint64_t pushed_ = 0;
 };
 
+/// One frame the route will show: when (simulation time, mid-exposure) and which. What the frame
+/// shows (the pose, the scene) is the producer's business: the bench never sees the simulator.
+struct FrameRequest {
+  TimeNs t_ns = 0;
+  std::uint64_t frame_id = 0;
+};
+
 /// Where a streamed route's frames come from, asked in time order from one thread: the renderer
-/// now; a frame cache (keyed by the scenario and the frame's t_ns) could serve frameFor later.
+/// (tools' RenderedRoute) now; a frame cache (keyed by the scenario and the frame's t_ns) could
+/// serve frameFor later.
 class FrameProducer {
  public:
   virtual ~FrameProducer() = default;
-  /// The route's next camera event (simulation time, pose), nullopt after the last.
-  virtual std::optional<sim::CameraEvent> nextEvent() = 0;
-  /// The frame of `event`: CV_8UC1, t_ns = event.t_ns (simulation time), frame_id, exposure.
-  virtual CameraFrame frameFor(const sim::CameraEvent& event) = 0;
+  /// The route's next frame, nullopt after the last.
+  virtual std::optional<FrameRequest> nextEvent() = 0;
+  /// The frame of `request`, the one nextEvent() returned last (a request may be skipped, never
+  /// asked out of order): CV_8UC1, t_ns = request.t_ns (simulation time), frame_id, exposure.
+  virtual CameraFrame frameFor(const FrameRequest& request) = 0;
 };
 
 struct RenderAheadOptions {

@@ -19,12 +19,12 @@
 #include "tamar/estimator/odometry.hpp"
 #include "tamar/hil/recording.hpp"
 #include "tamar/hil/sources.hpp"
-#include "tamar/sim/geodesy.hpp"
+#include "tamar/wire/geodesy.hpp"
 
 namespace tamar::hil {
 
 struct SessionOptions {
-  std::optional<sim::GeodeticPoint> origin;  ///< world ENU origin; default the first valid fix
+  std::optional<wire::GeodeticPoint> origin;  ///< world ENU origin; default the first valid fix
   double duration_s = 0.0;                    ///< live: stop after this long (0 = until the sources end)
   int idle_timeout_ms = 5000;                 ///< live: a source silent this long is reported (and the run ends when all are)
   bool status_line = false;                   ///< live: print a status line to stderr every second

@@ -1,9 +1,9 @@
 // The SiIMU02 serial driver: bytes from a port (or a recorded raw file) in, stamped IMU samples
-// out. Framing, checksum and count checks are the simulator's codec (tamar/sim/siimu02.hpp: one
+// out. Framing, checksum and count checks are the wire codec (tamar/wire/siimu02.hpp: one
 // codec for both ends of the wire); this file adds what only the bench needs: the host-clock fit,
 // the status word, the counters, and the port itself.
 //
-// Confirmed vs assumed facts about the unit are listed in sim/include/tamar/sim/siimu02.hpp and
+// Confirmed vs assumed facts about the unit are listed in wire/include/tamar/wire/siimu02.hpp and
 // docs/hil.md (the checksum rule and the meaning of the status bits are assumptions).
 #pragma once
 
@@ -16,7 +16,7 @@
 #include "tamar/hil/recording.hpp"
 #include "tamar/hil/serial_port.hpp"
 #include "tamar/hil/sources.hpp"
-#include "tamar/sim/siimu02.hpp"
+#include "tamar/wire/siimu02.hpp"
 
 namespace tamar::hil {
 
@@ -77,17 +77,17 @@ class Siimu02StreamReader {
   /// Feeds bytes that arrived at host time `arrival_ns`; appends completed samples to `out` and,
   /// when given, the decoded raw messages to `raw`.
   void push(const std::uint8_t* data, std::size_t n, TimeNs arrival_ns, std::vector<ImuSample>& out,
-            std::vector<sim::Siimu02Message>* raw = nullptr);
-  const sim::Siimu02Decoder::Stats& decoderStats() const { return decoder_.stats(); }
+            std::vector<wire::Siimu02Message>* raw = nullptr);
+  const wire::Siimu02Decoder::Stats& decoderStats() const { return decoder_.stats(); }
   SourceCounters counters() const;
   std::uint64_t statusNotHealthy() const { return status_not_healthy_; }
   const CountClock& clock() const { return clock_; }
 
  private:
   Siimu02ReaderOptions options_;
-  sim::Siimu02Decoder decoder_;
+  wire::Siimu02Decoder decoder_;
   CountClock clock_;
-  std::vector<sim::Siimu02Message> scratch_;
+  std::vector<wire::Siimu02Message> scratch_;
   bool have_count_ = false;
   std::uint16_t last_count_ = 0;
   std::uint64_t sequence_ = 0;
@@ -95,7 +95,7 @@ class Siimu02StreamReader {
   TimeNs last_t_ns_ = 0;
   std::uint64_t status_not_healthy_ = 0;
   std::uint64_t clamped_ = 0;  ///< stamps raised to last + 1 ns while the clock fit settled
-  std::uint16_t last_status_ = sim::kSiimu02StatusHealthy;
+  std::uint16_t last_status_ = wire::kSiimu02StatusHealthy;
 };
 
 /// Called with every chunk read from the wire and its host arrival time (for raw recording).

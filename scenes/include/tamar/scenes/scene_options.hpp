@@ -70,9 +70,10 @@ struct SceneOptions {
   void validate() const;
 };
 
-/// Reads a scenario's `scene:` mapping. Every key is optional (defaults above); unknown keys,
-/// wrong types and invalid values throw std::invalid_argument naming `where` (the file), the
-/// line, the key and the reason. A null node gives the defaults.
+/// Reads a scenario's `scene:` mapping (config::Reader). Every key is optional (defaults above);
+/// unknown keys, wrong types and invalid values throw config::ConfigError (a
+/// std::invalid_argument) reading "<where>:<line>: key 'scene.<key>': <why>", `where` being the
+/// file. A null node gives the defaults.
 SceneOptions loadSceneOptions(const YAML::Node& node, const std::string& where);
 
 }  // namespace tamar::scenes

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "tamar/sim/boat.hpp"
-#include "tamar/sim/geodesy.hpp"
+#include "tamar/wire/geodesy.hpp"
 #include "tamar/sim/sensors.hpp"
 #include "tamar/sim/wave_field.hpp"
 #include "tamar/sim/world.hpp"
@@ -26,7 +26,7 @@ struct Scenario {
   double duration_s = 60.0;
   double physics_step_s = 0.002;
   double truth_rate_hz = 100.0;
-  GeodeticPoint origin{50.4975, -4.2096, 60.0};
+  wire::GeodeticPoint origin{50.4975, -4.2096, 60.0};
   WaveOptions waves;
   CurrentOptions current;  ///< tidal stream (default: still water)
   WindOptions wind;        ///< (default: calm)

@@ -13,8 +13,8 @@
 #include "tamar/sim/boat.hpp"
 #include "tamar/sim/camera_sensor.hpp"
 #include "tamar/sim/clock.hpp"
-#include "tamar/sim/geodesy.hpp"
-#include "tamar/sim/siimu02.hpp"
+#include "tamar/wire/geodesy.hpp"
+#include "tamar/wire/siimu02.hpp"
 
 namespace tamar::sim {
 
@@ -61,7 +61,7 @@ class ImuModel {
  public:
   ImuModel(const ImuOptions& options, std::uint64_t seed);
   /// One sample at the truth's instant; `count` is the message counter.
-  Siimu02Message measure(const BoatState& truth, std::uint16_t count);
+  wire::Siimu02Message measure(const BoatState& truth, std::uint16_t count);
   /// Truth at the mounting in the IMU frame: angular rate (rad/s) and specific force (m/s^2).
   void truthAtMounting(const BoatState& truth, Eigen::Vector3d& gyro_radps, Eigen::Vector3d& accel_mps2) const;
   const Eigen::Isometry3d& T_body_imu() const { return T_body_imu_; }
@@ -116,13 +116,13 @@ struct GpsMeasurement {
 
 class GpsModel {
  public:
-  GpsModel(const GpsOptions& gps, const OutageOptions& outage, const LocalTangentPlane& plane, std::uint64_t seed);
+  GpsModel(const GpsOptions& gps, const OutageOptions& outage, const wire::LocalTangentPlane& plane, std::uint64_t seed);
   GpsMeasurement measure(const BoatState& truth);
 
  private:
   GpsOptions o_;
   OutageOptions outage_;
-  LocalTangentPlane plane_;
+  wire::LocalTangentPlane plane_;
   std::mt19937_64 rng_;
   std::normal_distribution<double> n_{0.0, 1.0};
   Eigen::Vector2d bias_ = Eigen::Vector2d::Zero();

@@ -14,11 +14,11 @@
 
 #include "tamar/sim/boat.hpp"
 #include "tamar/sim/clock.hpp"
-#include "tamar/sim/geodesy.hpp"
-#include "tamar/sim/nmea.hpp"
+#include "tamar/wire/geodesy.hpp"
+#include "tamar/wire/nmea.hpp"
 #include "tamar/sim/scenario.hpp"
 #include "tamar/sim/sensors.hpp"
-#include "tamar/sim/siimu02.hpp"
+#include "tamar/wire/siimu02.hpp"
 #include "tamar/sim/wave_field.hpp"
 
 namespace tamar::sim {
@@ -29,7 +29,7 @@ struct TruthEvent {
 
 struct ImuEvent {
   ImuSample sample;     ///< decoded from `raw`, in the right-handed imu frame (kImuBody)
-  Siimu02Message raw;   ///< what the unit sends (left-handed axes, deg/s, g); encodeSiimu02 gives the bytes
+  wire::Siimu02Message raw;   ///< what the unit sends (left-handed axes, deg/s, g); wire::encodeSiimu02 gives the bytes
   Eigen::Vector3d true_gyro_radps = Eigen::Vector3d::Zero();   ///< truth at the mounting, imu frame
   Eigen::Vector3d true_accel_mps2 = Eigen::Vector3d::Zero();
 };
@@ -38,7 +38,7 @@ struct ImuEvent {
 struct ImuLegacyEvent {
   TimeNs t_ns = 0;      ///< when the recorder's timer fired
   ImuSample sample;     ///< the held sample (its own t_ns is the message's)
-  Siimu02Message raw;
+  wire::Siimu02Message raw;
 };
 
 struct GpsEvent {
@@ -75,7 +75,7 @@ class Simulator {
   /// The tidal stream and the wind the boat sails in (zero fields in still water and calm air).
   const TidalStream& current() const { return *current_; }
   const Wind& wind() const { return *wind_; }
-  const LocalTangentPlane& plane() const { return plane_; }
+  const wire::LocalTangentPlane& plane() const { return plane_; }
   const PinholeRadtan& intrinsics() const { return scenario_.camera.intrinsics; }
   Eigen::Isometry3d T_body_cam() const { return scenario_.camera.T_body_cam(); }
   Eigen::Isometry3d T_body_imu() const { return imu_->T_body_imu(); }
@@ -84,20 +84,20 @@ class Simulator {
   /// Truth at the latest physics step.
   const BoatState& physicsState() const { return boat_->state(); }
   /// NMEA options the GPS sentences are encoded with (talker, UTC at time 0, geoid separation).
-  const NmeaEncodeOptions& nmeaOptions() const { return nmea_; }
+  const wire::NmeaEncodeOptions& nmeaOptions() const { return nmea_; }
 
  private:
   BoatState truthAt(TimeNs t_ns);
 
   Scenario scenario_;
-  LocalTangentPlane plane_;
+  wire::LocalTangentPlane plane_;
   std::unique_ptr<WaveField> waves_;
   std::unique_ptr<TidalStream> current_;
   std::unique_ptr<Wind> wind_;
   std::unique_ptr<Boat> boat_;
   std::unique_ptr<ImuModel> imu_;
   std::unique_ptr<GpsModel> gps_;
-  NmeaEncodeOptions nmea_;
+  wire::NmeaEncodeOptions nmea_;
   BoatState prev_;
   TimeNs end_ns_;
   PeriodicSchedule truth_sched_, imu_sched_, legacy_sched_, gps_sched_, cam_sched_;

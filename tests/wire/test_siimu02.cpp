@@ -6,9 +6,9 @@
 #include <limits>
 #include <random>
 
-#include "tamar/sim/siimu02.hpp"
+#include "tamar/wire/siimu02.hpp"
 
-namespace tamar::sim {
+namespace tamar::wire {
 namespace {
 
 std::vector<std::uint8_t> fromHex(const std::string& hex) {
@@ -274,4 +274,4 @@ TEST(Siimu02Decoder, ChecksumValidNonFiniteValuesAreRejectedAndCounted) {
 }
 
 }  // namespace
-}  // namespace tamar::sim
+}  // namespace tamar::wire

@@ -7,11 +7,11 @@
 #include <string_view>
 #include <vector>
 
-#include "tamar/sim/nmea.hpp"
+#include "tamar/wire/nmea.hpp"
 
-using tamar::sim::NmeaError;
-using tamar::sim::NmeaParser;
-using tamar::sim::NmeaSentence;
+using tamar::wire::NmeaError;
+using tamar::wire::NmeaParser;
+using tamar::wire::NmeaSentence;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;
@@ -41,7 +41,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (by_reason != ea.size()) std::abort();
   // Every fix the epoch assembler hands out is physically sane (finite, in range), and the
   // split does not change them.
-  tamar::sim::NmeaFixAssembler fa, fb;
+  tamar::wire::NmeaFixAssembler fa, fb;
   std::vector<tamar::GpsFix> xa, xb;
   for (const auto& x : a) fa.add(x, xa);
   fa.flush(xa);
@@ -53,7 +53,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (f.t_ns != xb[i].t_ns || f.latitude_deg != xb[i].latitude_deg || f.altitude_m != xb[i].altitude_m) std::abort();
     if (!std::isfinite(f.latitude_deg) || std::fabs(f.latitude_deg) > 90 || !std::isfinite(f.longitude_deg) ||
         std::fabs(f.longitude_deg) > 180 || !std::isfinite(f.altitude_m) || std::fabs(f.altitude_m) > 20000 ||
-        !(f.speed_over_ground_mps >= 0 && f.speed_over_ground_mps <= 1000.001 * tamar::sim::kMetresPerSecondPerKnot) ||
+        !(f.speed_over_ground_mps >= 0 && f.speed_over_ground_mps <= 1000.001 * tamar::wire::kMetresPerSecondPerKnot) ||
         !(f.course_over_ground_deg >= 0 && f.course_over_ground_deg < 360) || !(f.hdop >= 0 && f.hdop <= 99.99) ||
         f.satellites < 0 || f.satellites > 99)
       std::abort();

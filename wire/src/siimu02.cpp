@@ -1,4 +1,4 @@
-#include "tamar/sim/siimu02.hpp"
+#include "tamar/wire/siimu02.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -6,7 +6,7 @@
 #include <cstring>
 #include <numbers>
 
-namespace tamar::sim {
+namespace tamar::wire {
 namespace {
 
 void putU16(std::uint8_t* p, std::uint16_t v) {
@@ -212,4 +212,4 @@ Siimu02Message fromImuSample(const ImuSample& sample, std::uint16_t count, const
   return msg;
 }
 
-}  // namespace tamar::sim
+}  // namespace tamar::wire

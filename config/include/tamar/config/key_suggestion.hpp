@@ -8,7 +8,7 @@
 #include <string_view>
 #include <vector>
 
-namespace tamar::sim {
+namespace tamar::config {
 
 /// Levenshtein distance (insertions, deletions, substitutions), case-insensitive.
 inline std::size_t editDistance(std::string_view a, std::string_view b) {
@@ -57,4 +57,4 @@ inline std::string unknownKeyHint(const std::string& key, std::vector<std::strin
   return out + ")";
 }
 
-}  // namespace tamar::sim
+}  // namespace tamar::config

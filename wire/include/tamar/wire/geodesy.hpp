@@ -4,7 +4,7 @@
 #include <Eigen/Core>
 #include <memory>
 
-namespace tamar::sim {
+namespace tamar::wire {
 
 /// A WGS84 position: latitude, longitude (deg), height above the ellipsoid (m).
 struct GeodeticPoint {
@@ -32,4 +32,4 @@ class LocalTangentPlane {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace tamar::sim
+}  // namespace tamar::wire

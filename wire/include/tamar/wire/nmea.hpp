@@ -19,7 +19,7 @@
 
 #include "tamar/estimator/messages.hpp"
 
-namespace tamar::sim {
+namespace tamar::wire {
 
 constexpr double kMetresPerSecondPerKnot = 1852.0 / 3600.0;
 
@@ -210,4 +210,4 @@ class NmeaFixAssembler {
   Stats stats_;
 };
 
-}  // namespace tamar::sim
+}  // namespace tamar::wire

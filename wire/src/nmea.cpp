@@ -1,4 +1,4 @@
-#include "tamar/sim/nmea.hpp"
+#include "tamar/wire/nmea.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <stdexcept>
 
-namespace tamar::sim {
+namespace tamar::wire {
 namespace {
 
 constexpr std::int64_t kNsPerDay = 86'400LL * 1'000'000'000LL;
@@ -629,4 +629,4 @@ void NmeaFixAssembler::handOut(Epoch& e, std::vector<GpsFix>& out) {
   out.push_back(fix);
 }
 
-}  // namespace tamar::sim
+}  // namespace tamar::wire

@@ -6,10 +6,10 @@
 #include <cstdlib>
 #include <vector>
 
-#include "tamar/sim/siimu02.hpp"
+#include "tamar/wire/siimu02.hpp"
 
-using tamar::sim::Siimu02Decoder;
-using tamar::sim::Siimu02Message;
+using tamar::wire::Siimu02Decoder;
+using tamar::wire::Siimu02Message;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;
@@ -19,13 +19,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   whole.push(data + 1, size - 1, a);
   for (std::size_t i = 1; i < size; i += chunk) {
     split.push(data + i, std::min(chunk, size - i), b);
-    if (split.pendingBytes() >= tamar::sim::kSiimu02MessageBytes) std::abort();
+    if (split.pendingBytes() >= tamar::wire::kSiimu02MessageBytes) std::abort();
   }
   // Compare the messages as their encoded bytes: a float compare would call NaN != NaN (the
   // decoder rejects non-finite values, but the invariant must not depend on that to be sound).
   if (a.size() != b.size()) std::abort();
   for (std::size_t i = 0; i < a.size(); ++i)
-    if (tamar::sim::encodeSiimu02(a[i]) != tamar::sim::encodeSiimu02(b[i])) std::abort();
+    if (tamar::wire::encodeSiimu02(a[i]) != tamar::wire::encodeSiimu02(b[i])) std::abort();
   const auto& sa = whole.stats();
   const auto& sb = split.stats();
   if (sa.good != sb.good || sa.bad_checksum != sb.bad_checksum || sa.garbage_bytes != sb.garbage_bytes ||
@@ -34,14 +34,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (sa.good != a.size()) std::abort();
   // Every byte is accounted for: in a good message, in a rejected (non-finite) one, discarded
   // as garbage, or still pending.
-  if ((sa.good + sa.non_finite) * tamar::sim::kSiimu02MessageBytes + sa.garbage_bytes + whole.pendingBytes() != size - 1)
+  if ((sa.good + sa.non_finite) * tamar::wire::kSiimu02MessageBytes + sa.garbage_bytes + whole.pendingBytes() != size - 1)
     std::abort();
   for (const auto& m : a) {
     for (const auto* triad : {&m.rate_dps, &m.quadrature_dps, &m.resonator_hz, &m.accel_g, &m.temperature_c})
       for (float v : *triad)
         if (!std::isfinite(v)) std::abort();  // no NaN/inf ever leaves the decoder
-    const auto bytes = tamar::sim::encodeSiimu02(m);
-    if (!tamar::sim::decodeSiimu02(bytes.data())) std::abort();
+    const auto bytes = tamar::wire::encodeSiimu02(m);
+    if (!tamar::wire::decodeSiimu02(bytes.data())) std::abort();
   }
   return 0;
 }

@@ -24,7 +24,7 @@
 
 #include "tamar/estimator/messages.hpp"
 
-namespace tamar::sim {
+namespace tamar::wire {
 
 constexpr std::size_t kSiimu02MessageBytes = 68;
 constexpr std::uint8_t kSiimu02Header0 = 0x55;
@@ -109,4 +109,4 @@ struct Siimu02Housekeeping {
 Siimu02Message fromImuSample(const ImuSample& sample, std::uint16_t count,
                              const Siimu02Housekeeping& housekeeping = {});
 
-}  // namespace tamar::sim
+}  // namespace tamar::wire

@@ -11,10 +11,10 @@
 #include <random>
 #include <sstream>
 
-#include "tamar/sim/nmea.hpp"
+#include "tamar/wire/nmea.hpp"
 #include "tamar/test/data.hpp"
 
-namespace tamar::sim {
+namespace tamar::wire {
 namespace {
 
 GpsFix sampleFix() {
@@ -526,4 +526,4 @@ INSTANTIATE_TEST_SUITE_P(Receivers, NmeaRealLogs,
                          ::testing::Values("bundg_zeus_9.log", "bu353s4.log", "haicom-305N.log", "nl2008u.log"));
 
 }  // namespace
-}  // namespace tamar::sim
+}  // namespace tamar::wire

@@ -1,10 +1,10 @@
-#include "tamar/sim/geodesy.hpp"
+#include "tamar/wire/geodesy.hpp"
 
 #include <GeographicLib/LocalCartesian.hpp>
 #include <cmath>
 #include <stdexcept>
 
-namespace tamar::sim {
+namespace tamar::wire {
 
 void GeodeticPoint::validate() const {
   if (!std::isfinite(latitude_deg) || std::fabs(latitude_deg) > 90.0)
@@ -47,4 +47,4 @@ GeodeticPoint LocalTangentPlane::toWgs84(const Eigen::Vector3d& p) const {
   return g;
 }
 
-}  // namespace tamar::sim
+}  // namespace tamar::wire
