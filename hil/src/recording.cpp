@@ -359,13 +359,10 @@ bool keepRow(EurocLog::Rejected& rej, const fs::path& p, int line_no, bool finit
 }
 }  // namespace
 
-EurocLog loadEurocLog(const fs::path& dir) {
-  EurocLog log;
-  log.root = dir;
-  const fs::path mav = dir / "mav0";
-  if (!fs::is_directory(mav)) throw std::runtime_error("log '" + dir.string() + "': no mav0/ folder (EuRoC layout expected)");
+namespace {
+
+void readImuCsv(EurocLog& log, const fs::path& imu_csv) {
   std::uint32_t seq = 0;
-  const fs::path imu_csv = mav / "imu0/data.csv", gps_csv = mav / "gps0/data.csv", cam_csv = mav / "cam0/data.csv";
   readCsv(imu_csv, 7, [&](const std::vector<std::string>& c, int line_no) {
     ImuSample s;
     s.t_ns = integer(c[0]);
@@ -378,6 +375,9 @@ EurocLog loadEurocLog(const fs::path& dir) {
     s.sequence = seq++;
     log.imu.push_back(s);
   });
+}
+
+void readGpsCsv(EurocLog& log, const fs::path& gps_csv) {
   readCsv(gps_csv, 10, [&](const std::vector<std::string>& c, int line_no) {
     GpsFix f;
     f.t_ns = integer(c[0]);
@@ -402,6 +402,10 @@ EurocLog loadEurocLog(const fs::path& dir) {
       return;
     log.gps.push_back(f);
   });
+}
+
+void readCameraCsv(EurocLog& log, const fs::path& mav) {
+  const fs::path cam_csv = mav / "cam0/data.csv";
   readCsv(cam_csv, 2, [&](const std::vector<std::string>& c, int line_no) {
     const TimeNs t = integer(c[0]);
     if (!keepRow(log.frames_rejected, cam_csv, line_no, true, t,
@@ -409,6 +413,9 @@ EurocLog loadEurocLog(const fs::path& dir) {
       return;
     log.frames.push_back({t, mav / "cam0/data" / c[1]});
   });
+}
+
+void readGroundTruthCsv(EurocLog& log, const fs::path& mav) {
   log.has_groundtruth = fs::exists(mav / "state_groundtruth_estimate0/data.csv");
   readCsv(mav / "state_groundtruth_estimate0/data.csv", 17, [&](const std::vector<std::string>& c, int) {
     GroundTruthRow g;
@@ -423,6 +430,9 @@ EurocLog loadEurocLog(const fs::path& dir) {
       throw std::invalid_argument("a value is not finite");
     log.groundtruth.push_back(g);
   });
+}
+
+void readArrivalCsv(EurocLog& log, const fs::path& dir) {
   readCsv(dir / "arrival.csv", 2, [&](const std::vector<std::string>& c, int) {
     ArrivalRow r;
     if (c[0] == "imu") r.stream = StreamKind::kImu;
@@ -433,6 +443,10 @@ EurocLog loadEurocLog(const fs::path& dir) {
     if (c.size() > 2 && !c[2].empty()) r.arrival_ns = integer(c[2]);
     log.arrival.push_back(r);
   });
+}
+
+/// recording.json: the world origin and the calibration's source, when recorded.
+void readRecordingJson(EurocLog& log, const fs::path& dir) {
   if (std::ifstream jf(dir / "recording.json"); jf) {
     try {
       const auto j = nlohmann::json::parse(jf);
@@ -449,6 +463,21 @@ EurocLog loadEurocLog(const fs::path& dir) {
       throw std::runtime_error((dir / "recording.json").string() + ": " + e.what());
     }
   }
+}
+
+}  // namespace
+
+EurocLog loadEurocLog(const fs::path& dir) {
+  EurocLog log;
+  log.root = dir;
+  const fs::path mav = dir / "mav0";
+  if (!fs::is_directory(mav)) throw std::runtime_error("log '" + dir.string() + "': no mav0/ folder (EuRoC layout expected)");
+  readImuCsv(log, mav / "imu0/data.csv");
+  readGpsCsv(log, mav / "gps0/data.csv");
+  readCameraCsv(log, mav);
+  readGroundTruthCsv(log, mav);
+  readArrivalCsv(log, dir);
+  readRecordingJson(log, dir);
   return log;
 }
 

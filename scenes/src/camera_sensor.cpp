@@ -56,20 +56,25 @@ double CameraSensor::noiseSigma(double level, double gain) const {
   return std::sqrt(k * std::max(level, 0.0) + std::pow(k * o_.read_noise_e, 2));
 }
 
-cv::Mat CameraSensor::motionBlur(const cv::Mat& bgr, const cv::Mat& depth_m, const Eigen::Isometry3d& T_start_end,
-                                 double* max_px) const {
-  *max_px = 0.0;
+namespace {
+
+constexpr int kStep = 4;                   ///< the streak field's grid step (px)
+constexpr int kBlock = 32, kHalfMax = 21;  ///< streaks are clamped at +-40 px: +-20 each side
+
+/// Each pixel's streak over the exposure on a coarse grid (blur varies smoothly but for depth
+/// edges), enlarged to the image: fx, fy in px, clamped at +-40. `max_px` is the longest.
+void streakField(const cv::Mat& depth_m, const Eigen::Isometry3d& T_start_end, const PinholeRadtan& camera, int W,
+                 int H, cv::Mat& fx, cv::Mat& fy, double* max_px) {
   // Half the motion each side of mid-exposure (the frame's pose).
   const Eigen::AngleAxisd aa(T_start_end.linear());
   Eigen::Isometry3d Hh = Eigen::Isometry3d::Identity();
   Hh.linear() = Eigen::AngleAxisd(0.5 * aa.angle(), aa.axis()).toRotationMatrix();
   Hh.translation() = 0.5 * T_start_end.translation();
   const Eigen::Isometry3d Hs = Hh, He = Hh.inverse();  // mid-cam point -> start cam, end cam
-  // Streaks on a coarse grid (blur varies smoothly but for depth edges), enlarged to the image.
-  constexpr int kStep = 4;
-  const int W = bgr.cols, H = bgr.rows, gw = (W + kStep - 1) / kStep + 1, gh = (H + kStep - 1) / kStep + 1;
-  cv::Mat fx(gh, gw, CV_32F), fy(gh, gw, CV_32F);
-  const double f_x = camera_.fx_px, f_y = camera_.fy_px, c_x = camera_.cx_px, c_y = camera_.cy_px;
+  const int gw = (W + kStep - 1) / kStep + 1, gh = (H + kStep - 1) / kStep + 1;
+  fx.create(gh, gw, CV_32F);
+  fy.create(gh, gw, CV_32F);
+  const double f_x = camera.fx_px, f_y = camera.fy_px, c_x = camera.cx_px, c_y = camera.cy_px;
   for (int j = 0; j < gh; ++j)
     for (int i = 0; i < gw; ++i) {
       const int u = std::min(i * kStep, W - 1), v = std::min(j * kStep, H - 1);
@@ -83,21 +88,123 @@ cv::Mat CameraSensor::motionBlur(const cv::Mat& bgr, const cv::Mat& depth_m, con
       fy.at<float>(j, i) = static_cast<float>(std::clamp(dy, -40.0, 40.0));
       *max_px = std::max(*max_px, std::hypot(std::clamp(dx, -40.0, 40.0), std::clamp(dy, -40.0, 40.0)));
     }
+}
+
+/// A block's longest streak (px) and its largest vertical part, from a sparse sample of it.
+void blockMotion(const cv::Mat& flow_x, const cv::Mat& flow_y, const cv::Rect& r, double* longest, float* max_dy) {
+  float mx2 = 0.0f;
+  *max_dy = 0.0f;
+  auto visit = [&](int v, int u) {
+    const float fxv = flow_x.at<float>(v, u), fyv = flow_y.at<float>(v, u);
+    mx2 = std::max(mx2, fxv * fxv + fyv * fyv);
+    *max_dy = std::max(*max_dy, std::abs(fyv));
+  };
+  for (int v = r.y; v < r.y + r.height; v += kStep / 2)
+    for (int u = r.x; u < r.x + r.width; u += kStep / 2) visit(v, u);
+  visit(r.y + r.height - 1, r.x + r.width - 1);
+  *longest = std::sqrt(static_cast<double>(mx2));
+}
+
+/// Streaks within 1 px of a row: the exact average of the (linearly interpolated) row over the
+/// streak, from the row's running integral (O(1) per pixel whatever the streak's length); the
+/// vertical part (<= 1 px) as two taps at +-dy/2, interpolated between rows.
+void streakAlongRows(const cv::Mat& bgr, const cv::Mat& flow_x, const cv::Mat& flow_y, const cv::Rect& r, cv::Mat& out,
+                     std::vector<float>& integral) {
+  const int W = bgr.cols, H = bgr.rows;
+  // Per row of the block (and one above and below): the pixels S and their running
+  // integral C (trapezoids: the row linearly interpolated), columns x0 - kHalfMax ..
+  // x1 + kHalfMax, replicated beyond the image.
+  const int cx0 = r.x - kHalfMax, ncol = r.width + 2 * kHalfMax + 2, ry0 = r.y - 1, nrow = r.height + 2;
+  integral.resize(static_cast<std::size_t>(nrow) * ncol * 6);
+  for (int j = 0; j < nrow; ++j) {
+    const std::uint8_t* row = bgr.ptr<std::uint8_t>(std::clamp(ry0 + j, 0, H - 1));
+    float* t = integral.data() + static_cast<std::size_t>(j) * ncol * 6;  // per column: C[3], S[3]
+    for (int i = 0; i < ncol; ++i) {
+      const std::uint8_t* p = row + 3 * std::clamp(cx0 + i, 0, W - 1);
+      for (int ch = 0; ch < 3; ++ch) {
+        t[6 * i + 3 + ch] = p[ch];
+        t[6 * i + ch] = i == 0 ? 0.0f : t[6 * (i - 1) + ch] + 0.5f * (t[6 * (i - 1) + 3 + ch] + p[ch]);
+      }
+    }
+  }
+  const float x_lim = static_cast<float>(ncol - 1) - 1e-3f;
+  for (int v = r.y; v < r.y + r.height; ++v) {
+    const float* px = flow_x.ptr<float>(v);
+    const float* py = flow_y.ptr<float>(v);
+    std::uint8_t* o = out.ptr<std::uint8_t>(v);
+    const std::size_t j0 = static_cast<std::size_t>(v - ry0);
+    for (int u = r.x; u < r.x + r.width; ++u) {
+      // The streak's ends (table columns) and the rows its +-dy/2 taps fall on.
+      const float hx = std::max(0.5f * std::abs(px[u]), 0.01f), ady = std::abs(py[u]);
+      const float xa = std::clamp(u - hx - cx0, 0.0f, x_lim), xb = std::clamp(u + hx - cx0, 0.0f, x_lim);
+      const int ia = static_cast<int>(xa), ib = static_cast<int>(xb);
+      const float fa = xa - ia, fb = xb - ib;
+      float sum[3] = {0.0f, 0.0f, 0.0f};
+      auto addRow = [&](std::size_t j, float w) {
+        const float* ta = integral.data() + (j * ncol + ia) * 6;
+        const float* tb = integral.data() + (j * ncol + ib) * 6;
+        for (int ch = 0; ch < 3; ++ch) {
+          const float ea = ta[ch] + fa * ta[3 + ch] + 0.5f * fa * fa * (ta[9 + ch] - ta[3 + ch]);
+          const float eb = tb[ch] + fb * tb[3 + ch] + 0.5f * fb * fb * (tb[9 + ch] - tb[3 + ch]);
+          sum[ch] += w * (eb - ea);
+        }
+      };
+      addRow(j0, 1.0f - 0.5f * ady);
+      if (ady > 0.01f) {
+        addRow(j0 - 1, 0.25f * ady);
+        addRow(j0 + 1, 0.25f * ady);
+      }
+      const float scale = 1.0f / std::max(xb - xa, 1e-3f);
+      for (int ch = 0; ch < 3; ++ch)
+        o[3 * u + ch] = static_cast<std::uint8_t>(std::clamp(sum[ch] * scale + 0.5f, 0.0f, 255.0f));
+    }
+  }
+}
+
+/// Any other motion: the average of n bilinear samples along the motion (uniform in time), n
+/// from the block's longest streak (one cv::remap per sample).
+void streakBySamples(const cv::Mat& bgr, const cv::Mat& flow_x, const cv::Mat& flow_y, const cv::Rect& r, double longest,
+                     cv::Mat& out, cv::Mat& mx, cv::Mat& my, cv::Mat& sample, cv::Mat& acc) {
+  const int n = std::clamp(static_cast<int>(std::ceil(longest)) + 1, 2, 24);
+  mx.create(r.size(), CV_32F);
+  my.create(r.size(), CV_32F);
+  acc.create(r.size(), CV_32FC3);
+  acc.setTo(cv::Scalar::all(0));
+  for (int k = 0; k < n; ++k) {
+    const float s = static_cast<float>(k) / (n - 1) - 0.5f;
+    for (int v = 0; v < r.height; ++v) {
+      const float* px = flow_x.ptr<float>(r.y + v) + r.x;
+      const float* py = flow_y.ptr<float>(r.y + v) + r.x;
+      float* ox = mx.ptr<float>(v);
+      float* oy = my.ptr<float>(v);
+      for (int u = 0; u < r.width; ++u) ox[u] = r.x + u + s * px[u], oy[u] = r.y + v + s * py[u];
+    }
+    cv::remap(bgr, sample, mx, my, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    cv::accumulate(sample, acc);
+  }
+  cv::Mat dst = out(r);
+  acc.convertTo(dst, CV_8UC3, 1.0 / n);
+}
+
+}  // namespace
+
+cv::Mat CameraSensor::motionBlur(const cv::Mat& bgr, const cv::Mat& depth_m, const Eigen::Isometry3d& T_start_end,
+                                 double* max_px) const {
+  *max_px = 0.0;
+  const int W = bgr.cols, H = bgr.rows;
+  cv::Mat fx, fy;
+  streakField(depth_m, T_start_end, camera_, W, H, fx, fy, max_px);
   if (*max_px < 0.3) return bgr;
+  const int gw = fx.cols, gh = fx.rows;
   cv::Mat flow_x, flow_y;
   cv::resize(fx, flow_x, cv::Size(gw * kStep, gh * kStep), 0, 0, cv::INTER_LINEAR);
   cv::resize(fy, flow_y, cv::Size(gw * kStep, gh * kStep), 0, 0, cv::INTER_LINEAR);
   flow_x = flow_x(cv::Rect(0, 0, W, H));
   flow_y = flow_y(cv::Rect(0, 0, W, H));
-  // A box streak per 32 x 32 block, blocks that move < 0.3 px left sharp. Two ways:
-  // - streaks that stay within 1 px of a row (the usual case: a side-looking camera moving
-  //   forwards, or panning): the exact average of the (linearly interpolated) row over the
-  //   streak, from the row's running integral: O(1) per pixel whatever the streak's length; the
-  //   vertical part (<= 1 px) as two taps at +-dy/2, interpolated between rows;
-  // - any other motion: the average of n bilinear samples along the motion (uniform in time), n
-  //   from the block's longest streak (one cv::remap per sample).
-  // bench_render: the first costs about a fifth of the second on the default route.
-  constexpr int kBlock = 32, kHalfMax = 21;  // streaks are clamped at +-40 px: +-20 each side
+  // A box streak per 32 x 32 block, blocks that move < 0.3 px left sharp; along rows when the
+  // block's streaks stay within 1 px of a row (the usual case: a side-looking camera moving
+  // forwards, or panning), else by samples. bench_render: the first costs about a fifth of the
+  // second on the default route.
   cv::Mat out = bgr.clone();
   const int bw = (W + kBlock - 1) / kBlock, bh = (H + kBlock - 1) / kBlock;
   cv::parallel_for_(cv::Range(0, bw * bh), [&](const cv::Range& range) {
@@ -106,87 +213,12 @@ cv::Mat CameraSensor::motionBlur(const cv::Mat& bgr, const cv::Mat& depth_m, con
     for (int b = range.start; b < range.end; ++b) {
       const cv::Rect roi((b % bw) * kBlock, (b / bw) * kBlock, 0, 0);
       const cv::Rect r(roi.x, roi.y, std::min(kBlock, W - roi.x), std::min(kBlock, H - roi.y));
-      float mx2 = 0.0f, max_dy = 0.0f;
-      auto visit = [&](int v, int u) {
-        const float fxv = flow_x.at<float>(v, u), fyv = flow_y.at<float>(v, u);
-        mx2 = std::max(mx2, fxv * fxv + fyv * fyv);
-        max_dy = std::max(max_dy, std::abs(fyv));
-      };
-      for (int v = r.y; v < r.y + r.height; v += kStep / 2)
-        for (int u = r.x; u < r.x + r.width; u += kStep / 2) visit(v, u);
-      visit(r.y + r.height - 1, r.x + r.width - 1);
-      const double mxv = std::sqrt(static_cast<double>(mx2));
-      if (mxv < 0.3) continue;
-      if (max_dy <= 1.0f) {
-        // Per row of the block (and one above and below): the pixels S and their running
-        // integral C (trapezoids: the row linearly interpolated), columns x0 - kHalfMax ..
-        // x1 + kHalfMax, replicated beyond the image.
-        const int cx0 = r.x - kHalfMax, ncol = r.width + 2 * kHalfMax + 2, ry0 = r.y - 1, nrow = r.height + 2;
-        integral.resize(static_cast<std::size_t>(nrow) * ncol * 6);
-        for (int j = 0; j < nrow; ++j) {
-          const std::uint8_t* row = bgr.ptr<std::uint8_t>(std::clamp(ry0 + j, 0, H - 1));
-          float* t = integral.data() + static_cast<std::size_t>(j) * ncol * 6;  // per column: C[3], S[3]
-          for (int i = 0; i < ncol; ++i) {
-            const std::uint8_t* p = row + 3 * std::clamp(cx0 + i, 0, W - 1);
-            for (int ch = 0; ch < 3; ++ch) {
-              t[6 * i + 3 + ch] = p[ch];
-              t[6 * i + ch] = i == 0 ? 0.0f : t[6 * (i - 1) + ch] + 0.5f * (t[6 * (i - 1) + 3 + ch] + p[ch]);
-            }
-          }
-        }
-        const float x_lim = static_cast<float>(ncol - 1) - 1e-3f;
-        for (int v = r.y; v < r.y + r.height; ++v) {
-          const float* px = flow_x.ptr<float>(v);
-          const float* py = flow_y.ptr<float>(v);
-          std::uint8_t* o = out.ptr<std::uint8_t>(v);
-          const std::size_t j0 = static_cast<std::size_t>(v - ry0);
-          for (int u = r.x; u < r.x + r.width; ++u) {
-            // The streak's ends (table columns) and the rows its +-dy/2 taps fall on.
-            const float hx = std::max(0.5f * std::abs(px[u]), 0.01f), ady = std::abs(py[u]);
-            const float xa = std::clamp(u - hx - cx0, 0.0f, x_lim), xb = std::clamp(u + hx - cx0, 0.0f, x_lim);
-            const int ia = static_cast<int>(xa), ib = static_cast<int>(xb);
-            const float fa = xa - ia, fb = xb - ib;
-            float sum[3] = {0.0f, 0.0f, 0.0f};
-            auto addRow = [&](std::size_t j, float w) {
-              const float* ta = integral.data() + (j * ncol + ia) * 6;
-              const float* tb = integral.data() + (j * ncol + ib) * 6;
-              for (int ch = 0; ch < 3; ++ch) {
-                const float ea = ta[ch] + fa * ta[3 + ch] + 0.5f * fa * fa * (ta[9 + ch] - ta[3 + ch]);
-                const float eb = tb[ch] + fb * tb[3 + ch] + 0.5f * fb * fb * (tb[9 + ch] - tb[3 + ch]);
-                sum[ch] += w * (eb - ea);
-              }
-            };
-            addRow(j0, 1.0f - 0.5f * ady);
-            if (ady > 0.01f) {
-              addRow(j0 - 1, 0.25f * ady);
-              addRow(j0 + 1, 0.25f * ady);
-            }
-            const float scale = 1.0f / std::max(xb - xa, 1e-3f);
-            for (int ch = 0; ch < 3; ++ch)
-              o[3 * u + ch] = static_cast<std::uint8_t>(std::clamp(sum[ch] * scale + 0.5f, 0.0f, 255.0f));
-          }
-        }
-        continue;
-      }
-      const int n = std::clamp(static_cast<int>(std::ceil(mxv)) + 1, 2, 24);
-      mx.create(r.size(), CV_32F);
-      my.create(r.size(), CV_32F);
-      acc.create(r.size(), CV_32FC3);
-      acc.setTo(cv::Scalar::all(0));
-      for (int k = 0; k < n; ++k) {
-        const float s = static_cast<float>(k) / (n - 1) - 0.5f;
-        for (int v = 0; v < r.height; ++v) {
-          const float* px = flow_x.ptr<float>(r.y + v) + r.x;
-          const float* py = flow_y.ptr<float>(r.y + v) + r.x;
-          float* ox = mx.ptr<float>(v);
-          float* oy = my.ptr<float>(v);
-          for (int u = 0; u < r.width; ++u) ox[u] = r.x + u + s * px[u], oy[u] = r.y + v + s * py[u];
-        }
-        cv::remap(bgr, sample, mx, my, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-        cv::accumulate(sample, acc);
-      }
-      cv::Mat dst = out(r);
-      acc.convertTo(dst, CV_8UC3, 1.0 / n);
+      double longest = 0.0;
+      float max_dy = 0.0f;
+      blockMotion(flow_x, flow_y, r, &longest, &max_dy);
+      if (longest < 0.3) continue;
+      if (max_dy <= 1.0f) streakAlongRows(bgr, flow_x, flow_y, r, out, integral);
+      else streakBySamples(bgr, flow_x, flow_y, r, longest, out, mx, my, sample, acc);
     }
   });
   return out;

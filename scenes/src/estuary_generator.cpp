@@ -417,30 +417,475 @@ struct BankSection {
   double woods;  ///< tree density factor
 };
 
-}  // namespace
+constexpr double kTileM = 120.0;
+constexpr double kNearDs = 3.0;
+constexpr double kFarDs = 50.0;
+constexpr double kNearDepthM = 400.0;
+constexpr int kCols = 17;  ///< columns of the near strip's grid, from the water inland
 
-EstuaryGenerator::EstuaryGenerator(SceneOptions options) : options_(std::move(options)) { options_.validate(); }
-
-Estuary EstuaryGenerator::generate(const std::vector<Eigen::Vector2d>& route, std::uint64_t seed) const {
+/// The route with repeated waypoints dropped (zero-length segments have no direction); throws
+/// std::invalid_argument when it is too short, not finite or too long to build.
+std::vector<Eigen::Vector2d> checkedRoute(const std::vector<Eigen::Vector2d>& route, const SceneOptions& o) {
   if (route.size() < 2) throw std::invalid_argument("EstuaryGenerator: the route needs at least 2 waypoints");
   for (const auto& p : route)
     if (!p.allFinite()) throw std::invalid_argument("EstuaryGenerator: route waypoint is not finite");
   if ((route.back() - route.front()).norm() < 10.0 && route.size() < 3)
     throw std::invalid_argument("EstuaryGenerator: the route must span at least 10 m");
-  // Drop repeated waypoints (zero-length segments have no direction).
   std::vector<Eigen::Vector2d> r{route.front()};
   for (const auto& p : route)
     if ((p - r.back()).norm() > 1e-3) r.push_back(p);
   if (r.size() < 2) throw std::invalid_argument("EstuaryGenerator: the route has no length");
-  {
-    double length_m = 2.0 * options_.route_margin_m;
-    for (std::size_t i = 1; i < r.size(); ++i) length_m += (r[i] - r[i - 1]).norm();
-    if (!(length_m <= kMaxChannelLengthM))
-      throw std::invalid_argument("EstuaryGenerator: the channel (route plus 2 x route_margin_m) is " +
-                                  std::to_string(length_m / 1000.0) + " km long; at most " +
-                                  std::to_string(kMaxChannelLengthM / 1000.0) + " km is built");
+  double length_m = 2.0 * o.route_margin_m;
+  for (std::size_t i = 1; i < r.size(); ++i) length_m += (r[i] - r[i - 1]).norm();
+  if (!(length_m <= EstuaryGenerator::kMaxChannelLengthM))
+    throw std::invalid_argument("EstuaryGenerator: the channel (route plus 2 x route_margin_m) is " +
+                                std::to_string(length_m / 1000.0) + " km long; at most " +
+                                std::to_string(EstuaryGenerator::kMaxChannelLengthM / 1000.0) + " km is built");
+  return r;
+}
+
+/// What every placer shares: the options, the one random stream (drawn in a fixed order: the
+/// output depends on it), the land's noise fields and the meshes keyed by (tile, material,
+/// detail), merged at the end.
+struct World {
+  const SceneOptions& o;
+  std::mt19937_64& rng;
+  std::uniform_real_distribution<double> U{0.0, 1.0};
+  const Noise2 rolling, ridges, ridge_detail, valley;
+  std::map<std::tuple<int, int, bool>, Mesh> acc;
+  std::vector<Station> near_st;
+
+  World(const SceneOptions& options, std::mt19937_64& random, const std::vector<Eigen::Vector2d>& r)
+      : o(options),
+        rng(random),
+        rolling(rng, 90.0, 400.0, 6, false),
+        ridges(rng, 900.0, 4000.0, 4, true),
+        ridge_detail(rng, 150.0, 500.0, 5, true),
+        valley(rng, 700.0, 2500.0, 4, false),
+        near_st(makeStations(r, kNearDs, o.route_margin_m, 30.0)) {}
+
+  Mesh& meshFor(int tile, Material m, bool detail) {
+    Mesh& mesh = acc[{tile, static_cast<int>(m), detail}];
+    mesh.material = m;
+    mesh.detail = detail;
+    return mesh;
   }
 
+  /// Land height at lateral distance e from the waterline (inland), distance d from the route.
+  double landZ(double e, double d, double x, double y, double mud_w, double bank_h) const {
+    double z = 0.25 + bank_h * smoothstep(mud_w, mud_w + 18.0, e);
+    z += 7.0 * rolling(x, y) * smoothstep(mud_w + 15.0, mud_w + 160.0, e);
+    // The valley side: rising valley_height_min..max over the first few hundred metres.
+    z += (o.valley_height_min_m + (o.valley_height_max_m - o.valley_height_min_m) * valley(x, y)) *
+         smoothstep(mud_w + 12.0, mud_w + 900.0, e);
+    // Ridges: broad crests with finer spurs, rising toward the far ring (higher behind).
+    const double crest = ridges(x, y), spur = ridge_detail(x, y);
+    const double hills = o.hill_height_max_m * (0.15 + 0.6 * crest + 0.25 * crest * spur) *
+                         (0.55 + 0.45 * smoothstep(o.hill_distance_min_m, o.hill_distance_max_m, d));
+    z += hills * smoothstep(0.6 * o.hill_distance_min_m, 1.4 * o.hill_distance_min_m, d);
+    return z;
+  }
+
+  /// The tile of the near strip at arc length s on a side.
+  int nearTile(double s, int side_i) const {
+    return static_cast<int>(std::floor((s + o.route_margin_m) / kTileM)) * 2 + side_i;
+  }
+};
+
+/// One bank (port or starboard): its waterline's distance from the route, mud flats, sections of
+/// quay or natural bank, and the ground along it. Its noises are drawn when it is made.
+struct Bank {
+  World& w;
+  int side_i;
+  int sign;  ///< +1 port, -1 starboard
+  double bmin, bmax;
+  Waterline* waterline;
+  const Noise1 bank_noise, mud_noise, wood_noise;
+  std::vector<BankSection> sections;
+
+  Bank(World& world, int side_index, int side_sign, double bank_min, double bank_max, Waterline* line)
+      : w(world),
+        side_i(side_index),
+        sign(side_sign),
+        bmin(bank_min),
+        bmax(bank_max),
+        waterline(line),
+        bank_noise(w.rng, w.o.bank_wavelength_m),
+        mud_noise(w.rng, 0.6 * w.o.bank_wavelength_m),
+        wood_noise(w.rng, 1.5 * w.o.bank_wavelength_m) {}
+
+  double bank(double s) const { return bmin + (bmax - bmin) * bank_noise(s); }
+  double mudWidth(double s) const {
+    return std::max(0.4, w.o.mud_flat_max_m * std::clamp(1.6 * mud_noise(s) - 0.35, 0.0, 1.0));
+  }
+  const BankSection& sectionAt(double s) const {
+    for (const auto& b : sections)
+      if (s < b.s1) return b;
+    return sections.back();
+  }
+  double sLo() const { return w.near_st.front().s; }
+  double sHi() const { return w.near_st.back().s; }
+
+  /// The point e metres inland of the waterline at arc length s, and the route's normal there.
+  std::pair<Eigen::Vector2d, Eigen::Vector2d> pointAt(double s, double e_from_waterline) const {
+    const auto& near_st = w.near_st;
+    const std::size_t ns = near_st.size();
+    const double f = (s - near_st.front().s) / (near_st.back().s - near_st.front().s) * (ns - 1);
+    const std::size_t i = std::min(static_cast<std::size_t>(std::max(0.0, f)), ns - 2);
+    const double t = std::clamp(f - static_cast<double>(i), 0.0, 1.0);
+    const Eigen::Vector2d c = (1 - t) * near_st[i].c + t * near_st[i + 1].c;
+    const Eigen::Vector2d n = ((1 - t) * near_st[i].n + t * near_st[i + 1].n).normalized();
+    return {c + sign * n * (bank(s) + e_from_waterline), n};
+  }
+  double groundZ(double s, double e) const {
+    const BankSection& sec = sectionAt(s);
+    const auto [xy, n] = pointAt(s, e);
+    const double b = bank(s);
+    if (sec.kind == BankKind::kQuay)
+      return e <= 12.0 ? sec.bank_height_m : w.landZ(e, b + e, xy.x(), xy.y(), 6.0, 0.0) - 0.25 + sec.bank_height_m;
+    return w.landZ(e, b + e, xy.x(), xy.y(), mudWidth(s), sec.bank_height_m);
+  }
+};
+
+/// Sections of bank along s: quay or natural, with their own character.
+void planSections(Bank& bank) {
+  World& w = bank.w;
+  for (double s = w.near_st.front().s; s < w.near_st.back().s + 1.0;) {
+    const double len = 40.0 + 160.0 * w.U(w.rng);
+    BankSection b;
+    b.s0 = s;
+    b.s1 = s + len;
+    b.kind = w.U(w.rng) < w.o.quay_fraction ? BankKind::kQuay : BankKind::kNatural;
+    b.reeds = w.U(w.rng) < w.o.reeds_fraction;
+    b.bank_height_m = b.kind == BankKind::kQuay ? 1.8 + 0.6 * w.U(w.rng) : 1.5 + 4.0 * w.U(w.rng);
+    b.woods = 0.3 + 1.4 * bank.wood_noise(s) * w.U(w.rng) + 0.3;
+    bank.sections.push_back(b);
+    s += len;
+  }
+}
+
+/// The near strip: a grid of stations x kCols columns from the water inland.
+struct NearGrid {
+  std::vector<Eigen::Vector3d> P, N;  ///< corners and their smoothed normals
+  std::vector<double> E;              ///< each corner's distance inland of the waterline
+  std::vector<BankKind> kind;         ///< per station
+  std::vector<double> mudw;           ///< per station
+};
+
+/// The grid's corners (and the waterline) from each station's section profile.
+NearGrid layNearGrid(Bank& bank) {
+  const World& w = bank.w;
+  const std::size_t ns = w.near_st.size();
+  NearGrid g;
+  g.P.resize(ns * kCols);
+  g.E.resize(ns * kCols);
+  g.kind.resize(ns);
+  g.mudw.resize(ns);
+  for (std::size_t i = 0; i < ns; ++i) {
+    const Station& st = w.near_st[i];
+    const BankSection& sec = bank.sectionAt(st.s);
+    g.kind[i] = sec.kind;
+    const double b = bank.bank(st.s);
+    const double mw = bank.mudWidth(st.s);
+    g.mudw[i] = mw;
+    double e[kCols];
+    double z[kCols];
+    if (sec.kind == BankKind::kNatural) {
+      const double base[kCols] = {-8, -3, 0, 0.5 * mw, mw, mw + 3, mw + 8, mw + 15, mw + 25, 40, 60, 90, 130, 180, 250, 320, kNearDepthM};
+      std::copy(base, base + kCols, e);
+    } else {
+      const double base[kCols] = {-8, -3, -0.1, 0, 4, 8, 12, 18, 25, 40, 60, 90, 130, 180, 250, 320, kNearDepthM};
+      std::copy(base, base + kCols, e);
+    }
+    for (int j = 5; j < kCols; ++j) e[j] = std::max(e[j], e[j - 1] + 2.0);
+    for (int j = 0; j < kCols; ++j) {
+      const Eigen::Vector2d xy = st.c + bank.sign * st.n * (b + e[j]);
+      if (sec.kind == BankKind::kNatural) {
+        if (e[j] <= 0.0) z[j] = -0.35 + 0.12 * e[j];
+        else if (j <= 4) z[j] = -0.35 + 0.6 * e[j] / mw;
+        else z[j] = w.landZ(e[j], b + e[j], xy.x(), xy.y(), mw, sec.bank_height_m);
+      } else {
+        if (j <= 2) z[j] = -1.6;
+        else if (j <= 6) z[j] = sec.bank_height_m;
+        else z[j] = w.landZ(e[j], b + e[j], xy.x(), xy.y(), 6.0, 0.0) - 0.25 + sec.bank_height_m;
+      }
+      g.P[i * kCols + j] = Eigen::Vector3d(xy.x(), xy.y(), z[j]);
+      g.E[i * kCols + j] = e[j];
+    }
+    bank.waterline->points_m.push_back(st.c + bank.sign * st.n * b);
+  }
+  return g;
+}
+
+/// Smooth normals from grid neighbours.
+void smoothNearNormals(NearGrid& g, int sign) {
+  const std::size_t ns = g.kind.size();
+  g.N.resize(ns * kCols);
+  for (std::size_t i = 0; i < ns; ++i)
+    for (int j = 0; j < kCols; ++j) {
+      const Eigen::Vector3d ds = g.P[std::min(i + 1, ns - 1) * kCols + j] - g.P[(i > 0 ? i - 1 : 0) * kCols + j];
+      const Eigen::Vector3d de = g.P[i * kCols + std::min(j + 1, kCols - 1)] - g.P[i * kCols + std::max(j - 1, 0)];
+      Eigen::Vector3d n = (sign > 0 ? ds.cross(de) : de.cross(ds));
+      if (n.z() < 0) n = -n;
+      g.N[i * kCols + j] = n.norm() > 1e-9 ? n.normalized() : Eigen::Vector3d::UnitZ();
+    }
+}
+
+/// The grid's quads: mud, meadow, quay stone, and fields above the wooded slope.
+void meshNearGrid(World& w, const NearGrid& g, const Bank& bank) {
+  const std::size_t ns = g.kind.size();
+  for (std::size_t i = 0; i + 1 < ns; ++i) {
+    const int tile = w.nearTile(w.near_st[i].s, bank.side_i);
+    for (int j = 0; j + 1 < kCols; ++j) {
+      Material m;
+      double scale;
+      if (g.kind[i] == BankKind::kNatural) {
+        m = j < 4 ? Material::kMud : Material::kMeadow;
+        scale = j < 4 ? 5.0 : 9.0;
+      } else {
+        m = j < 2 ? Material::kMud : (j < 6 ? Material::kStone : Material::kMeadow);
+        scale = j < 6 ? 3.0 : 9.0;
+      }
+      if (g.E[i * kCols + j] >= 180.0) {  // fields and hedgerows above the wooded slope
+        m = Material::kHills;
+        scale = 160.0;
+      }
+      const std::size_t a = i * kCols + j, b = (i + 1) * kCols + j;
+      // Corners counter-clockwise seen from above: depends on the side (normal to port or not).
+      std::array<std::size_t, 4> idx = bank.sign > 0 ? std::array<std::size_t, 4>{a, b, b + 1, a + 1}
+                                                     : std::array<std::size_t, 4>{a, a + 1, b + 1, b};
+      Eigen::Vector3d p[4], n[4];
+      Eigen::Vector2d uv[4];
+      for (int k = 0; k < 4; ++k) {
+        p[k] = g.P[idx[k]];
+        n[k] = g.N[idx[k]];
+        const std::size_t st_i = idx[k] / kCols;
+        uv[k] = Eigen::Vector2d(w.near_st[st_i].s / scale, (g.E[idx[k]] + p[k].z()) / scale);
+      }
+      addQuad(w.meshFor(tile, m, false), p, n, uv);
+    }
+  }
+}
+
+/// A quay wall between stations s0 and s1, and its coping.
+void placeQuayWall(World& w, const Bank& bank, int tile, const Station& s0, const Station& s1, const BankSection& sec) {
+  const int sign = bank.sign;
+  const double b0 = bank.bank(s0.s), b1 = bank.bank(s1.s);
+  const double top = sec.bank_height_m + 0.15;
+  const Eigen::Vector2d q0 = s0.c + sign * s0.n * (b0 - 0.15), q1 = s1.c + sign * s1.n * (b1 - 0.15);
+  const Eigen::Vector3d nn(-sign * s0.n.x(), -sign * s0.n.y(), 0.0);
+  Eigen::Vector3d p[4] = {{q0.x(), q0.y(), -1.6}, {q1.x(), q1.y(), -1.6}, {q1.x(), q1.y(), top}, {q0.x(), q0.y(), top}};
+  if (sign < 0) std::swap(p[0], p[1]), std::swap(p[2], p[3]);
+  const Eigen::Vector3d n[4] = {nn, nn, nn, nn};
+  const double u0 = (sign > 0 ? s0.s : s1.s) / 3.0, u1 = (sign > 0 ? s1.s : s0.s) / 3.0;
+  const Eigen::Vector2d uv[4] = {{u0, -1.6 / 3}, {u1, -1.6 / 3}, {u1, top / 3}, {u0, top / 3}};
+  addQuad(w.meshFor(tile, Material::kStone, false), p, n, uv);
+  // Coping on top of the wall.
+  const Eigen::Vector2d c0 = s0.c + sign * s0.n * (b0 + 0.6), c1 = s1.c + sign * s1.n * (b1 + 0.6);
+  Eigen::Vector3d pc[4] = {{q0.x(), q0.y(), top}, {q1.x(), q1.y(), top}, {c1.x(), c1.y(), top}, {c0.x(), c0.y(), top}};
+  if (sign < 0) std::swap(pc[0], pc[1]), std::swap(pc[2], pc[3]);
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d nu[4] = {up, up, up, up};
+  const Eigen::Vector2d uvc[4] = {{u0, 0}, {u1, 0}, {u1, 0.25}, {u0, 0.25}};
+  addQuad(w.meshFor(tile, Material::kStone, false), pc, nu, uvc);
+}
+
+/// Two rows of reeds at the mud's edge between stations i and i + 1.
+void placeReeds(World& w, const Bank& bank, const NearGrid& g, int tile, std::size_t i) {
+  const int sign = bank.sign;
+  const Station &s0 = w.near_st[i], &s1 = w.near_st[i + 1];
+  const double b0 = bank.bank(s0.s), b1 = bank.bank(s1.s);
+  for (double off : {-1.0, -0.2}) {
+    const double e0 = g.mudw[i] + off, e1 = g.mudw[i + 1] + off;
+    const Eigen::Vector2d q0 = s0.c + sign * s0.n * (b0 + e0), q1 = s1.c + sign * s1.n * (b1 + e1);
+    const double h0 = 1.2 + 1.2 * w.U(w.rng), h1 = 1.2 + 1.2 * w.U(w.rng);
+    const Eigen::Vector3d nn(-sign * s0.n.x(), -sign * s0.n.y(), 0.3);
+    Eigen::Vector3d p[4] = {{q0.x(), q0.y(), -0.3}, {q1.x(), q1.y(), -0.3}, {q1.x(), q1.y(), h1}, {q0.x(), q0.y(), h0}};
+    if (sign < 0) std::swap(p[0], p[1]), std::swap(p[2], p[3]);
+    const Eigen::Vector3d n[4] = {nn.normalized(), nn.normalized(), nn.normalized(), nn.normalized()};
+    const double u0 = s0.s / 2.5, u1 = s1.s / 2.5;
+    const Eigen::Vector2d uv[4] = {{u0, 0}, {u1, 0}, {u1, h1 / 2.5}, {u0, h0 / 2.5}};
+    addQuad(w.meshFor(tile, Material::kReeds, true), p, n, uv);
+  }
+}
+
+/// Quay walls along quay sections, reeds along the natural ones that have them.
+void placeWallsAndReeds(World& w, const Bank& bank, const NearGrid& g) {
+  const std::size_t ns = w.near_st.size();
+  for (std::size_t i = 0; i + 1 < ns; ++i) {
+    const int tile = w.nearTile(w.near_st[i].s, bank.side_i);
+    const BankSection& sec = bank.sectionAt(w.near_st[i].s);
+    if (g.kind[i] == BankKind::kQuay) placeQuayWall(w, bank, tile, w.near_st[i], w.near_st[i + 1], sec);
+    else if (sec.reeds) placeReeds(w, bank, g, tile, i);
+  }
+}
+
+using Footprints = std::vector<std::pair<Eigen::Vector2d, double>>;
+
+/// Buildings: stone (granite) and rendered cottages of one or two storeys along quays, a few
+/// scattered on natural banks. Returns their footprints so that no tree grows inside.
+Footprints placeBuildings(World& w, const Bank& bank, int tile, double t0, double t1) {
+  const SceneOptions& o = w.o;
+  Footprints footprints;
+  const int n_bld = static_cast<int>(std::ceil(o.buildings_per_km * (t1 - t0) / 1000.0 * 1.6));
+  for (int k = 0; k < n_bld; ++k) {
+    const double s = t0 + (t1 - t0) * w.U(w.rng);
+    const BankSection& sec = bank.sectionAt(s);
+    const double ue = w.U(w.rng), ul = w.U(w.rng), uw = w.U(w.rng), uh = w.U(w.rng), ukeep = w.U(w.rng), um = w.U(w.rng);
+    if (ukeep > (sec.kind == BankKind::kQuay ? 1.0 : 0.2)) continue;
+    const double depth = 5.5 + 3.5 * uw, len = 7.0 + 8.0 * ul, height = uh < 0.5 ? 3.2 + 1.3 * uh : 5.5 + 1.0 * uh;
+    const double e = (sec.kind == BankKind::kQuay ? 9.0 : bank.mudWidth(s) + 25.0) + depth / 2 + 25.0 * ue;
+    const auto [xy, n] = bank.pointAt(s, e);
+    const double yaw = std::atan2(n.y(), n.x()) + kPi / 2;
+    const double z0 = bank.groundZ(s, e) - 1.0;
+    const Material wall = um < 0.65 ? Material::kStone : Material::kBrick;
+    w.meshFor(tile, wall, false)
+        .append(makeBox({xy.x(), xy.y(), z0 + (height + 1.0) / 2}, {len, depth, height + 1.0}, yaw, wall,
+                        wall == Material::kStone ? 3.0 : 6.0));
+    w.meshFor(tile, Material::kRoof, false)
+        .append(makeRoof({xy.x(), xy.y(), z0 + height + 1.0}, len, depth, (0.35 + 0.2 * um) * depth, yaw));
+    footprints.emplace_back(xy, 0.5 * std::hypot(len, depth) + 1.0);
+  }
+  return footprints;
+}
+
+/// Trees: denser near the water, thinned by the section's woods factor; three kinds (broadleaf,
+/// conifer, light-leaved), each with its own sizes and colour. None inside a building.
+void placeTrees(World& w, const Bank& bank, int tile, double t0, double t1, const Footprints& footprints) {
+  const SceneOptions& o = w.o;
+  const int n_trees = static_cast<int>(o.trees_per_km * (t1 - t0) / 1000.0 * 1.5);
+  for (int k = 0; k < n_trees; ++k) {
+    const double s = t0 + (t1 - t0) * w.U(w.rng);
+    const BankSection& sec = bank.sectionAt(s);
+    const bool wooded_bend = o.landmark == "wooded_bends" && bank.sign > 0 && std::abs(s - o.landmark_s_m) < 250.0;
+    const double keep = wooded_bend ? 1.0 : sec.kind == BankKind::kQuay ? 0.15 : sec.woods / 1.5;
+    const double ue = w.U(w.rng), uh = w.U(w.rng), ur = w.U(w.rng), uk = w.U(w.rng), usp = w.U(w.rng);
+    if (uk > keep) continue;
+    const double e_min = sec.kind == BankKind::kQuay ? 35.0 : bank.mudWidth(s) + 4.0;
+    const double e = e_min + 220.0 * ue * ue;
+    const auto [xy, n] = bank.pointAt(s, e);
+    Material crown = Material::kFoliage;
+    double h = 6.0 + 14.0 * uh, r = h * (0.25 + 0.15 * ur);
+    if (usp < 0.25) crown = Material::kConifer, h = 9.0 + 14.0 * uh, r = h * (0.13 + 0.06 * ur);
+    else if (usp < 0.45) crown = Material::kFoliageLight, h = 3.5 + 8.0 * uh, r = h * (0.35 + 0.2 * ur);
+    bool inside = false;
+    for (const auto& [c, rad] : footprints) inside = inside || (c - xy).norm() < rad + r;
+    if (inside) continue;
+    addTree(w.meshFor(tile, Material::kBark, true), w.meshFor(tile, crown, true),
+            Eigen::Vector3d(xy.x(), xy.y(), bank.groundZ(s, e)), h, r, 2 * kPi * ur, w.rng);
+  }
+}
+
+/// Moored boats: alongside quays, or off the natural bank at their moorings.
+void placeBoats(World& w, const Bank& bank, int tile, double t0, double t1) {
+  const int n_boats = static_cast<int>(std::ceil(w.o.boats_per_km * (t1 - t0) / 1000.0));
+  for (int k = 0; k < n_boats; ++k) {
+    const double s = t0 + (t1 - t0) * w.U(w.rng);
+    const BankSection& sec = bank.sectionAt(s);
+    const double ul = w.U(w.rng), ub = w.U(w.rng), uo = w.U(w.rng), uf = w.U(w.rng);
+    const int band = static_cast<int>(w.U(w.rng) * 4.0) % 4;
+    const double len = 5.0 + 9.0 * ul, beam = 1.8 + 0.25 * len * (0.5 + 0.5 * ub);
+    // In the water: e < 0. Alongside a quay the hull touches the wall.
+    const double e = sec.kind == BankKind::kQuay ? -0.3 - beam / 2 : -2.0 - beam / 2 - 6.0 * uo;
+    if (bank.bank(s) + e < beam + 1.0) continue;  // no room in the channel
+    const auto [xy, n] = bank.pointAt(s, e);
+    const double yaw = std::atan2(n.y(), n.x()) + kPi / 2 + (uf < 0.5 ? 0.0 : kPi);
+    addBoat(w.meshFor(tile, Material::kHull, true), w.meshFor(tile, Material::kCabin, true), {xy.x(), xy.y(), 0.0}, len,
+            beam, yaw, band, w.rng);
+  }
+}
+
+/// The objects on the bank, tile by tile: buildings, then trees around them, then boats.
+void placeObjects(World& w, const Bank& bank) {
+  const double s_lo = bank.sLo(), s_hi = bank.sHi();
+  for (double t0 = s_lo; t0 < s_hi; t0 += kTileM) {
+    const int tile = static_cast<int>(std::floor((t0 + 1e-6 - s_lo) / kTileM)) * 2 + bank.side_i;
+    const double t1 = std::min(t0 + kTileM, s_hi);
+    const Footprints footprints = placeBuildings(w, bank, tile, t0, t1);
+    placeTrees(w, bank, tile, t0, t1, footprints);
+    placeBoats(w, bank, tile, t0, t1);
+  }
+}
+
+/// The scene's landmark, on the port bank.
+void placeLandmark(World& w, const Bank& bank) {
+  if (!(bank.sign > 0 && w.o.landmark != "none")) return;
+  const double s_lo = bank.sLo(), s_hi = bank.sHi();
+  const double s0 = std::clamp(w.o.landmark_s_m, s_lo, s_hi);
+  const int tile = static_cast<int>(std::floor((s0 - s_lo) / kTileM)) * 2 + bank.side_i;
+  LandmarkSite site{[&](double s, double e) { return bank.pointAt(s, e); }, [&](double s, double e) { return bank.groundZ(s, e); },
+                    [&](Material m) -> Mesh& { return w.meshFor(tile, m, false); }, bank.sign};
+  addLandmark(w.o.landmark, s0, site, w.rng);
+}
+
+/// The far strip: out to the ridges, coarse, with a smoothed normal.
+void buildFarStrip(World& w, const Bank& bank, const std::vector<Eigen::Vector2d>& r) {
+  const SceneOptions& o = w.o;
+  const int sign = bank.sign;
+  const double s_lo = bank.sLo(), s_hi = bank.sHi();
+  const double far_margin = o.hill_distance_max_m;
+  const auto far_st = makeStations(r, kFarDs, far_margin, 1500.0);
+  // The same stations with the near strip's normal: the far strip starts exactly on the near
+  // strip's outer edge and turns to its own (smoother) normal beyond, so it neither gaps nor folds.
+  const auto far_st_near_n = makeStations(r, kFarDs, far_margin, 30.0);
+  const std::size_t nf = far_st.size();
+  const double offs[] = {0, 60, 150, 300, 500, 800, 1200, 1700, 2300, 3000, 3800, 4700, 5800};
+  std::vector<std::vector<Eigen::Vector3d>> FP(nf);
+  std::vector<std::vector<double>> FD(nf);
+  for (std::size_t i = 0; i < nf; ++i) {
+    const double b = bank.bank(std::clamp(far_st[i].s, s_lo, s_hi));
+    const double d0 = b + kNearDepthM - 30.0;
+    for (double off : offs) {
+      double d = d0 + off;
+      const bool last = d >= o.hill_distance_max_m;
+      if (last) d = std::max(o.hill_distance_max_m, d0 + 100.0);
+      const Eigen::Vector2d xy = far_st[i].c + sign * (far_st_near_n[i].n * d0 + far_st[i].n * (d - d0));
+      double z = w.landZ(d - b, d, xy.x(), xy.y(), 0.0, 4.0);
+      if (off == 0.0) z -= 2.0;  // tucked under the near strip's edge
+      FP[i].emplace_back(xy.x(), xy.y(), z);
+      FD[i].push_back(d);
+      if (last) break;
+    }
+  }
+  for (std::size_t i = 0; i + 1 < nf; ++i) {
+    const int tile = 100000 + static_cast<int>(std::floor((far_st[i].s + far_margin) / 1000.0)) * 2 + bank.side_i;
+    const std::size_t nc = std::min(FP[i].size(), FP[i + 1].size());
+    for (std::size_t j = 0; j + 1 < nc; ++j) {
+      std::array<Eigen::Vector3d, 4> p = sign > 0
+                                             ? std::array<Eigen::Vector3d, 4>{FP[i][j], FP[i + 1][j], FP[i + 1][j + 1], FP[i][j + 1]}
+                                             : std::array<Eigen::Vector3d, 4>{FP[i][j], FP[i][j + 1], FP[i + 1][j + 1], FP[i + 1][j]};
+      Eigen::Vector3d nn = (p[1] - p[0]).cross(p[3] - p[0]);
+      if (nn.z() < 0) nn = -nn;
+      nn.normalize();
+      const Eigen::Vector3d n[4] = {nn, nn, nn, nn};
+      Eigen::Vector2d uv[4];
+      for (int k = 0; k < 4; ++k) uv[k] = Eigen::Vector2d(p[k].x() / 160.0, p[k].y() / 160.0);
+      addQuad(w.meshFor(tile, Material::kHills, false), p.data(), n, uv);
+    }
+  }
+}
+
+/// One bank, in the order its random numbers are drawn: sections, near strip, walls and reeds,
+/// objects, landmark, far strip.
+void buildBank(World& w, int side_i, int sign, double bmin, double bmax, Waterline* waterline,
+               const std::vector<Eigen::Vector2d>& r) {
+  Bank bank(w, side_i, sign, bmin, bmax, waterline);
+  planSections(bank);
+  NearGrid grid = layNearGrid(bank);
+  smoothNearNormals(grid, sign);
+  meshNearGrid(w, grid, bank);
+  placeWallsAndReeds(w, bank, grid);
+  placeObjects(w, bank);
+  placeLandmark(w, bank);
+  buildFarStrip(w, bank, r);
+}
+
+}  // namespace
+
+EstuaryGenerator::EstuaryGenerator(SceneOptions options) : options_(std::move(options)) { options_.validate(); }
+
+Estuary EstuaryGenerator::generate(const std::vector<Eigen::Vector2d>& route, std::uint64_t seed) const {
+  const std::vector<Eigen::Vector2d> r = checkedRoute(route, options_);
   const SceneOptions& o = options_;
   Estuary out;
   out.route_m = route;
@@ -448,340 +893,11 @@ Estuary EstuaryGenerator::generate(const std::vector<Eigen::Vector2d>& route, st
   out.options = o;
 
   std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> U(0.0, 1.0);
-  const Noise2 rolling(rng, 90.0, 400.0, 6, false);
-  const Noise2 ridges(rng, 900.0, 4000.0, 4, true);
-  const Noise2 ridge_detail(rng, 150.0, 500.0, 5, true);
-  const Noise2 valley(rng, 700.0, 2500.0, 4, false);
+  World w(o, rng, r);
+  buildBank(w, 0, +1, o.port_bank_min_m, o.port_bank_max_m, &out.port_waterline, r);
+  buildBank(w, 1, -1, o.starboard_bank_min_m, o.starboard_bank_max_m, &out.starboard_waterline, r);
 
-  struct Side {
-    int sign;  ///< +1 port, -1 starboard
-    double bmin, bmax;
-    Waterline* waterline;
-  };
-  Side sides[2] = {{+1, o.port_bank_min_m, o.port_bank_max_m, &out.port_waterline},
-                   {-1, o.starboard_bank_min_m, o.starboard_bank_max_m, &out.starboard_waterline}};
-
-  // Meshes keyed by (tile, material, detail) and merged at the end.
-  std::map<std::tuple<int, int, bool>, Mesh> acc;
-  auto meshFor = [&](int tile, Material m, bool detail) -> Mesh& {
-    Mesh& mesh = acc[{tile, static_cast<int>(m), detail}];
-    mesh.material = m;
-    mesh.detail = detail;
-    return mesh;
-  };
-  constexpr double kTileM = 120.0;
-  constexpr double kNearDs = 3.0;
-  constexpr double kFarDs = 50.0;
-  const double near_depth_m = 400.0;
-
-  const auto near_st = makeStations(r, kNearDs, o.route_margin_m, 30.0);
-  double route_len = 0.0;
-  for (std::size_t i = 1; i < r.size(); ++i) route_len += (r[i] - r[i - 1]).norm();
-
-  for (int side_i = 0; side_i < 2; ++side_i) {
-    const Side& side = sides[side_i];
-    const Noise1 bank_noise(rng, o.bank_wavelength_m);
-    const Noise1 mud_noise(rng, 0.6 * o.bank_wavelength_m);
-    const Noise1 wood_noise(rng, 1.5 * o.bank_wavelength_m);
-    auto bank = [&](double s) { return side.bmin + (side.bmax - side.bmin) * bank_noise(s); };
-    auto mudWidth = [&](double s) { return std::max(0.4, o.mud_flat_max_m * std::clamp(1.6 * mud_noise(s) - 0.35, 0.0, 1.0)); };
-
-    // Sections of bank along s: quay or natural, with their own character.
-    std::vector<BankSection> sections;
-    for (double s = near_st.front().s; s < near_st.back().s + 1.0;) {
-      const double len = 40.0 + 160.0 * U(rng);
-      BankSection b;
-      b.s0 = s;
-      b.s1 = s + len;
-      b.kind = U(rng) < o.quay_fraction ? BankKind::kQuay : BankKind::kNatural;
-      b.reeds = U(rng) < o.reeds_fraction;
-      b.bank_height_m = b.kind == BankKind::kQuay ? 1.8 + 0.6 * U(rng) : 1.5 + 4.0 * U(rng);
-      b.woods = 0.3 + 1.4 * wood_noise(s) * U(rng) + 0.3;
-      sections.push_back(b);
-      s += len;
-    }
-    auto sectionAt = [&](double s) -> const BankSection& {
-      for (const auto& b : sections)
-        if (s < b.s1) return b;
-      return sections.back();
-    };
-
-    // Land height at lateral distance e from the waterline (inland), distance d from the route.
-    auto landZ = [&](double e, double d, double x, double y, double mud_w, double bank_h) {
-      double z = 0.25 + bank_h * smoothstep(mud_w, mud_w + 18.0, e);
-      z += 7.0 * rolling(x, y) * smoothstep(mud_w + 15.0, mud_w + 160.0, e);
-      // The valley side: rising valley_height_min..max over the first few hundred metres.
-      z += (o.valley_height_min_m + (o.valley_height_max_m - o.valley_height_min_m) * valley(x, y)) *
-           smoothstep(mud_w + 12.0, mud_w + 900.0, e);
-      // Ridges: broad crests with finer spurs, rising toward the far ring (higher behind).
-      const double crest = ridges(x, y), spur = ridge_detail(x, y);
-      const double hills = o.hill_height_max_m * (0.15 + 0.6 * crest + 0.25 * crest * spur) *
-                           (0.55 + 0.45 * smoothstep(o.hill_distance_min_m, o.hill_distance_max_m, d));
-      z += hills * smoothstep(0.6 * o.hill_distance_min_m, 1.4 * o.hill_distance_min_m, d);
-      return z;
-    };
-
-    // ---- near strip: grid of stations x columns ----
-    constexpr int kCols = 17;
-    const std::size_t ns = near_st.size();
-    std::vector<Eigen::Vector3d> P(ns * kCols);
-    std::vector<double> E(ns * kCols);
-    std::vector<BankKind> kind(ns);
-    std::vector<double> mudw(ns);
-    for (std::size_t i = 0; i < ns; ++i) {
-      const Station& st = near_st[i];
-      const BankSection& sec = sectionAt(st.s);
-      kind[i] = sec.kind;
-      const double b = bank(st.s);
-      const double w = mudWidth(st.s);
-      mudw[i] = w;
-      double e[kCols];
-      double z[kCols];
-      if (sec.kind == BankKind::kNatural) {
-        const double base[kCols] = {-8, -3, 0, 0.5 * w, w, w + 3, w + 8, w + 15, w + 25, 40, 60, 90, 130, 180, 250, 320, near_depth_m};
-        std::copy(base, base + kCols, e);
-      } else {
-        const double base[kCols] = {-8, -3, -0.1, 0, 4, 8, 12, 18, 25, 40, 60, 90, 130, 180, 250, 320, near_depth_m};
-        std::copy(base, base + kCols, e);
-      }
-      for (int j = 5; j < kCols; ++j) e[j] = std::max(e[j], e[j - 1] + 2.0);
-      for (int j = 0; j < kCols; ++j) {
-        const Eigen::Vector2d xy = st.c + side.sign * st.n * (b + e[j]);
-        if (sec.kind == BankKind::kNatural) {
-          if (e[j] <= 0.0) z[j] = -0.35 + 0.12 * e[j];
-          else if (j <= 4) z[j] = -0.35 + 0.6 * e[j] / w;
-          else z[j] = landZ(e[j], b + e[j], xy.x(), xy.y(), w, sec.bank_height_m);
-        } else {
-          if (j <= 2) z[j] = -1.6;
-          else if (j <= 6) z[j] = sec.bank_height_m;
-          else z[j] = landZ(e[j], b + e[j], xy.x(), xy.y(), 6.0, 0.0) - 0.25 + sec.bank_height_m;
-        }
-        P[i * kCols + j] = Eigen::Vector3d(xy.x(), xy.y(), z[j]);
-        E[i * kCols + j] = e[j];
-      }
-      side.waterline->points_m.push_back(st.c + side.sign * st.n * b);
-    }
-    // Smooth normals from grid neighbours.
-    std::vector<Eigen::Vector3d> N(ns * kCols);
-    for (std::size_t i = 0; i < ns; ++i)
-      for (int j = 0; j < kCols; ++j) {
-        const Eigen::Vector3d ds = P[std::min(i + 1, ns - 1) * kCols + j] - P[(i > 0 ? i - 1 : 0) * kCols + j];
-        const Eigen::Vector3d de = P[i * kCols + std::min(j + 1, kCols - 1)] - P[i * kCols + std::max(j - 1, 0)];
-        Eigen::Vector3d n = (side.sign > 0 ? ds.cross(de) : de.cross(ds));
-        if (n.z() < 0) n = -n;
-        N[i * kCols + j] = n.norm() > 1e-9 ? n.normalized() : Eigen::Vector3d::UnitZ();
-      }
-    for (std::size_t i = 0; i + 1 < ns; ++i) {
-      const int tile = static_cast<int>(std::floor((near_st[i].s + o.route_margin_m) / kTileM)) * 2 + side_i;
-      for (int j = 0; j + 1 < kCols; ++j) {
-        Material m;
-        double scale;
-        if (kind[i] == BankKind::kNatural) {
-          m = j < 4 ? Material::kMud : Material::kMeadow;
-          scale = j < 4 ? 5.0 : 9.0;
-        } else {
-          m = j < 2 ? Material::kMud : (j < 6 ? Material::kStone : Material::kMeadow);
-          scale = j < 6 ? 3.0 : 9.0;
-        }
-        if (E[i * kCols + j] >= 180.0) {  // fields and hedgerows above the wooded slope
-          m = Material::kHills;
-          scale = 160.0;
-        }
-        const std::size_t a = i * kCols + j, b = (i + 1) * kCols + j;
-        // Corners counter-clockwise seen from above: depends on the side (normal to port or not).
-        std::array<std::size_t, 4> idx = side.sign > 0 ? std::array<std::size_t, 4>{a, b, b + 1, a + 1}
-                                                       : std::array<std::size_t, 4>{a, a + 1, b + 1, b};
-        Eigen::Vector3d p[4], n[4];
-        Eigen::Vector2d uv[4];
-        for (int k = 0; k < 4; ++k) {
-          p[k] = P[idx[k]];
-          n[k] = N[idx[k]];
-          const std::size_t st_i = idx[k] / kCols;
-          uv[k] = Eigen::Vector2d(near_st[st_i].s / scale, (E[idx[k]] + p[k].z()) / scale);
-        }
-        addQuad(meshFor(tile, m, false), p, n, uv);
-      }
-    }
-
-    // ---- quay walls, reeds ----
-    for (std::size_t i = 0; i + 1 < ns; ++i) {
-      const int tile = static_cast<int>(std::floor((near_st[i].s + o.route_margin_m) / kTileM)) * 2 + side_i;
-      const Station &s0 = near_st[i], &s1 = near_st[i + 1];
-      const double b0 = bank(s0.s), b1 = bank(s1.s);
-      const BankSection& sec = sectionAt(s0.s);
-      if (kind[i] == BankKind::kQuay) {
-        const double top = sec.bank_height_m + 0.15;
-        const Eigen::Vector2d q0 = s0.c + side.sign * s0.n * (b0 - 0.15), q1 = s1.c + side.sign * s1.n * (b1 - 0.15);
-        const Eigen::Vector3d nn(-side.sign * s0.n.x(), -side.sign * s0.n.y(), 0.0);
-        Eigen::Vector3d p[4] = {{q0.x(), q0.y(), -1.6}, {q1.x(), q1.y(), -1.6}, {q1.x(), q1.y(), top}, {q0.x(), q0.y(), top}};
-        if (side.sign < 0) std::swap(p[0], p[1]), std::swap(p[2], p[3]);
-        const Eigen::Vector3d n[4] = {nn, nn, nn, nn};
-        const double u0 = (side.sign > 0 ? s0.s : s1.s) / 3.0, u1 = (side.sign > 0 ? s1.s : s0.s) / 3.0;
-        const Eigen::Vector2d uv[4] = {{u0, -1.6 / 3}, {u1, -1.6 / 3}, {u1, top / 3}, {u0, top / 3}};
-        addQuad(meshFor(tile, Material::kStone, false), p, n, uv);
-        // Coping on top of the wall.
-        const Eigen::Vector2d c0 = s0.c + side.sign * s0.n * (b0 + 0.6), c1 = s1.c + side.sign * s1.n * (b1 + 0.6);
-        Eigen::Vector3d pc[4] = {{q0.x(), q0.y(), top}, {q1.x(), q1.y(), top}, {c1.x(), c1.y(), top}, {c0.x(), c0.y(), top}};
-        if (side.sign < 0) std::swap(pc[0], pc[1]), std::swap(pc[2], pc[3]);
-        const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
-        const Eigen::Vector3d nu[4] = {up, up, up, up};
-        const Eigen::Vector2d uvc[4] = {{u0, 0}, {u1, 0}, {u1, 0.25}, {u0, 0.25}};
-        addQuad(meshFor(tile, Material::kStone, false), pc, nu, uvc);
-      } else if (sec.reeds) {
-        for (double off : {-1.0, -0.2}) {
-          const double e0 = mudw[i] + off, e1 = mudw[i + 1] + off;
-          const Eigen::Vector2d q0 = s0.c + side.sign * s0.n * (b0 + e0), q1 = s1.c + side.sign * s1.n * (b1 + e1);
-          const double h0 = 1.2 + 1.2 * U(rng), h1 = 1.2 + 1.2 * U(rng);
-          const Eigen::Vector3d nn(-side.sign * s0.n.x(), -side.sign * s0.n.y(), 0.3);
-          Eigen::Vector3d p[4] = {{q0.x(), q0.y(), -0.3}, {q1.x(), q1.y(), -0.3}, {q1.x(), q1.y(), h1}, {q0.x(), q0.y(), h0}};
-          if (side.sign < 0) std::swap(p[0], p[1]), std::swap(p[2], p[3]);
-          const Eigen::Vector3d n[4] = {nn.normalized(), nn.normalized(), nn.normalized(), nn.normalized()};
-          const double u0 = s0.s / 2.5, u1 = s1.s / 2.5;
-          const Eigen::Vector2d uv[4] = {{u0, 0}, {u1, 0}, {u1, h1 / 2.5}, {u0, h0 / 2.5}};
-          addQuad(meshFor(tile, Material::kReeds, true), p, n, uv);
-        }
-      }
-    }
-
-    // ---- objects on the bank: trees, buildings, boats ----
-    auto pointAt = [&](double s, double e_from_waterline) -> std::pair<Eigen::Vector2d, Eigen::Vector2d> {
-      const double f = (s - near_st.front().s) / (near_st.back().s - near_st.front().s) * (ns - 1);
-      const std::size_t i = std::min(static_cast<std::size_t>(std::max(0.0, f)), ns - 2);
-      const double t = std::clamp(f - static_cast<double>(i), 0.0, 1.0);
-      const Eigen::Vector2d c = (1 - t) * near_st[i].c + t * near_st[i + 1].c;
-      const Eigen::Vector2d n = ((1 - t) * near_st[i].n + t * near_st[i + 1].n).normalized();
-      return {c + side.sign * n * (bank(s) + e_from_waterline), n};
-    };
-    auto groundZ = [&](double s, double e) {
-      const BankSection& sec = sectionAt(s);
-      const auto [xy, n] = pointAt(s, e);
-      const double b = bank(s);
-      if (sec.kind == BankKind::kQuay)
-        return e <= 12.0 ? sec.bank_height_m : landZ(e, b + e, xy.x(), xy.y(), 6.0, 0.0) - 0.25 + sec.bank_height_m;
-      return landZ(e, b + e, xy.x(), xy.y(), mudWidth(s), sec.bank_height_m);
-    };
-    const double s_lo = near_st.front().s, s_hi = near_st.back().s;
-    for (double t0 = s_lo; t0 < s_hi; t0 += kTileM) {
-      const int tile = static_cast<int>(std::floor((t0 + 1e-6 - s_lo) / kTileM)) * 2 + side_i;
-      const double t1 = std::min(t0 + kTileM, s_hi);
-      // Buildings: stone (granite) and rendered cottages of one or two storeys along quays,
-      // a few scattered on natural banks. Footprints are kept so that no tree grows inside.
-      std::vector<std::pair<Eigen::Vector2d, double>> footprints;
-      const int n_bld = static_cast<int>(std::ceil(o.buildings_per_km * (t1 - t0) / 1000.0 * 1.6));
-      for (int k = 0; k < n_bld; ++k) {
-        const double s = t0 + (t1 - t0) * U(rng);
-        const BankSection& sec = sectionAt(s);
-        const double ue = U(rng), ul = U(rng), uw = U(rng), uh = U(rng), ukeep = U(rng), um = U(rng);
-        if (ukeep > (sec.kind == BankKind::kQuay ? 1.0 : 0.2)) continue;
-        const double depth = 5.5 + 3.5 * uw, len = 7.0 + 8.0 * ul, height = uh < 0.5 ? 3.2 + 1.3 * uh : 5.5 + 1.0 * uh;
-        const double e = (sec.kind == BankKind::kQuay ? 9.0 : mudWidth(s) + 25.0) + depth / 2 + 25.0 * ue;
-        const auto [xy, n] = pointAt(s, e);
-        const double yaw = std::atan2(n.y(), n.x()) + kPi / 2;
-        const double z0 = groundZ(s, e) - 1.0;
-        const Material wall = um < 0.65 ? Material::kStone : Material::kBrick;
-        meshFor(tile, wall, false)
-            .append(makeBox({xy.x(), xy.y(), z0 + (height + 1.0) / 2}, {len, depth, height + 1.0}, yaw, wall,
-                            wall == Material::kStone ? 3.0 : 6.0));
-        meshFor(tile, Material::kRoof, false)
-            .append(makeRoof({xy.x(), xy.y(), z0 + height + 1.0}, len, depth, (0.35 + 0.2 * um) * depth, yaw));
-        footprints.emplace_back(xy, 0.5 * std::hypot(len, depth) + 1.0);
-      }
-      // Trees: denser near the water, thinned by the section's woods factor; three kinds
-      // (broadleaf, conifer, light-leaved), each with its own sizes and colour.
-      const int n_trees = static_cast<int>(o.trees_per_km * (t1 - t0) / 1000.0 * 1.5);
-      for (int k = 0; k < n_trees; ++k) {
-        const double s = t0 + (t1 - t0) * U(rng);
-        const BankSection& sec = sectionAt(s);
-        const bool wooded_bend = o.landmark == "wooded_bends" && side.sign > 0 && std::abs(s - o.landmark_s_m) < 250.0;
-        const double keep = wooded_bend ? 1.0 : sec.kind == BankKind::kQuay ? 0.15 : sec.woods / 1.5;
-        const double ue = U(rng), uh = U(rng), ur = U(rng), uk = U(rng), usp = U(rng);
-        if (uk > keep) continue;
-        const double e_min = sec.kind == BankKind::kQuay ? 35.0 : mudWidth(s) + 4.0;
-        const double e = e_min + 220.0 * ue * ue;
-        const auto [xy, n] = pointAt(s, e);
-        Material crown = Material::kFoliage;
-        double h = 6.0 + 14.0 * uh, r = h * (0.25 + 0.15 * ur);
-        if (usp < 0.25) crown = Material::kConifer, h = 9.0 + 14.0 * uh, r = h * (0.13 + 0.06 * ur);
-        else if (usp < 0.45) crown = Material::kFoliageLight, h = 3.5 + 8.0 * uh, r = h * (0.35 + 0.2 * ur);
-        bool inside = false;
-        for (const auto& [c, rad] : footprints) inside = inside || (c - xy).norm() < rad + r;
-        if (inside) continue;
-        addTree(meshFor(tile, Material::kBark, true), meshFor(tile, crown, true),
-                Eigen::Vector3d(xy.x(), xy.y(), groundZ(s, e)), h, r, 2 * kPi * ur, rng);
-      }
-      // Moored boats: alongside quays, or off the natural bank at their moorings.
-      const int n_boats = static_cast<int>(std::ceil(o.boats_per_km * (t1 - t0) / 1000.0));
-      for (int k = 0; k < n_boats; ++k) {
-        const double s = t0 + (t1 - t0) * U(rng);
-        const BankSection& sec = sectionAt(s);
-        const double ul = U(rng), ub = U(rng), uo = U(rng), uf = U(rng);
-        const int band = static_cast<int>(U(rng) * 4.0) % 4;
-        const double len = 5.0 + 9.0 * ul, beam = 1.8 + 0.25 * len * (0.5 + 0.5 * ub);
-        // In the water: e < 0. Alongside a quay the hull touches the wall.
-        const double e = sec.kind == BankKind::kQuay ? -0.3 - beam / 2 : -2.0 - beam / 2 - 6.0 * uo;
-        if (bank(s) + e < beam + 1.0) continue;  // no room in the channel
-        const auto [xy, n] = pointAt(s, e);
-        const double yaw = std::atan2(n.y(), n.x()) + kPi / 2 + (uf < 0.5 ? 0.0 : kPi);
-        addBoat(meshFor(tile, Material::kHull, true), meshFor(tile, Material::kCabin, true), {xy.x(), xy.y(), 0.0}, len,
-                beam, yaw, band, rng);
-      }
-    }
-
-    if (side.sign > 0 && o.landmark != "none") {
-      const double s0 = std::clamp(o.landmark_s_m, s_lo, s_hi);
-      const int tile = static_cast<int>(std::floor((s0 - s_lo) / kTileM)) * 2 + side_i;
-      LandmarkSite site{[&](double s, double e) { return pointAt(s, e); }, [&](double s, double e) { return groundZ(s, e); },
-                        [&](Material m) -> Mesh& { return meshFor(tile, m, false); }, side.sign};
-      addLandmark(o.landmark, s0, site, rng);
-    }
-
-    // ---- far strip: out to the ridges, coarse, with a smoothed normal ----
-    const double far_margin = o.hill_distance_max_m;
-    const auto far_st = makeStations(r, kFarDs, far_margin, 1500.0);
-    // The same stations with the near strip's normal: the far strip starts exactly on the near
-    // strip's outer edge and turns to its own (smoother) normal beyond, so it neither gaps nor folds.
-    const auto far_st_near_n = makeStations(r, kFarDs, far_margin, 30.0);
-    const std::size_t nf = far_st.size();
-    const double offs[] = {0, 60, 150, 300, 500, 800, 1200, 1700, 2300, 3000, 3800, 4700, 5800};
-    std::vector<std::vector<Eigen::Vector3d>> FP(nf);
-    std::vector<std::vector<double>> FD(nf);
-    for (std::size_t i = 0; i < nf; ++i) {
-      const double b = bank(std::clamp(far_st[i].s, s_lo, s_hi));
-      const double d0 = b + near_depth_m - 30.0;
-      for (double off : offs) {
-        double d = d0 + off;
-        const bool last = d >= o.hill_distance_max_m;
-        if (last) d = std::max(o.hill_distance_max_m, d0 + 100.0);
-        const Eigen::Vector2d xy =
-            far_st[i].c + side.sign * (far_st_near_n[i].n * d0 + far_st[i].n * (d - d0));
-        double z = landZ(d - b, d, xy.x(), xy.y(), 0.0, 4.0);
-        if (off == 0.0) z -= 2.0;  // tucked under the near strip's edge
-        FP[i].emplace_back(xy.x(), xy.y(), z);
-        FD[i].push_back(d);
-        if (last) break;
-      }
-    }
-    for (std::size_t i = 0; i + 1 < nf; ++i) {
-      const int tile = 100000 + static_cast<int>(std::floor((far_st[i].s + far_margin) / 1000.0)) * 2 + side_i;
-      const std::size_t nc = std::min(FP[i].size(), FP[i + 1].size());
-      for (std::size_t j = 0; j + 1 < nc; ++j) {
-        std::array<Eigen::Vector3d, 4> p = side.sign > 0
-                                               ? std::array<Eigen::Vector3d, 4>{FP[i][j], FP[i + 1][j], FP[i + 1][j + 1], FP[i][j + 1]}
-                                               : std::array<Eigen::Vector3d, 4>{FP[i][j], FP[i][j + 1], FP[i + 1][j + 1], FP[i + 1][j]};
-        Eigen::Vector3d nn = (p[1] - p[0]).cross(p[3] - p[0]);
-        if (nn.z() < 0) nn = -nn;
-        nn.normalize();
-        const Eigen::Vector3d n[4] = {nn, nn, nn, nn};
-        Eigen::Vector2d uv[4];
-        for (int k = 0; k < 4; ++k) uv[k] = Eigen::Vector2d(p[k].x() / 160.0, p[k].y() / 160.0);
-        addQuad(meshFor(tile, Material::kHills, false), p.data(), n, uv);
-      }
-    }
-  }
-  (void)route_len;
-
-  for (auto& [key, mesh] : acc) {
+  for (auto& [key, mesh] : w.acc) {
     if (mesh.triangles.empty()) continue;
     for (const auto& v : mesh.vertices_m) out.extent_m.extend(Eigen::Vector2d(v.x(), v.y()));
     out.meshes.push_back(std::move(mesh));

@@ -324,6 +324,28 @@ struct EstuaryRenderer::Impl {
   vtkSmartPointer<vtkImageData> refl_image;  ///< rw x rh RGBA, GL rows (bottom-up)
   std::vector<float> refl_depth;             ///< rw x rh window depth of the mirror pass, GL rows
   int rw = 0, rh = 0;
+
+  // The constructor's stages, in order.
+  void fitCanvas(const PinholeRadtan& camera);
+  void buildWarpMaps(const PinholeRadtan& camera);
+  void openWindow();
+  void configureShaders(const SceneOptions& o);
+  void addSun(const SceneOptions& o);
+  void addSky(const SceneOptions& o, std::uint64_t seed);
+  void addClipPlane();
+  void buildWaterMesh(const SceneOptions& o);
+  void addWaterActor(const SceneOptions& o);
+  std::string attachReflection(const SceneOptions& o);
+  void setProjection(const SceneOptions& o);
+  // render()'s stages.
+  void aimCamera(const Eigen::Isometry3d& T_world_cam);
+  std::size_t drawMirrorPass(const Eigen::Isometry3d& T_world_cam);
+  // updateWater()'s per-vertex stages (called from several threads: const).
+  Eigen::Vector2d canvasPixel(const Eigen::Vector3d& d_cam) const;
+  double mirrorDepth(const Eigen::Vector2d& px, double log_fn) const;
+  Eigen::Vector2d reflectionOffset(const Eigen::Vector3d& v, const Eigen::Vector3d& view, const Eigen::Vector3d& refl,
+                                   const Eigen::Vector3d& p, const Eigen::Matrix3d& R_cam_world, double log_fn) const;
+  Eigen::Vector3f waterColour(const Eigen::Vector3d& view, const Eigen::Vector3d& n, Eigen::Vector3d refl) const;
 };
 
 EstuaryRenderer::EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& camera, SurfaceSampler surface)
@@ -333,188 +355,18 @@ EstuaryRenderer::EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& ca
   Impl& I = *impl_;
   I.options = estuary.options;
   I.surface = std::move(surface);
-
-  // Canvas bounds: undistort every border pixel of the output image.
-  I.distorted = camera_.k1 != 0.0 || camera_.k2 != 0.0 || camera_.p1 != 0.0 || camera_.p2 != 0.0;
-  double mx0 = 1e9, mx1 = -1e9, my0 = 1e9, my1 = -1e9;
-  auto visit = [&](double u, double v) {
-    const Eigen::Vector3d m = camera_.unproject({u, v});
-    mx0 = std::min(mx0, m.x());
-    mx1 = std::max(mx1, m.x());
-    my0 = std::min(my0, m.y());
-    my1 = std::max(my1, m.y());
-  };
-  const int W = camera_.width_px, H = camera_.height_px;
-  for (int u = 0; u < W; ++u) visit(u - 0.5, -0.5), visit(u - 0.5, H - 0.5);
-  for (int v = 0; v < H; ++v) visit(-0.5, v - 0.5), visit(W - 0.5, v - 0.5);
-  visit(W - 0.5, H - 0.5);
-  I.cfx = camera_.fx_px;
-  I.cfy = camera_.fy_px;
-  if (I.distorted) {
-    const double margin = 2.0;
-    I.ccx = margin - 0.5 - I.cfx * mx0;
-    I.ccy = margin - 0.5 - I.cfy * my0;
-    I.cw = static_cast<int>(std::ceil(I.cfx * (mx1 - mx0) + 2 * margin));
-    I.ch = static_cast<int>(std::ceil(I.cfy * (my1 - my0) + 2 * margin));
-    if (I.cw > 3 * W || I.ch > 3 * H)
-      throw std::invalid_argument("EstuaryRenderer: distortion too strong (undistorted canvas > 3x the image)");
-  } else {
-    I.ccx = camera_.cx_px;
-    I.ccy = camera_.cy_px;
-    I.cw = W;
-    I.ch = H;
-  }
-  // Warp maps: each output pixel samples the canvas where its undistorted ray lands.
-  I.map_x.create(H, W, CV_32F);
-  I.map_y.create(H, W, CV_32F);
-  for (int v = 0; v < H; ++v)
-    for (int u = 0; u < W; ++u) {
-      const Eigen::Vector3d m = I.distorted ? camera_.unproject({static_cast<double>(u), static_cast<double>(v)})
-                                            : Eigen::Vector3d((u - camera_.cx_px) / camera_.fx_px,
-                                                              (v - camera_.cy_px) / camera_.fy_px, 1.0);
-      I.map_x.at<float>(v, u) = static_cast<float>(I.cfx * m.x() + I.ccx);
-      I.map_y.at<float>(v, u) = static_cast<float>(I.ch - 1 - (I.cfy * m.y() + I.ccy));  // GL rows bottom-up
-    }
-  cv::convertMaps(I.map_x, I.map_y, I.lin_xy, I.lin_w, CV_16SC2, false);
-  cv::convertMaps(I.map_x, I.map_y, I.nn_xy, cv::noArray(), CV_16SC2, true);
-
-  I.ctx = std::make_unique<OffscreenContext>(I.cw, I.ch);
-  configureWindow(I.window, I.cw, I.ch);
-  I.window->AddRenderer(I.renderer);
-  I.renderer->GetCullers()->RemoveAllItems();  // our own frustum + LOD culling below
-  I.renderer->AutomaticLightCreationOff();
-  I.renderer->RemoveAllLights();
-  I.renderer->SetBackground(0.8, 0.84, 0.88);
-  // The class label is written to the alpha channel: blending must not mix it into the colour
-  // (nothing in the scene is translucent). VTK enables blending when a frame starts, so it is
-  // switched off at the renderer's start, before any actor draws.
-  {
-    vtkNew<vtkCallbackCommand> no_blend;
-    no_blend->SetClientData(I.window.GetPointer());
-    no_blend->SetCallback([](vtkObject*, unsigned long, void* win, void*) {
-      static_cast<vtkOpenGLRenderWindow*>(win)->GetState()->vtkglDisable(GL_BLEND);
-    });
-    I.renderer->AddObserver(vtkCommand::StartEvent, no_blend);
-  }
-
   const SceneOptions& o = estuary.options;
-  I.shaders.depth_mode = o.depth_mode;
-  I.shaders.near_m = o.near_clip_m;
-  I.shaders.far_m = o.far_clip_m;
-  I.shaders.haze_visibility_m = o.haze_visibility_m;
-
-  // Sun.
-  const Eigen::Vector3d sun = sunDirection(o);
-  vtkNew<vtkLight> light;
-  light->SetLightTypeToSceneLight();
-  light->SetPositional(false);
-  light->SetPosition(sun.x() * 1e4, sun.y() * 1e4, sun.z() * 1e4);
-  light->SetFocalPoint(0, 0, 0);
-  light->SetColor(1.0, 0.97, 0.92);
-  light->SetIntensity(1.0);
-  I.renderer->AddLight(light);
-
-  // Sky: a skybox with the panorama (VTK's sphere projection, see textures.hpp).
-  I.sky_bgr = makeSkyPanorama(o, estuary.seed);
-  {
-    auto tex = vtkSmartPointer<vtkTexture>::New();
-    tex->SetInputData(toVtkImage(I.sky_bgr));
-    tex->InterpolateOn();
-    tex->RepeatOn();
-    tex->MipmapOn();
-    I.skybox = vtkSmartPointer<vtkSkybox>::New();
-    I.skybox->SetTexture(tex);
-    I.skybox->SetProjectionToSphere();
-    I.skybox->SetFloorPlane(0.0, 0.0, 1.0, 0.0);
-    I.skybox->SetFloorRight(1.0, 0.0, 0.0);
-    I.renderer->AddActor(I.skybox);
-  }
-
-  if (o.reflections) {
-    // One clipping plane on every scene actor: far below everything in the main pass, the water
-    // plane in the mirror pass (what lies under the water must not show in its reflection).
-    I.clip_plane = vtkSmartPointer<vtkPlane>::New();
-    I.clip_plane->SetNormal(0.0, 0.0, 1.0);
-    I.clip_plane->SetOrigin(0.0, 0.0, -1e5);
-    I.shaders.clip_plane = I.clip_plane;
-  }
-  I.light = light;
+  I.fitCanvas(camera_);
+  I.buildWarpMaps(camera_);
+  I.openWindow();
+  I.configureShaders(o);
+  I.addSun(o);
+  I.addSky(o, estuary.seed);
+  if (o.reflections) I.addClipPlane();
   I.actors = buildActors(estuary, I.shaders, I.renderer);
   for (const auto& a : I.actors) scene_triangles_ += a.triangles;
-
-  // Water: a polar grid around the camera, rings spaced geometrically out to the far clip.
-  I.sectors = o.water_sectors;
-  const double r0 = 0.4, r1 = 0.9 * o.far_clip_m;
-  for (int i = 0; i < o.water_rings; ++i) I.ring_r.push_back(r0 * std::pow(r1 / r0, static_cast<double>(i) / (o.water_rings - 1)));
-  {
-    const int nv = o.water_rings * (I.sectors + 1);
-    auto pts = vtkSmartPointer<vtkPoints>::New();
-    pts->SetDataTypeToFloat();
-    pts->SetNumberOfPoints(nv);
-    auto nrm = vtkSmartPointer<vtkFloatArray>::New();
-    nrm->SetNumberOfComponents(3);
-    nrm->SetNumberOfTuples(nv);
-    auto col = vtkSmartPointer<vtkUnsignedCharArray>::New();
-    col->SetNumberOfComponents(3);
-    col->SetNumberOfTuples(nv);
-    col->SetName("water_rgb");
-    auto cells = vtkSmartPointer<vtkCellArray>::New();
-    for (int i = 0; i + 1 < o.water_rings; ++i)
-      for (int j = 0; j < I.sectors; ++j) {
-        const vtkIdType a = i * (I.sectors + 1) + j, b = a + 1, c = a + (I.sectors + 1), d = c + 1;
-        const vtkIdType t0[3] = {a, b, d}, t1[3] = {a, d, c};
-        cells->InsertNextCell(3, t0);
-        cells->InsertNextCell(3, t1);
-      }
-    I.water = vtkSmartPointer<vtkPolyData>::New();
-    I.water->SetPoints(pts);
-    I.water->SetPolys(cells);
-    I.water->GetPointData()->SetNormals(nrm);
-    I.water->GetPointData()->SetScalars(col);
-    if (o.reflections) {
-      auto tc = vtkSmartPointer<vtkFloatArray>::New();  // offset of the reflection lookup (canvas units)
-      tc->SetNumberOfComponents(2);
-      tc->SetNumberOfTuples(nv);
-      tc->Fill(0.0);
-      I.water->GetPointData()->SetTCoords(tc);
-    }
-    auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
-    mapper->SetInputData(I.water);
-    mapper->SetColorModeToDirectScalars();
-    mapper->ScalarVisibilityOn();
-    I.water_actor = vtkSmartPointer<vtkActor>::New();
-    I.water_actor->SetMapper(mapper);
-    vtkProperty* p = I.water_actor->GetProperty();
-    // Colour = Fresnel-weighted sky reflection (per vertex, below); sun glint = specular.
-    p->SetAmbient(1.0);
-    p->SetDiffuse(0.0);
-    p->SetSpecular(1.0);
-    p->SetSpecularPower(300.0);
-    p->SetSpecularColor(1.0, 0.97, 0.9);
-    p->BackfaceCullingOff();
-    std::string tcoord_impl;
-    if (o.reflections) {
-      I.rw = std::max(8, static_cast<int>(std::lround(o.reflection_scale * I.cw)));
-      I.rh = std::max(8, static_cast<int>(std::lround(o.reflection_scale * I.ch)));
-      I.refl_image = vtkSmartPointer<vtkImageData>::New();
-      I.refl_image->SetDimensions(I.rw, I.rh, 1);
-      I.refl_image->AllocateScalars(VTK_UNSIGNED_CHAR, 4);
-      std::fill_n(static_cast<unsigned char*>(I.refl_image->GetScalarPointer()), 4 * I.rw * I.rh, 0);
-      I.refl_depth.assign(static_cast<std::size_t>(I.rw) * static_cast<std::size_t>(I.rh), 1.0f);
-      auto tex = vtkSmartPointer<vtkTexture>::New();
-      tex->SetInputData(I.refl_image);
-      tex->InterpolateOn();
-      tex->RepeatOff();
-      tex->EdgeClampOn();
-      tex->MipmapOff();
-      tex->SetMaximumAnisotropicFiltering(1.0);
-      I.water_actor->SetTexture(tex);
-      I.water_actor->ForceOpaqueOn();  // an RGBA texture would send it to the translucent pass
-      tcoord_impl = waterReflectionShader(I.cw, I.ch);
-    }
-    I.shaders.apply(I.water_actor, true, kLabelWater, tcoord_impl);
-    I.renderer->AddActor(I.water_actor);
-  }
+  I.buildWaterMesh(o);
+  I.addWaterActor(o);
   // The sky is drawn last: it writes no depth of its own (z = w), so the early depth test skips
   // its per-pixel shading (two atan and a texture lookup) wherever the scene or the water already
   // covers the pixel. Drawn first, it was shaded over the whole canvas (bench_render under
@@ -522,23 +374,224 @@ EstuaryRenderer::EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& ca
   // pixels at a depth edge).
   I.renderer->RemoveActor(I.skybox);
   I.renderer->AddActor(I.skybox);
+  I.setProjection(o);
+}
 
-  // Projection: OpenCV intrinsics of the canvas as an explicit OpenGL matrix (view coordinates:
-  // x right, y up, looking down -z; window rows bottom-up; pixel centres at integer + 0.5 in GL).
+/// Canvas bounds: undistort every border pixel of the output image.
+void EstuaryRenderer::Impl::fitCanvas(const PinholeRadtan& camera) {
+  distorted = camera.k1 != 0.0 || camera.k2 != 0.0 || camera.p1 != 0.0 || camera.p2 != 0.0;
+  double mx0 = 1e9, mx1 = -1e9, my0 = 1e9, my1 = -1e9;
+  auto visit = [&](double u, double v) {
+    const Eigen::Vector3d m = camera.unproject({u, v});
+    mx0 = std::min(mx0, m.x());
+    mx1 = std::max(mx1, m.x());
+    my0 = std::min(my0, m.y());
+    my1 = std::max(my1, m.y());
+  };
+  const int W = camera.width_px, H = camera.height_px;
+  for (int u = 0; u < W; ++u) visit(u - 0.5, -0.5), visit(u - 0.5, H - 0.5);
+  for (int v = 0; v < H; ++v) visit(-0.5, v - 0.5), visit(W - 0.5, v - 0.5);
+  visit(W - 0.5, H - 0.5);
+  cfx = camera.fx_px;
+  cfy = camera.fy_px;
+  if (distorted) {
+    const double margin = 2.0;
+    ccx = margin - 0.5 - cfx * mx0;
+    ccy = margin - 0.5 - cfy * my0;
+    cw = static_cast<int>(std::ceil(cfx * (mx1 - mx0) + 2 * margin));
+    ch = static_cast<int>(std::ceil(cfy * (my1 - my0) + 2 * margin));
+    if (cw > 3 * W || ch > 3 * H)
+      throw std::invalid_argument("EstuaryRenderer: distortion too strong (undistorted canvas > 3x the image)");
+  } else {
+    ccx = camera.cx_px;
+    ccy = camera.cy_px;
+    cw = W;
+    ch = H;
+  }
+}
+
+/// Warp maps: each output pixel samples the canvas where its undistorted ray lands.
+void EstuaryRenderer::Impl::buildWarpMaps(const PinholeRadtan& camera) {
+  const int W = camera.width_px, H = camera.height_px;
+  map_x.create(H, W, CV_32F);
+  map_y.create(H, W, CV_32F);
+  for (int v = 0; v < H; ++v)
+    for (int u = 0; u < W; ++u) {
+      const Eigen::Vector3d m = distorted ? camera.unproject({static_cast<double>(u), static_cast<double>(v)})
+                                          : Eigen::Vector3d((u - camera.cx_px) / camera.fx_px,
+                                                            (v - camera.cy_px) / camera.fy_px, 1.0);
+      map_x.at<float>(v, u) = static_cast<float>(cfx * m.x() + ccx);
+      map_y.at<float>(v, u) = static_cast<float>(ch - 1 - (cfy * m.y() + ccy));  // GL rows bottom-up
+    }
+  cv::convertMaps(map_x, map_y, lin_xy, lin_w, CV_16SC2, false);
+  cv::convertMaps(map_x, map_y, nn_xy, cv::noArray(), CV_16SC2, true);
+}
+
+/// The off-screen context, the window of the canvas's size and the renderer (no culler, no
+/// automatic light, no blending).
+void EstuaryRenderer::Impl::openWindow() {
+  ctx = std::make_unique<OffscreenContext>(cw, ch);
+  configureWindow(window, cw, ch);
+  window->AddRenderer(renderer);
+  renderer->GetCullers()->RemoveAllItems();  // our own frustum + LOD culling below
+  renderer->AutomaticLightCreationOff();
+  renderer->RemoveAllLights();
+  renderer->SetBackground(0.8, 0.84, 0.88);
+  // The class label is written to the alpha channel: blending must not mix it into the colour
+  // (nothing in the scene is translucent). VTK enables blending when a frame starts, so it is
+  // switched off at the renderer's start, before any actor draws.
+  vtkNew<vtkCallbackCommand> no_blend;
+  no_blend->SetClientData(window.GetPointer());
+  no_blend->SetCallback([](vtkObject*, unsigned long, void* win, void*) {
+    static_cast<vtkOpenGLRenderWindow*>(win)->GetState()->vtkglDisable(GL_BLEND);
+  });
+  renderer->AddObserver(vtkCommand::StartEvent, no_blend);
+}
+
+void EstuaryRenderer::Impl::configureShaders(const SceneOptions& o) {
+  shaders.depth_mode = o.depth_mode;
+  shaders.near_m = o.near_clip_m;
+  shaders.far_m = o.far_clip_m;
+  shaders.haze_visibility_m = o.haze_visibility_m;
+}
+
+void EstuaryRenderer::Impl::addSun(const SceneOptions& o) {
+  const Eigen::Vector3d sun = sunDirection(o);
+  vtkNew<vtkLight> sun_light;
+  sun_light->SetLightTypeToSceneLight();
+  sun_light->SetPositional(false);
+  sun_light->SetPosition(sun.x() * 1e4, sun.y() * 1e4, sun.z() * 1e4);
+  sun_light->SetFocalPoint(0, 0, 0);
+  sun_light->SetColor(1.0, 0.97, 0.92);
+  sun_light->SetIntensity(1.0);
+  renderer->AddLight(sun_light);
+  light = sun_light;
+}
+
+/// Sky: a skybox with the panorama (VTK's sphere projection, see textures.hpp).
+void EstuaryRenderer::Impl::addSky(const SceneOptions& o, std::uint64_t seed) {
+  sky_bgr = makeSkyPanorama(o, seed);
+  auto tex = vtkSmartPointer<vtkTexture>::New();
+  tex->SetInputData(toVtkImage(sky_bgr));
+  tex->InterpolateOn();
+  tex->RepeatOn();
+  tex->MipmapOn();
+  skybox = vtkSmartPointer<vtkSkybox>::New();
+  skybox->SetTexture(tex);
+  skybox->SetProjectionToSphere();
+  skybox->SetFloorPlane(0.0, 0.0, 1.0, 0.0);
+  skybox->SetFloorRight(1.0, 0.0, 0.0);
+  renderer->AddActor(skybox);
+}
+
+/// One clipping plane on every scene actor: far below everything in the main pass, the water
+/// plane in the mirror pass (what lies under the water must not show in its reflection).
+void EstuaryRenderer::Impl::addClipPlane() {
+  clip_plane = vtkSmartPointer<vtkPlane>::New();
+  clip_plane->SetNormal(0.0, 0.0, 1.0);
+  clip_plane->SetOrigin(0.0, 0.0, -1e5);
+  shaders.clip_plane = clip_plane;
+}
+
+/// Water: a polar grid around the camera, rings spaced geometrically out to the far clip (the
+/// vertices are placed per frame by updateWater).
+void EstuaryRenderer::Impl::buildWaterMesh(const SceneOptions& o) {
+  sectors = o.water_sectors;
+  const double r0 = 0.4, r1 = 0.9 * o.far_clip_m;
+  for (int i = 0; i < o.water_rings; ++i) ring_r.push_back(r0 * std::pow(r1 / r0, static_cast<double>(i) / (o.water_rings - 1)));
+  const int nv = o.water_rings * (sectors + 1);
+  auto pts = vtkSmartPointer<vtkPoints>::New();
+  pts->SetDataTypeToFloat();
+  pts->SetNumberOfPoints(nv);
+  auto nrm = vtkSmartPointer<vtkFloatArray>::New();
+  nrm->SetNumberOfComponents(3);
+  nrm->SetNumberOfTuples(nv);
+  auto col = vtkSmartPointer<vtkUnsignedCharArray>::New();
+  col->SetNumberOfComponents(3);
+  col->SetNumberOfTuples(nv);
+  col->SetName("water_rgb");
+  auto cells = vtkSmartPointer<vtkCellArray>::New();
+  for (int i = 0; i + 1 < o.water_rings; ++i)
+    for (int j = 0; j < sectors; ++j) {
+      const vtkIdType a = i * (sectors + 1) + j, b = a + 1, c = a + (sectors + 1), d = c + 1;
+      const vtkIdType t0[3] = {a, b, d}, t1[3] = {a, d, c};
+      cells->InsertNextCell(3, t0);
+      cells->InsertNextCell(3, t1);
+    }
+  water = vtkSmartPointer<vtkPolyData>::New();
+  water->SetPoints(pts);
+  water->SetPolys(cells);
+  water->GetPointData()->SetNormals(nrm);
+  water->GetPointData()->SetScalars(col);
+  if (o.reflections) {
+    auto tc = vtkSmartPointer<vtkFloatArray>::New();  // offset of the reflection lookup (canvas units)
+    tc->SetNumberOfComponents(2);
+    tc->SetNumberOfTuples(nv);
+    tc->Fill(0.0);
+    water->GetPointData()->SetTCoords(tc);
+  }
+}
+
+/// The water's actor: Fresnel-weighted sky colour per vertex, the sun's glint as specular, and
+/// the reflection texture when reflections are on.
+void EstuaryRenderer::Impl::addWaterActor(const SceneOptions& o) {
+  auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+  mapper->SetInputData(water);
+  mapper->SetColorModeToDirectScalars();
+  mapper->ScalarVisibilityOn();
+  water_actor = vtkSmartPointer<vtkActor>::New();
+  water_actor->SetMapper(mapper);
+  vtkProperty* p = water_actor->GetProperty();
+  // Colour = Fresnel-weighted sky reflection (per vertex, updateWater); sun glint = specular.
+  p->SetAmbient(1.0);
+  p->SetDiffuse(0.0);
+  p->SetSpecular(1.0);
+  p->SetSpecularPower(300.0);
+  p->SetSpecularColor(1.0, 0.97, 0.9);
+  p->BackfaceCullingOff();
+  const std::string tcoord_impl = o.reflections ? attachReflection(o) : std::string();
+  shaders.apply(water_actor, true, kLabelWater, tcoord_impl);
+  renderer->AddActor(water_actor);
+}
+
+/// The mirror pass's image as the water's texture; returns the shader code that looks it up.
+std::string EstuaryRenderer::Impl::attachReflection(const SceneOptions& o) {
+  rw = std::max(8, static_cast<int>(std::lround(o.reflection_scale * cw)));
+  rh = std::max(8, static_cast<int>(std::lround(o.reflection_scale * ch)));
+  refl_image = vtkSmartPointer<vtkImageData>::New();
+  refl_image->SetDimensions(rw, rh, 1);
+  refl_image->AllocateScalars(VTK_UNSIGNED_CHAR, 4);
+  std::fill_n(static_cast<unsigned char*>(refl_image->GetScalarPointer()), 4 * rw * rh, 0);
+  refl_depth.assign(static_cast<std::size_t>(rw) * static_cast<std::size_t>(rh), 1.0f);
+  auto tex = vtkSmartPointer<vtkTexture>::New();
+  tex->SetInputData(refl_image);
+  tex->InterpolateOn();
+  tex->RepeatOff();
+  tex->EdgeClampOn();
+  tex->MipmapOff();
+  tex->SetMaximumAnisotropicFiltering(1.0);
+  water_actor->SetTexture(tex);
+  water_actor->ForceOpaqueOn();  // an RGBA texture would send it to the translucent pass
+  return waterReflectionShader(cw, ch);
+}
+
+/// Projection: OpenCV intrinsics of the canvas as an explicit OpenGL matrix (view coordinates:
+/// x right, y up, looking down -z; window rows bottom-up; pixel centres at integer + 0.5 in GL).
+void EstuaryRenderer::Impl::setProjection(const SceneOptions& o) {
   const double n = o.near_clip_m, f = o.far_clip_m;
-  I.projection->Zero();
-  I.projection->SetElement(0, 0, 2.0 * I.cfx / I.cw);
-  I.projection->SetElement(0, 2, 1.0 - 2.0 * (I.ccx + 0.5) / I.cw);
-  I.projection->SetElement(1, 1, 2.0 * I.cfy / I.ch);
-  I.projection->SetElement(1, 2, 2.0 * (I.ccy + 0.5) / I.ch - 1.0);
-  I.projection->SetElement(2, 2, -(f + n) / (f - n));
-  I.projection->SetElement(2, 3, -2.0 * f * n / (f - n));
-  I.projection->SetElement(3, 2, -1.0);
-  vtkCamera* cam = I.renderer->GetActiveCamera();
+  projection->Zero();
+  projection->SetElement(0, 0, 2.0 * cfx / cw);
+  projection->SetElement(0, 2, 1.0 - 2.0 * (ccx + 0.5) / cw);
+  projection->SetElement(1, 1, 2.0 * cfy / ch);
+  projection->SetElement(1, 2, 2.0 * (ccy + 0.5) / ch - 1.0);
+  projection->SetElement(2, 2, -(f + n) / (f - n));
+  projection->SetElement(2, 3, -2.0 * f * n / (f - n));
+  projection->SetElement(3, 2, -1.0);
+  vtkCamera* cam = renderer->GetActiveCamera();
   cam->SetUseExplicitProjectionTransformMatrix(true);
-  cam->SetExplicitProjectionTransformMatrix(I.projection);
+  cam->SetExplicitProjectionTransformMatrix(projection);
   cam->SetClippingRange(n, f);
-  I.depth_raw.resize(static_cast<std::size_t>(I.cw) * static_cast<std::size_t>(I.ch));
+  depth_raw.resize(static_cast<std::size_t>(cw) * static_cast<std::size_t>(ch));
 }
 
 EstuaryRenderer::~EstuaryRenderer() = default;
@@ -622,6 +675,55 @@ RenderedFrame EstuaryRenderer::render(const Eigen::Isometry3d& T_world_cam, doub
   return out;
 }
 
+void EstuaryRenderer::Impl::aimCamera(const Eigen::Isometry3d& T_world_cam) {
+  const Eigen::Matrix3d R = T_world_cam.linear();
+  const Eigen::Vector3d p = T_world_cam.translation();
+  vtkCamera* cam = renderer->GetActiveCamera();
+  cam->SetPosition(p.x(), p.y(), p.z());
+  const Eigen::Vector3d fp = p + R.col(2), up = -R.col(1);
+  cam->SetFocalPoint(fp.x(), fp.y(), fp.z());
+  cam->SetViewUp(up.x(), up.y(), up.z());
+  cam->SetClippingRange(options.near_clip_m, options.far_clip_m);
+}
+
+/// The mirror pass: the world reflected about z = 0 (water and sky hidden, clipped at the water
+/// plane), drawn into the corner of the canvas at reflection_scale; its colour becomes the
+/// water's reflection texture, its depth refl_depth. Returns the triangles drawn.
+std::size_t EstuaryRenderer::Impl::drawMirrorPass(const Eigen::Isometry3d& T_world_cam) {
+  const std::size_t triangles = cullActors(actors, T_world_cam, true, options, cfx, cfy, ccx, ccy, cw, ch);
+  vtkCamera* cam = renderer->GetActiveCamera();
+  water_actor->SetVisibility(false);
+  skybox->SetVisibility(false);
+  vtkNew<vtkMatrix4x4> mirror;
+  mirror->SetElement(2, 2, -1.0);
+  cam->SetModelTransformMatrix(mirror);
+  clip_plane->SetOrigin(0.0, 0.0, 0.0);
+  renderer->SetViewport(0.0, 0.0, static_cast<double>(rw) / cw, static_cast<double>(rh) / ch);
+  renderer->SetBackground(0.8, 0.84, 0.88);
+  renderer->SetBackgroundAlpha(0.0);
+  glFrontFace(GL_CW);
+  window->Render();
+  glFinish();
+  glFrontFace(GL_CCW);
+  // Its depth: how far beyond the water each reflected object lies (updateWater).
+  window->GetZbufferData(0, 0, rw - 1, rh - 1, refl_depth.data());
+  const std::uint8_t* src = ctx->rgba().data();
+  auto* dst = static_cast<std::uint8_t*>(refl_image->GetScalarPointer());
+  for (int r = 0; r < rh; ++r)
+    std::copy_n(src + static_cast<std::size_t>(r) * cw * 4, static_cast<std::size_t>(rw) * 4,
+                dst + static_cast<std::size_t>(r) * rw * 4);
+  padMirrorEdges(dst, rw, rh);
+  refl_image->Modified();
+  vtkNew<vtkMatrix4x4> identity;
+  cam->SetModelTransformMatrix(identity);
+  clip_plane->SetOrigin(0.0, 0.0, -1e5);
+  renderer->SetViewport(0.0, 0.0, 1.0, 1.0);
+  renderer->SetBackgroundAlpha(1.0);
+  water_actor->SetVisibility(true);
+  skybox->SetVisibility(true);
+  return triangles;
+}
+
 RenderedFrame EstuaryRenderer::renderIdeal(const Eigen::Isometry3d& T_world_cam, double t_s) {
   Impl& I = *impl_;
   const SceneOptions& o = I.options;
@@ -632,52 +734,16 @@ RenderedFrame EstuaryRenderer::renderIdeal(const Eigen::Isometry3d& T_world_cam,
 
   // ---- camera ----
   Stopwatch t0;
-  const Eigen::Matrix3d R = T_world_cam.linear();
-  const Eigen::Vector3d p = T_world_cam.translation();
-  vtkCamera* cam = I.renderer->GetActiveCamera();
-  cam->SetPosition(p.x(), p.y(), p.z());
-  const Eigen::Vector3d fp = p + R.col(2), up = -R.col(1);
-  cam->SetFocalPoint(fp.x(), fp.y(), fp.z());
-  cam->SetViewUp(up.x(), up.y(), up.z());
-  cam->SetClippingRange(o.near_clip_m, o.far_clip_m);
+  I.aimCamera(T_world_cam);
   out.timing.scene_ms = t0.wall();
   out.cpu.scene_ms = t0.cpu();
 
   // ---- mirror pass: the world reflected about z = 0, drawn at reflection_scale ----
   if (o.reflections) {
     t0 = Stopwatch();
-    out.triangles_drawn += cullActors(I.actors, T_world_cam, true, o, I.cfx, I.cfy, I.ccx, I.ccy, I.cw, I.ch);
-    I.water_actor->SetVisibility(false);
-    I.skybox->SetVisibility(false);
-    vtkNew<vtkMatrix4x4> mirror;
-    mirror->SetElement(2, 2, -1.0);
-    cam->SetModelTransformMatrix(mirror);
-    I.clip_plane->SetOrigin(0.0, 0.0, 0.0);
-    I.renderer->SetViewport(0.0, 0.0, static_cast<double>(I.rw) / I.cw, static_cast<double>(I.rh) / I.ch);
-    I.renderer->SetBackground(0.8, 0.84, 0.88);
-    I.renderer->SetBackgroundAlpha(0.0);
-    glFrontFace(GL_CW);
-    I.window->Render();
-    glFinish();
-    glFrontFace(GL_CCW);
-    // Its depth: how far beyond the water each reflected object lies (updateWater).
-    I.window->GetZbufferData(0, 0, I.rw - 1, I.rh - 1, I.refl_depth.data());
-    const std::uint8_t* src = I.ctx->rgba().data();
-    auto* dst = static_cast<std::uint8_t*>(I.refl_image->GetScalarPointer());
-    for (int r = 0; r < I.rh; ++r)
-      std::copy_n(src + static_cast<std::size_t>(r) * I.cw * 4, static_cast<std::size_t>(I.rw) * 4,
-                  dst + static_cast<std::size_t>(r) * I.rw * 4);
-    padMirrorEdges(dst, I.rw, I.rh);
-    I.refl_image->Modified();
-    vtkNew<vtkMatrix4x4> identity;
-    cam->SetModelTransformMatrix(identity);
-    I.clip_plane->SetOrigin(0.0, 0.0, -1e5);
-    I.renderer->SetViewport(0.0, 0.0, 1.0, 1.0);
-    I.renderer->SetBackgroundAlpha(1.0);
-    I.water_actor->SetVisibility(true);
-    I.skybox->SetVisibility(true);
+    out.triangles_drawn += I.drawMirrorPass(T_world_cam);
     out.timing.reflection_ms = t0.wall();
-  out.cpu.reflection_ms = t0.cpu();
+    out.cpu.reflection_ms = t0.cpu();
   }
 
   // ---- level of detail, frustum culling ----
@@ -718,6 +784,68 @@ RenderedFrame EstuaryRenderer::renderIdeal(const Eigen::Isometry3d& T_world_cam,
   return out;
 }
 
+/// Canvas pixel (GL rows, bottom-up) of a direction in the cam frame.
+Eigen::Vector2d EstuaryRenderer::Impl::canvasPixel(const Eigen::Vector3d& d_cam) const {
+  const double z = std::max(d_cam.z(), 0.05 * d_cam.norm());
+  return Eigen::Vector2d(cfx * d_cam.x() / z + ccx, cfy * d_cam.y() / z + ccy);
+}
+
+/// Metric depth (along the optical axis) of what the mirror pass drew at canvas pixel px
+/// (OpenCV rows) or, where it drew nothing there, in the nearest texel below it within
+/// kMirrorSearch texels: a water vertex hidden behind a bank (or in front of the bank at the
+/// mirror's coarser resolution) sees no mirrored geometry, the mirrored world ending at the
+/// waterline, while the bank that its triangles reflect lies just below; +inf (sky) if none.
+/// `log_fn` is ln(far / near).
+double EstuaryRenderer::Impl::mirrorDepth(const Eigen::Vector2d& px, double log_fn) const {
+  constexpr int kMirrorSearch = 6;
+  const double near_m = options.near_clip_m, far_m = options.far_clip_m;
+  const int x = std::clamp(static_cast<int>(std::floor((px.x() + 0.5) * rw / cw)), 0, rw - 1);
+  const int y0 = std::clamp(static_cast<int>(std::floor((ch - 0.5 - px.y()) * rh / ch)), 0, rh - 1);
+  double d = 1.0;
+  for (int y = y0; y >= std::max(0, y0 - kMirrorSearch) && d >= 0.99999994; --y)  // GL rows: down the image
+    d = refl_depth[static_cast<std::size_t>(y) * static_cast<std::size_t>(rw) + static_cast<std::size_t>(x)];
+  if (d >= 0.99999994) return std::numeric_limits<double>::infinity();
+  return options.depth_mode == DepthMode::kLogarithmic ? near_m * std::exp(d * log_fn)
+                                                       : 2.0 * far_m * near_m / (2.0 * far_m - 2.0 * (far_m - near_m) * d);
+}
+
+/// Where the water vertex v looks up the mirror pass's image: an offset in canvas units (GL
+/// rows) from the flat-water reflection, for a facet whose reflected ray is `refl`.
+Eigen::Vector2d EstuaryRenderer::Impl::reflectionOffset(const Eigen::Vector3d& v, const Eigen::Vector3d& view,
+                                                        const Eigen::Vector3d& refl, const Eigen::Vector3d& p,
+                                                        const Eigen::Matrix3d& R_cam_world, double log_fn) const {
+  // The world's mirror image is drawn where the flat-water reflection lands (the mirror
+  // pass): a tilted facet turns the reflected ray, so it sees the object that the mirror
+  // image shows towards the mirror of its reflected ray. An object D beyond the water
+  // point (along the ray) moves by that angle x D / (d_cam + D), d_cam the camera's
+  // distance to the water point; d_cam + D is the mirror pass's depth at the vertex's
+  // pixel (both along the same ray, so the ratio of optical-axis depths). The sky takes
+  // the whole angle; an object standing in the water keeps its reflection touching it.
+  // A ray reflected below the horizontal would meet the water again (the back of the
+  // next wave, which hides such facets from a camera at grazing angles): clamped to the
+  // horizontal it sees the foot of the object, the edge of its mirror image.
+  const Eigen::Vector3d m_refl(refl.x(), refl.y(), -std::max(refl.z(), 0.0));
+  Eigen::Vector2d d = options.reflection_distortion * (canvasPixel(R_cam_world * m_refl) - canvasPixel(R_cam_world * view));
+  const Eigen::Vector3d v_cam = R_cam_world * (v - p);
+  if (v_cam.z() > options.near_clip_m) {
+    const double z_mirror = mirrorDepth(canvasPixel(v_cam), log_fn);
+    if (std::isfinite(z_mirror)) d *= std::clamp(1.0 - v_cam.z() / z_mirror, 0.0, 1.0);
+  }
+  return d;
+}
+
+/// The water's colour at a vertex: the sky in the reflected ray (clamped above the horizon),
+/// Fresnel-weighted (Schlick, n_water = 1.33 -> F0 = 0.02) over the water body's colour. RGB.
+Eigen::Vector3f EstuaryRenderer::Impl::waterColour(const Eigen::Vector3d& view, const Eigen::Vector3d& n,
+                                                   Eigen::Vector3d refl) const {
+  if (refl.z() < 0.01) refl.z() = 0.01;
+  const double cos_i = std::clamp(-view.dot(n), 0.0, 1.0);
+  const float F = static_cast<float>(0.02 + 0.98 * std::pow(1.0 - cos_i, 5.0));
+  const Eigen::Vector3f sky = sampleSky(sky_bgr, refl.normalized());  // BGR
+  const Eigen::Vector3f body = kWaterBody;
+  return F * Eigen::Vector3f(sky.z(), sky.y(), sky.x()) * 0.9f + (1.0f - F) * body;
+}
+
 void EstuaryRenderer::updateWater(const Eigen::Isometry3d& T_world_cam, double t_s) {
   Impl& I = *impl_;
   const SceneOptions& o = I.options;
@@ -739,29 +867,7 @@ void EstuaryRenderer::updateWater(const Eigen::Isometry3d& T_world_cam, double t
   auto* col = static_cast<unsigned char*>(I.water->GetPointData()->GetScalars()->GetVoidPointer(0));
   vtkDataArray* tcoords = I.water->GetPointData()->GetTCoords();
   auto* tc = tcoords ? static_cast<float*>(tcoords->GetVoidPointer(0)) : nullptr;
-  const Eigen::Vector3f body = kWaterBody;
-  // Canvas pixel (GL rows, bottom-up) of a direction in the cam frame.
-  auto pixelOf = [&](const Eigen::Vector3d& d_cam) {
-    const double z = std::max(d_cam.z(), 0.05 * d_cam.norm());
-    return Eigen::Vector2d(I.cfx * d_cam.x() / z + I.ccx, I.cfy * d_cam.y() / z + I.ccy);
-  };
-  // Metric depth (along the optical axis) of what the mirror pass drew at canvas pixel px
-  // (OpenCV rows) or, where it drew nothing there, in the nearest texel below it within
-  // kMirrorSearch texels: a water vertex hidden behind a bank (or in front of the bank at the
-  // mirror's coarser resolution) sees no mirrored geometry, the mirrored world ending at the
-  // waterline, while the bank that its triangles reflect lies just below; +inf (sky) if none.
-  constexpr int kMirrorSearch = 6;
-  const double near_m = o.near_clip_m, far_m = o.far_clip_m, log_fn = std::log(far_m / near_m);
-  auto mirrorDepth = [&](const Eigen::Vector2d& px) {
-    const int x = std::clamp(static_cast<int>(std::floor((px.x() + 0.5) * I.rw / I.cw)), 0, I.rw - 1);
-    const int y0 = std::clamp(static_cast<int>(std::floor((I.ch - 0.5 - px.y()) * I.rh / I.ch)), 0, I.rh - 1);
-    double d = 1.0;
-    for (int y = y0; y >= std::max(0, y0 - kMirrorSearch) && d >= 0.99999994; --y)  // GL rows: down the image
-      d = I.refl_depth[static_cast<std::size_t>(y) * static_cast<std::size_t>(I.rw) + static_cast<std::size_t>(x)];
-    if (d >= 0.99999994) return std::numeric_limits<double>::infinity();
-    return o.depth_mode == DepthMode::kLogarithmic ? near_m * std::exp(d * log_fn)
-                                                   : 2.0 * far_m * near_m / (2.0 * far_m - 2.0 * (far_m - near_m) * d);
-  };
+  const double log_fn = std::log(o.far_clip_m / o.near_clip_m);
   cv::parallel_for_(cv::Range(0, rings), [&](const cv::Range& range) {
     for (int i = range.start; i < range.end; ++i) {
       const double r = I.ring_r[static_cast<std::size_t>(i)];
@@ -789,32 +895,11 @@ void EstuaryRenderer::updateWater(const Eigen::Isometry3d& T_world_cam, double t
         const Eigen::Vector3d view = (v - p).normalized();
         Eigen::Vector3d refl = view - 2.0 * view.dot(n) * n;
         if (tc) {
-          // The world's mirror image is drawn where the flat-water reflection lands (the mirror
-          // pass): a tilted facet turns the reflected ray, so it sees the object that the mirror
-          // image shows towards the mirror of its reflected ray. An object D beyond the water
-          // point (along the ray) moves by that angle x D / (d_cam + D), d_cam the camera's
-          // distance to the water point; d_cam + D is the mirror pass's depth at the vertex's
-          // pixel (both along the same ray, so the ratio of optical-axis depths). The sky takes
-          // the whole angle; an object standing in the water keeps its reflection touching it.
-          // A ray reflected below the horizontal would meet the water again (the back of the
-          // next wave, which hides such facets from a camera at grazing angles): clamped to the
-          // horizontal it sees the foot of the object, the edge of its mirror image.
-          // Offset in canvas units, GL rows.
-          const Eigen::Vector3d m_refl(refl.x(), refl.y(), -std::max(refl.z(), 0.0));
-          Eigen::Vector2d d = o.reflection_distortion * (pixelOf(R_cam_world * m_refl) - pixelOf(R_cam_world * view));
-          const Eigen::Vector3d v_cam = R_cam_world * (v - p);
-          if (v_cam.z() > near_m) {
-            const double z_mirror = mirrorDepth(pixelOf(v_cam));
-            if (std::isfinite(z_mirror)) d *= std::clamp(1.0 - v_cam.z() / z_mirror, 0.0, 1.0);
-          }
+          const Eigen::Vector2d d = I.reflectionOffset(v, view, refl, p, R_cam_world, log_fn);
           tc[2 * k] = static_cast<float>(std::clamp(d.x() / I.cw, -0.2, 0.2));
           tc[2 * k + 1] = static_cast<float>(std::clamp(-d.y() / I.ch, -0.2, 0.2));
         }
-        if (refl.z() < 0.01) refl.z() = 0.01;
-        const double cos_i = std::clamp(-view.dot(n), 0.0, 1.0);
-        const float F = static_cast<float>(0.02 + 0.98 * std::pow(1.0 - cos_i, 5.0));
-        const Eigen::Vector3f sky = sampleSky(I.sky_bgr, refl.normalized());  // BGR
-        const Eigen::Vector3f rgb = F * Eigen::Vector3f(sky.z(), sky.y(), sky.x()) * 0.9f + (1.0f - F) * body;
+        const Eigen::Vector3f rgb = I.waterColour(view, n, refl);
         for (int c = 0; c < 3; ++c) col[3 * k + static_cast<std::size_t>(c)] = static_cast<unsigned char>(std::clamp(rgb[c] * 255.0f, 0.0f, 255.0f));
       }
     }

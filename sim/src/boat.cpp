@@ -251,6 +251,17 @@ double Boat::routeProgressM(const Eigen::Vector2d& pos) const {
 
 Boat::~Boat() = default;
 
+/// The body at the start of a step (before Bullet advances it).
+struct Boat::Kinematics {
+  Eigen::Matrix3d R;          ///< R_world_body
+  Eigen::Vector3d p_com;      ///< centre of mass, world
+  Eigen::Vector3d v_com;      ///< its velocity, world
+  Eigen::Vector3d w_world;    ///< angular velocity, world
+  Eigen::Vector3d p_com_body; ///< centre of mass in the body frame
+  Eigen::Vector2d pos;        ///< the body origin's horizontal position (guidance)
+  double t_s = 0.0;
+};
+
 void Boat::step() {
   btRigidBody& body = *impl_->body;
   if (nsToSeconds(impl_->t_ns) < route_.start_hold_s) {
@@ -262,45 +273,70 @@ void Boat::step() {
     return;
   }
   state_.held = false;
+  const Kinematics k = kinematics();
+  Eigen::Vector3d f_total = Eigen::Vector3d::Zero();
+  body.clearForces();
+  applyHullForces(k, f_total);
+  double cross_track_m = 0.0;
+  const double tau = steeringTorque(k, &cross_track_m);
+  applyWindForce(k, f_total);
+  double u_d = 0.0;
+  const double thrust_n = applyThrust(k, tau, f_total, &u_d);
+  body.applyTorque(btVector3(0, 0, impl_->yaw_disturbance_nm));
+
+  impl_->world.stepSimulation(static_cast<btScalar>(step_s_), 0, static_cast<btScalar>(step_s_));
+  impl_->t_ns += impl_->step_ns;
+  recordTruth(k, f_total, cross_track_m, thrust_n, u_d);
+}
+
+Boat::Kinematics Boat::kinematics() const {
+  const btRigidBody& body = *impl_->body;
   const btTransform& tr = body.getWorldTransform();
-  const Eigen::Vector3d p_com = fromBt(tr.getOrigin());
   const btQuaternion bq = tr.getRotation();
-  const Eigen::Matrix3d R = Eigen::Quaterniond(bq.w(), bq.x(), bq.y(), bq.z()).toRotationMatrix();
-  const Eigen::Vector3d v_com = fromBt(body.getLinearVelocity());
-  const Eigen::Vector3d w_world = fromBt(body.getAngularVelocity());
-  const Eigen::Vector3d p_com_body(0, 0, boat_.com_height_m);
-  const double t_s = nsToSeconds(impl_->t_ns);
+  Kinematics k;
+  k.p_com = fromBt(tr.getOrigin());
+  k.R = Eigen::Quaterniond(bq.w(), bq.x(), bq.y(), bq.z()).toRotationMatrix();
+  k.v_com = fromBt(body.getLinearVelocity());
+  k.w_world = fromBt(body.getAngularVelocity());
+  k.p_com_body = Eigen::Vector3d(0, 0, boat_.com_height_m);
+  k.t_s = nsToSeconds(impl_->t_ns);
+  const Eigen::Vector3d p_body = k.p_com - k.R * k.p_com_body;
+  k.pos = p_body.head<2>();
+  return k;
+}
+
+/// Hull columns: buoyancy rho g A d (vertical) and drag relative to the water particle velocity.
+void Boat::applyHullForces(const Kinematics& k, Eigen::Vector3d& f_total) {
+  btRigidBody& body = *impl_->body;
   const double draft = boat_.designDraftM();
   const double column_area = boat_.hull_length_m * boat_.hull_beam_m / boat_.samples_per_hull;
   const double n_samples = static_cast<double>(samples_.size());
   const Eigen::Vector3d c_lin(boat_.surge_drag_linear_nspm, boat_.sway_drag_linear_nspm, boat_.heave_damping_nspm);
   const Eigen::Vector3d c_quad(boat_.surge_drag_quadratic_ns2pm2, boat_.sway_drag_quadratic_ns2pm2, 0.0);
-
-  Eigen::Vector3d f_total = Eigen::Vector3d::Zero();
-  body.clearForces();
-  // Hull columns: buoyancy rho g A d (vertical) and drag relative to the water particle velocity.
   for (const Eigen::Vector3d& s : samples_) {
-    const Eigen::Vector3d r = R * (s - p_com_body);
-    const Eigen::Vector3d P = p_com + r;
-    const WaveSample w = waves_.sampleAtWorldPoint(P.x(), P.y(), t_s);
+    const Eigen::Vector3d r = k.R * (s - k.p_com_body);
+    const Eigen::Vector3d P = k.p_com + r;
+    const WaveSample w = waves_.sampleAtWorldPoint(P.x(), P.y(), k.t_s);
     const double d = std::clamp(w.height_m - P.z(), 0.0, boat_.hull_height_m);
     if (d <= 0.0) continue;
     Eigen::Vector3d f(0, 0, boat_.water_density_kgpm3 * kG * column_area * d);
     Eigen::Vector3d v_water = w.velocity_mps;  // wave orbital velocity plus the tidal stream
-    if (current_) v_water.head<2>() += current_->velocityAt(P.x(), P.y(), t_s);
-    const Eigen::Vector3d v_rel_body = R.transpose() * (v_com + w_world.cross(r) - v_water);
+    if (current_) v_water.head<2>() += current_->velocityAt(P.x(), P.y(), k.t_s);
+    const Eigen::Vector3d v_rel_body = k.R.transpose() * (k.v_com + k.w_world.cross(r) - v_water);
     const double weight = d / (draft * n_samples);
     const Eigen::Vector3d drag_body =
         -weight * (c_lin.cwiseProduct(v_rel_body) + c_quad.cwiseProduct(v_rel_body.cwiseAbs().cwiseProduct(v_rel_body)));
-    f += R * drag_body;
+    f += k.R * drag_body;
     body.applyForce(toBt(f), toBt(r));
     f_total += f;
   }
+}
 
-  // Line-of-sight guidance on the active leg.
+/// Line-of-sight guidance on the active leg (advanced when passed): the yaw torque the two
+/// thrusters are to give. Also steps the yaw disturbance (one normal draw).
+double Boat::steeringTorque(const Kinematics& k, double* cross_track_m) {
   const auto& wp = route_.waypoints_enu_m;
-  const Eigen::Vector3d p_body = p_com - R * p_com_body;
-  const Eigen::Vector2d pos = p_body.head<2>();
+  const Eigen::Vector2d& pos = k.pos;
   while (impl_->leg + 2 < static_cast<int>(wp.size())) {
     const Eigen::Vector2d a = wp[impl_->leg], b = wp[impl_->leg + 1];
     const double along = (pos - a).dot((b - a).normalized());
@@ -311,25 +347,32 @@ void Boat::step() {
   const double alpha = std::atan2(b.y() - a.y(), b.x() - a.x());
   const double e = -(pos.x() - a.x()) * std::sin(alpha) + (pos.y() - a.y()) * std::cos(alpha);
   const double psi_d = alpha - std::atan(e / route_.lookahead_m);
-  const double psi = std::atan2(R(1, 0), R(0, 0));
-  const double yaw_rate = (R.transpose() * w_world).z();
+  const double psi = std::atan2(k.R(1, 0), k.R(0, 0));
+  const double yaw_rate = (k.R.transpose() * k.w_world).z();
   const double phi = std::exp(-step_s_ / boat_.yaw_disturbance_tau_s);
   impl_->yaw_disturbance_nm = phi * impl_->yaw_disturbance_nm +
                               boat_.yaw_disturbance_nm * std::sqrt(1 - phi * phi) * impl_->normal(impl_->rng);
-  const double tau = route_.heading_kp * wrapPi(psi_d - psi) - route_.heading_kd * yaw_rate;
+  *cross_track_m = e;
+  return route_.heading_kp * wrapPi(psi_d - psi) - route_.heading_kd * yaw_rate;
+}
 
-  // Wind drag at the centre of effort: leeway, heel and a yaw moment.
-  if (const Eigen::Vector3d fw = windForceWorld(R, v_com, t_s); fw.squaredNorm() > 0.0) {
-    const Eigen::Vector3d r = R * (Eigen::Vector3d(boat_.windage_centre_x_m, 0.0, boat_.windage_height_m) - p_com_body);
-    body.applyForce(toBt(fw), toBt(r));
+/// Wind drag at the centre of effort: leeway, heel and a yaw moment.
+void Boat::applyWindForce(const Kinematics& k, Eigen::Vector3d& f_total) {
+  if (const Eigen::Vector3d fw = windForceWorld(k.R, k.v_com, k.t_s); fw.squaredNorm() > 0.0) {
+    const Eigen::Vector3d r = k.R * (Eigen::Vector3d(boat_.windage_centre_x_m, 0.0, boat_.windage_height_m) - k.p_com_body);
+    impl_->body->applyForce(toBt(fw), toBt(r));
     f_total += fw;
   }
+}
 
-  // Speed through the water: feed-forward drag at the set speed plus PI on the surge speed.
-  const double u_d = route_.speedAtMps(routeProgressM(pos));
-  Eigen::Vector3d v_water_com = v_com;
-  if (current_) v_water_com.head<2>() -= current_->velocityAt(p_com.x(), p_com.y(), t_s);
-  const double u = (R.transpose() * v_water_com).x();
+/// Speed through the water: feed-forward drag at the set speed plus PI on the surge speed, split
+/// between the two thrusters with the steering torque `tau`. Returns the total thrust; `u_d` is
+/// the commanded speed.
+double Boat::applyThrust(const Kinematics& k, double tau, Eigen::Vector3d& f_total, double* u_d_out) {
+  const double u_d = route_.speedAtMps(routeProgressM(k.pos));
+  Eigen::Vector3d v_water_com = k.v_com;
+  if (current_) v_water_com.head<2>() -= current_->velocityAt(k.p_com.x(), k.p_com.y(), k.t_s);
+  const double u = (k.R.transpose() * v_water_com).x();
   impl_->speed_integral = std::clamp(impl_->speed_integral + (u_d - u) * step_s_, -20.0, 20.0);
   const double thrust = boat_.surge_drag_linear_nspm * u_d + boat_.surge_drag_quadratic_ns2pm2 * u_d * u_d +
                         route_.speed_kp * (u_d - u) + route_.speed_ki * impl_->speed_integral;
@@ -337,35 +380,37 @@ void Boat::step() {
   const double t_right = std::clamp(thrust / 2 + tau / (4 * half), -0.25 * boat_.max_thrust_n, boat_.max_thrust_n);
   const double t_left = std::clamp(thrust / 2 - tau / (4 * half), -0.25 * boat_.max_thrust_n, boat_.max_thrust_n);
   for (const auto& [side, t] : {std::pair{-1.0, t_right}, std::pair{+1.0, t_left}}) {
-    const Eigen::Vector3d r = R * (Eigen::Vector3d(-boat_.hull_length_m / 2, side * half, 0.0) - p_com_body);
-    const Eigen::Vector3d f = R * Eigen::Vector3d(t, 0, 0);
-    body.applyForce(toBt(f), toBt(r));
+    const Eigen::Vector3d r = k.R * (Eigen::Vector3d(-boat_.hull_length_m / 2, side * half, 0.0) - k.p_com_body);
+    const Eigen::Vector3d f = k.R * Eigen::Vector3d(t, 0, 0);
+    impl_->body->applyForce(toBt(f), toBt(r));
     f_total += f;
   }
-  body.applyTorque(btVector3(0, 0, impl_->yaw_disturbance_nm));
+  *u_d_out = u_d;
+  return t_left + t_right;
+}
 
-  impl_->world.stepSimulation(static_cast<btScalar>(step_s_), 0, static_cast<btScalar>(step_s_));
-  impl_->t_ns += impl_->step_ns;
-
-  // New truth.
+/// The new truth after Bullet's step (`before`: the body at the step's start).
+void Boat::recordTruth(const Kinematics& before, const Eigen::Vector3d& f_total, double cross_track_m, double thrust_n,
+                       double u_d) {
+  const btRigidBody& body = *impl_->body;
   const btTransform& tr2 = body.getWorldTransform();
   const btQuaternion q2 = tr2.getRotation();
   const Eigen::Matrix3d R2 = Eigen::Quaterniond(q2.w(), q2.x(), q2.y(), q2.z()).normalized().toRotationMatrix();
   const Eigen::Vector3d p_com2 = fromBt(tr2.getOrigin());
   const Eigen::Vector3d w2 = fromBt(body.getAngularVelocity());
   const Eigen::Vector3d v2 = fromBt(body.getLinearVelocity());
-  const Eigen::Vector3d r_origin = -R2 * p_com_body;
+  const Eigen::Vector3d r_origin = -R2 * before.p_com_body;
   state_.t_ns = impl_->t_ns;
   state_.T_world_body.linear() = R2;
   state_.T_world_body.translation() = p_com2 + r_origin;
   state_.v_body_in_world_mps = v2 + w2.cross(r_origin);
-  state_.alpha_body_radps2 = R2.transpose() * (w2 - w_world) / step_s_;
+  state_.alpha_body_radps2 = R2.transpose() * (w2 - before.w_world) / step_s_;
   state_.omega_body_radps = R2.transpose() * w2;
   state_.f_com_world_mps2 = f_total / boat_.mass_kg;
-  state_.p_com_in_body_m = p_com_body;
-  state_.cross_track_m = e;
+  state_.p_com_in_body_m = before.p_com_body;
+  state_.cross_track_m = cross_track_m;
   state_.active_leg = impl_->leg;
-  state_.thrust_n = t_left + t_right;
+  state_.thrust_n = thrust_n;
   state_.commanded_speed_mps = u_d;
   fillWorld(state_, nsToSeconds(impl_->t_ns));
 }

@@ -139,6 +139,15 @@ class Boat {
   void fillWorld(BoatState& s, double t_s) const;
   Eigen::Vector3d windForceWorld(const Eigen::Matrix3d& R, const Eigen::Vector3d& v_com, double t_s) const;
   double routeProgressM(const Eigen::Vector2d& pos) const;
+  // step()'s stages, in order.
+  struct Kinematics;
+  Kinematics kinematics() const;
+  void applyHullForces(const Kinematics& k, Eigen::Vector3d& f_total);
+  double steeringTorque(const Kinematics& k, double* cross_track_m);
+  void applyWindForce(const Kinematics& k, Eigen::Vector3d& f_total);
+  double applyThrust(const Kinematics& k, double tau, Eigen::Vector3d& f_total, double* u_d);
+  void recordTruth(const Kinematics& before, const Eigen::Vector3d& f_total, double cross_track_m, double thrust_n,
+                   double u_d);
 };
 
 }  // namespace tamar::sim
