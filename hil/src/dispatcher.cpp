@@ -23,7 +23,7 @@ void EventDispatcher::imu(const ImuSample& s, TimeNs arrival_ns) {
 
 void EventDispatcher::gps(const GpsFix& f, TimeNs arrival_ns) {
   if (recorder_) recorder_->writeGps(f, arrival_ns);
-  const sim::GeodeticPoint at{f.latitude_deg, f.longitude_deg, f.altitude_m};
+  const wire::GeodeticPoint at{f.latitude_deg, f.longitude_deg, f.altitude_m};
   if (!plane_ && f.fix_valid) {
     plane_.emplace(at);
     if (recorder_) recorder_->setWorldOrigin(at);

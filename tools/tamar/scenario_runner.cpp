@@ -34,7 +34,7 @@
 #include "tamar/scenes/renderer.hpp"
 #include "tamar/scenes/scene_options.hpp"
 #include "tamar/sim/scenario.hpp"
-#include "tamar/sim/siimu02.hpp"
+#include "tamar/wire/siimu02.hpp"
 #include "tamar/sim/simulator.hpp"
 
 namespace tamar::tools {
@@ -277,7 +277,7 @@ class RunFeeder {
   void onImu(const sim::ImuEvent& e) {
     dispatcher_.imu(e.sample);
     if (recorder_) {
-      const auto bytes = sim::encodeSiimu02(e.raw);
+      const auto bytes = wire::encodeSiimu02(e.raw);
       recorder_->writeRawImu(bytes.data(), bytes.size(), e.sample.t_ns);
     }
   }
@@ -564,7 +564,7 @@ RunOutcome runScenario(const RunRequest& req) {
   const auto wall0 = std::chrono::steady_clock::now();
   const sim::Scenario scenario = loadScenarioFor(req.scenario, req.overrides, req.seed);
   // The scene section is checked here; the estuary itself is generated when first needed.
-  scenes::loadSceneOptions(scenario.scene, scenario.source + ": scene");
+  scenes::loadSceneOptions(scenario.scene, scenario.source);
   LazyEstuary estuary(scenario);
   sim::Simulator sim(scenario);
   const EstimatorConfig estimator_config = estimatorConfigFor(scenario, sim);

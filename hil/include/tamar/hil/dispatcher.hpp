@@ -19,7 +19,7 @@
 
 #include "tamar/estimator/odometry.hpp"
 #include "tamar/hil/recording.hpp"
-#include "tamar/sim/geodesy.hpp"
+#include "tamar/wire/geodesy.hpp"
 
 namespace tamar::hil {
 
@@ -34,7 +34,7 @@ struct EstimatorFeed {
 class EventDispatcher {
  public:
   struct Options {
-    std::optional<sim::GeodeticPoint> origin;  ///< world ENU origin; default the first valid fix
+    std::optional<wire::GeodeticPoint> origin;  ///< world ENU origin; default the first valid fix
     bool record_frames = true;                 ///< frames to the recorder too (tamar run: --frames)
   };
   /// `estimators` must outlive the dispatcher; `recorder` may be null.
@@ -61,7 +61,7 @@ class EventDispatcher {
   std::vector<EstimatorFeed> feeds_;
   Recorder* recorder_;
   bool record_frames_;
-  std::optional<sim::LocalTangentPlane> plane_;
+  std::optional<wire::LocalTangentPlane> plane_;
   std::vector<std::pair<TimeNs, Eigen::Vector3d>> gps_track_world_;
   std::uint64_t imu_ = 0, gps_ = 0, frames_ = 0;
 };
