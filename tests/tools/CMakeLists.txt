@@ -24,7 +24,7 @@ find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
   add_test(NAME LongFunctions.NoneOver100LinesInTheLibrariesAndTools
            COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/tools/long-functions --max 100 --fail-over 100
-                   --allow ${CMAKE_CURRENT_SOURCE_DIR}/long_functions_allowed.txt estimator sim scenes hil tools wire
+                   --allow ${CMAKE_CURRENT_SOURCE_DIR}/long_functions_allowed.txt estimator sim scenes hil tools wire config
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   add_test(NAME LongFunctions.ScriptFindsTheLongOnes
            COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/tools/long-functions --max 5 --fail-over 5

@@ -17,23 +17,12 @@ Eigen::Matrix<double, 2, 3> positionJacobian(const peers::MapPose& pose, const E
   return -f * dpi * pose.R_map_cam.transpose();
 }
 
-}  // namespace
-
-std::optional<InformationShare> newestPositionShare(const std::vector<peers::BaCamera>& cams,
-                                                    const std::vector<Eigen::Vector3d>& points,
-                                                    const std::vector<peers::BaObservation>& obs,
-                                                    const peers::BundleAdjustmentOptions& o,
-                                                    const Eigen::Vector3d& direction_world) {
-  if (cams.empty() || cams.back().fixed) return std::nullopt;
-  // Free camera positions get consecutive 3-blocks.
-  std::vector<int> slot(cams.size(), -1);
-  int n = 0;
-  for (std::size_t i = 0; i < cams.size(); ++i)
-    if (!cams[i].fixed) slot[i] = n++;
-  const int N = 3 * n;
-  Eigen::MatrixXd H_img = Eigen::MatrixXd::Zero(N, N), H_pri = Eigen::MatrixXd::Zero(N, N);
-
-  // Images: per point, accumulate H_cc, H_cX, H_XX and eliminate X (Schur complement).
+/// The images' information on the free camera positions (3 per slot), points eliminated.
+Eigen::MatrixXd imageInformation(const std::vector<peers::BaCamera>& cams, const std::vector<Eigen::Vector3d>& points,
+                                 const std::vector<peers::BaObservation>& obs, const peers::BundleAdjustmentOptions& o,
+                                 const std::vector<int>& slot, int N) {
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(N, N);
+  // Per point, accumulate H_cc, H_cX, H_XX and eliminate X (Schur complement).
   std::map<int, std::vector<const peers::BaObservation*>> by_point;
   for (const auto& ob : obs) by_point[ob.point].push_back(&ob);
   for (const auto& [j, list] : by_point) {
@@ -51,20 +40,25 @@ std::optional<InformationShare> newestPositionShare(const std::vector<peers::BaC
       H_XX += w * Jx.transpose() * Jx;
       const int s = slot[static_cast<std::size_t>(ob->camera)];
       if (s < 0) continue;
-      H_img.block<3, 3>(3 * s, 3 * s) += w * Jc.transpose() * Jc;
+      H.block<3, 3>(3 * s, 3 * s) += w * Jc.transpose() * Jc;
       H_cX.emplace_back(s, w * Jc.transpose() * Jx);
     }
     if (H_cX.empty() || std::abs(H_XX.determinant()) < 1e-18) continue;
     const Eigen::Matrix3d H_XX_inv = H_XX.inverse();
     for (const auto& [a, A] : H_cX)
-      for (const auto& [b, B] : H_cX) H_img.block<3, 3>(3 * a, 3 * b) -= A * H_XX_inv * B.transpose();
+      for (const auto& [b, B] : H_cX) H.block<3, 3>(3 * a, 3 * b) -= A * H_XX_inv * B.transpose();
   }
+  return H;
+}
 
-  // Priors: positions (the GPS track) and the boat's dynamics (held cameras are constants).
+/// The priors' information: positions (the GPS track) and the boat's dynamics (held cameras are constants).
+Eigen::MatrixXd priorInformation(const std::vector<peers::BaCamera>& cams, const peers::BundleAdjustmentOptions& o,
+                                 const std::vector<int>& slot, int N) {
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(N, N);
   for (std::size_t i = 0; i < cams.size(); ++i) {
     const int s = slot[i];
     if (s >= 0 && cams[i].p_prior && cams[i].p_prior_sigma_m > 0.0)
-      H_pri.block<3, 3>(3 * s, 3 * s) += Eigen::Matrix3d::Identity() / (cams[i].p_prior_sigma_m * cams[i].p_prior_sigma_m);
+      H.block<3, 3>(3 * s, 3 * s) += Eigen::Matrix3d::Identity() / (cams[i].p_prior_sigma_m * cams[i].p_prior_sigma_m);
     if (o.accel_sigma_mps2 > 0.0 && i >= 2 && cams[i - 2].t_s < cams[i - 1].t_s && cams[i - 1].t_s < cams[i].t_s) {
       const double ta = cams[i - 2].t_s, tb = cams[i - 1].t_s, tc = cams[i].t_s;
       const double w = 2.0 / (o.accel_sigma_mps2 * (tc - ta));
@@ -72,9 +66,28 @@ std::optional<InformationShare> newestPositionShare(const std::vector<peers::BaC
       const int sl[3] = {slot[i - 2], slot[i - 1], slot[i]};
       for (int a = 0; a < 3; ++a)
         for (int b = 0; b < 3; ++b)
-          if (sl[a] >= 0 && sl[b] >= 0) H_pri.block<3, 3>(3 * sl[a], 3 * sl[b]) += c[a] * c[b] * Eigen::Matrix3d::Identity();
+          if (sl[a] >= 0 && sl[b] >= 0) H.block<3, 3>(3 * sl[a], 3 * sl[b]) += c[a] * c[b] * Eigen::Matrix3d::Identity();
     }
   }
+  return H;
+}
+
+}  // namespace
+
+std::optional<InformationShare> newestPositionShare(const std::vector<peers::BaCamera>& cams,
+                                                    const std::vector<Eigen::Vector3d>& points,
+                                                    const std::vector<peers::BaObservation>& obs,
+                                                    const peers::BundleAdjustmentOptions& o,
+                                                    const Eigen::Vector3d& direction_world) {
+  if (cams.empty() || cams.back().fixed) return std::nullopt;
+  // Free camera positions get consecutive 3-blocks.
+  std::vector<int> slot(cams.size(), -1);
+  int n = 0;
+  for (std::size_t i = 0; i < cams.size(); ++i)
+    if (!cams[i].fixed) slot[i] = n++;
+  const int N = 3 * n;
+  const Eigen::MatrixXd H_img = imageInformation(cams, points, obs, o, slot, N);
+  const Eigen::MatrixXd H_pri = priorInformation(cams, o, slot, N);
 
   Eigen::Vector3d u = direction_world;
   u.z() = 0.0;
