@@ -10,6 +10,7 @@ tamar_add_library(NAME peers
     src/bundle_adjustment.cpp
     src/registration.cpp
     src/keyframe_vo.cpp
+    src/frame_tracks.cpp
     src/peer_odometry.cpp
   PUBLIC_DEPS tamar::estimator
   PRIVATE_DEPS opengv opencv_calib3d Ceres::ceres)

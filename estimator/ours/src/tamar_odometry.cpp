@@ -2,10 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
-#include "tamar/estimator/water_mask.hpp"
 #include "tamar/ours/information_budget.hpp"
 
 namespace tamar::ours {
@@ -31,7 +29,7 @@ peers::KeyframeVoOptions withFocal(peers::KeyframeVoOptions o, double f) {
 
 TamarOdometry::TamarOdometry(TamarOptions options)
     : options_((options.validate(), std::move(options))), front_end_(options_.front_end),
-      tracker_(options_.camera, options_.tracker),
+      frame_tracks_(options_.camera, options_.tracker, options_.water_mask_below_horizon_deg),
       vo_(peers::PeerMethod::kOpengv2pt, withFocal(options_.vo, options_.camera.fx_px)) {
   vo_.setPriorRevision([this](TimeNs t) { return gps_segment_open_ ? gps_track_.at(t) : std::nullopt; });
 }
@@ -71,25 +69,19 @@ std::optional<Eigen::Vector3d> TamarOdometry::GpsTrack::at(TimeNs t_ns) const {
 }
 
 PoseEstimate TamarOdometry::addFrame(const CameraFrame& frame) {
-  if (!frame.valid() || frame.image.cols != options_.camera.width_px || frame.image.rows != options_.camera.height_px ||
-      frame.t_ns <= prev_t_ns_) {
+  const std::vector<Track>* tracks = nullptr;
+  if (frame.t_ns > prev_t_ns_) {
+    const auto R_wc_gyro = front_end_.ready() ? front_end_.cameraOrientationAt(frame.t_ns) : std::nullopt;
+    tracks = frame_tracks_.track(frame, R_wc_gyro);
+  }
+  if (!tracks) {  // invalid, of another size, or out of order
     PoseEstimate out;
     out.t_ns = frame.t_ns;
     out.status = TrackingStatus::kLost;
     if (prev_T_world_cam_) out.T_world_cam = *prev_T_world_cam_;
     return out;
   }
-  cv::Mat grey = frame.image;
-  if (grey.channels() == 3) cv::cvtColor(frame.image, grey, cv::COLOR_BGR2GRAY);
-  const auto R_wc_gyro = front_end_.ready() ? front_end_.cameraOrientationAt(frame.t_ns) : std::nullopt;
-  std::optional<Eigen::Matrix3d> R_cur_prev;
-  if (R_wc_gyro && prev_R_world_cam_gyro_) R_cur_prev = R_wc_gyro->transpose() * *prev_R_world_cam_gyro_;
-  cv::Mat mask;
-  if (R_wc_gyro && options_.water_mask_below_horizon_deg > 0.0)
-    mask = belowHorizonMask(options_.camera, *R_wc_gyro, options_.water_mask_below_horizon_deg);
-  const auto& tracks = tracker_.track(grey, R_cur_prev, mask);
-  if (R_wc_gyro) prev_R_world_cam_gyro_ = R_wc_gyro;
-  return addTracks(frame.t_ns, tracks);
+  return addTracks(frame.t_ns, *tracks);
 }
 
 PoseEstimate TamarOdometry::addTracks(TimeNs t_ns, const std::vector<Track>& tracks) {
@@ -105,12 +97,12 @@ PoseEstimate TamarOdometry::addTracks(TimeNs t_ns, const std::vector<Track>& tra
   const auto p_gps = front_end_.anchor(t_ns);
   // The GPS track: the receiver's velocity integrated from the first anchor of a GPS segment
   // (relative error ~ velocity noise x time, far below the 1.5 m of a single fix).
-  gps_track_m_ = p_gps ? gps_track_.at(t_ns) : std::nullopt;
-  const peers::VoResult vo = vo_.track(t_ns, tracks, R_wc_gyro, p_gps, gps_track_m_);
+  const auto p_track = p_gps ? gps_track_.at(t_ns) : std::nullopt;  // the keyframe prior (world)
+  const peers::VoResult vo = vo_.track(t_ns, tracks, R_wc_gyro, p_gps, p_track);
   out.quality.tracks = vo.tracks;
   out.quality.inliers = vo.inliers;
   out.quality.parallax_deg = vo.parallax_deg;
-  if (vo.keyframe && gps_track_m_) {
+  if (vo.keyframe && p_track) {
     anchors_.push_back({vo_.keyframes().size() - 1, vo_.keyframes().back().t_ns});
     refitRegistration();
   }
@@ -129,7 +121,6 @@ PoseEstimate TamarOdometry::addTracks(TimeNs t_ns, const std::vector<Track>& tra
   }
   if (out.status != TrackingStatus::kInitialising) prev_T_world_cam_ = out.T_world_cam;
   prev_anchored_ = out.status == TrackingStatus::kGpsAnchored;
-  prev_p_map_ = vo.pose.p_cam_in_map;
   prev_t_ns_ = t_ns;
   return out;
 }

@@ -1,10 +1,8 @@
 #include "tamar/peers/peer_odometry.hpp"
 
 #include <cmath>
-#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
-#include "tamar/estimator/water_mask.hpp"
 
 namespace tamar::peers {
 
@@ -35,7 +33,7 @@ KeyframeVoOptions withFocal(KeyframeVoOptions o, double f) {
 
 PeerOdometry::PeerOdometry(PeerMethod method, PeerOptions options)
     : method_(method), options_((options.validate(), std::move(options))), front_end_(options_.front_end),
-      tracker_(options_.camera, options_.tracker), vo_(method, withFocal(options_.vo, options_.camera.fx_px)) {}
+      frame_tracks_(options_.camera, options_.tracker, options_.water_mask_below_horizon_deg), vo_(method, withFocal(options_.vo, options_.camera.fx_px)) {}
 
 std::string PeerOdometry::name() const { return method_ == PeerMethod::kEssential5pt ? "essential5pt" : "opengv2pt"; }
 
@@ -44,26 +42,19 @@ void PeerOdometry::addImu(const ImuSample& s) { front_end_.addImu(s); }
 void PeerOdometry::addGps(const GpsFix& fix, const Eigen::Vector3d& p) { front_end_.addGps(fix, p); }
 
 PoseEstimate PeerOdometry::addFrame(const CameraFrame& frame) {
-  if (!frame.valid() || frame.image.cols != options_.camera.width_px || frame.image.rows != options_.camera.height_px ||
-      frame.t_ns <= prev_t_ns_) {
+  const std::vector<Track>* tracks = nullptr;
+  if (frame.t_ns > prev_t_ns_) {
+    const auto R_wc_gyro = front_end_.ready() ? front_end_.cameraOrientationAt(frame.t_ns) : std::nullopt;
+    tracks = frame_tracks_.track(frame, R_wc_gyro);
+  }
+  if (!tracks) {  // invalid, of another size, or out of order
     PoseEstimate out;
     out.t_ns = frame.t_ns;
     out.status = TrackingStatus::kLost;
     if (prev_T_world_cam_) out.T_world_cam = *prev_T_world_cam_;
     return out;
   }
-  cv::Mat grey = frame.image;
-  if (grey.channels() == 3) cv::cvtColor(frame.image, grey, cv::COLOR_BGR2GRAY);
-  const auto R_wc_gyro = front_end_.ready() ? front_end_.cameraOrientationAt(frame.t_ns) : std::nullopt;
-  std::optional<Eigen::Matrix3d> R_cur_prev;
-  if (R_wc_gyro && prev_R_world_cam_gyro_) R_cur_prev = R_wc_gyro->transpose() * *prev_R_world_cam_gyro_;
-  // The same water mask as ours (VoOptions::water_mask_below_horizon_deg): same tracks, fair.
-  cv::Mat mask;
-  if (R_wc_gyro && options_.water_mask_below_horizon_deg > 0.0)
-    mask = belowHorizonMask(options_.camera, *R_wc_gyro, options_.water_mask_below_horizon_deg);
-  const auto& tracks = tracker_.track(grey, R_cur_prev, mask);
-  if (R_wc_gyro) prev_R_world_cam_gyro_ = R_wc_gyro;
-  return addTracks(frame.t_ns, tracks);
+  return addTracks(frame.t_ns, *tracks);
 }
 
 void PeerOdometry::refitRegistration(TimeNs t_ns) {

@@ -25,6 +25,7 @@
 
 #include "tamar/estimator/camera_model.hpp"
 #include "tamar/estimator/feature_tracker.hpp"
+#include "tamar/peers/frame_tracks.hpp"
 #include "tamar/estimator/front_end.hpp"
 #include "tamar/estimator/odometry.hpp"
 #include "tamar/peers/keyframe_vo.hpp"
@@ -91,9 +92,8 @@ class TamarOdometry : public Odometry {
 
   TamarOptions options_;
   FrontEnd front_end_;
-  FeatureTracker tracker_;
+  peers::FrameTracks frame_tracks_;
   peers::KeyframeVo vo_;
-  std::optional<Eigen::Matrix3d> prev_R_world_cam_gyro_;
   TimeNs prev_t_ns_ = -1;
   bool prev_anchored_ = false;
   /// The GPS track of the current GPS segment: the receiver's velocity (world, m/s) at each fix,
@@ -107,13 +107,11 @@ class TamarOdometry : public Odometry {
   };
   GpsTrack gps_track_;
   bool gps_segment_open_ = false;
-  std::optional<Eigen::Vector3d> gps_track_m_;  ///< the GPS track at the last frame
   bool in_outage_ = false;
   Eigen::Vector3d outage_offset_m_ = Eigen::Vector3d::Zero();  ///< world = map + offset in the outage
   Eigen::Vector3d last_anchor_world_m_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d last_anchor_map_ = Eigen::Vector3d::Zero();
   std::optional<Eigen::Isometry3d> prev_T_world_cam_;
-  Eigen::Vector3d prev_p_map_ = Eigen::Vector3d::Zero();
   /// The map is metric (the GPS priors) but its yaw is the gyro's, aligned once from a course
   /// that includes the crab: a rigid yaw + translation fit of the keyframes to the GPS track
   /// removes that offset (peers::fitMapToWorld without scale).

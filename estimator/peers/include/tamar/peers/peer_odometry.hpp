@@ -18,6 +18,7 @@
 
 #include "tamar/estimator/camera_model.hpp"
 #include "tamar/estimator/feature_tracker.hpp"
+#include "tamar/peers/frame_tracks.hpp"
 #include "tamar/estimator/front_end.hpp"
 #include "tamar/estimator/odometry.hpp"
 #include "tamar/peers/keyframe_vo.hpp"
@@ -83,10 +84,9 @@ class PeerOdometry : public Odometry {
   PeerMethod method_;
   PeerOptions options_;
   FrontEnd front_end_;
-  FeatureTracker tracker_;
+  FrameTracks frame_tracks_;
   KeyframeVo vo_;
   bool prev_anchored_ = false;
-  std::optional<Eigen::Matrix3d> prev_R_world_cam_gyro_;
   TimeNs prev_t_ns_ = -1;
 
   struct KeyframeAnchor {
