@@ -14,8 +14,8 @@
 //     tamar:                       # TamarOptions (docs/tamar.md)
 //       tracker: {max_features: 300}
 //       position_prior_sigma_m: 0.5  # the GPS track's prior on keyframes (tamar only)
-//       accel_sigma_mps2: 0.1        # the boat's dynamics in the bundle adjustment (tamar only)
-//       vo: {window_keyframes: 8}    # every peers.vo key
+//       accel_sigma_mps2: 0          # the boat's dynamics in the bundle adjustment (tamar only; 0 = off)
+//       vo: {window_keyframes: 12}   # every peers.vo key (tamar holds 4 of 12; the peers 2 of 8)
 //     (the peers and tamar take the paper's front end and water mask: exactly as informed as ours)
 //
 // Every key is checked: an unknown key or a wrong type is an error naming the file, the dotted

@@ -44,6 +44,12 @@ struct TamarOptions {
   peers::KeyframeVoOptions vo = [] {  ///< the peers' pipeline, with tamar's additions switched on
     peers::KeyframeVoOptions v;
     v.position_prior_sigma_m = 0.5;          // the GPS track's relative error over a window (m)
+    // A longer window with more of it held: the oldest 4 of 12 keyframes fix the gauge, so the map's
+    // scale is tied over a longer baseline (ORB-SLAM's local BA holds the older keyframes that see
+    // the window's points for the same reason). Measured against 8 and 2 (docs/tamar.md, "The
+    // gauge"): 12.9 -> 5.1 %, 9.6 -> 3.3 %, 29.0 -> 17.5 % on the three rendered runs.
+    v.window_keyframes = 12;
+    v.bundle_adjustment.fixed_keyframes = 4;
     // The boat-dynamics prior (bundle_adjustment.accel_sigma_mps2) is off: measured, it shrank the
     // map once the GPS priors left the window (docs/tamar.md).
     return v;
