@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include "tamar/estimator/dead_reckoning.hpp"
 #include "tamar/ours/tamar_odometry.hpp"
@@ -18,8 +19,7 @@ struct Sailed {
   TamarStats stats;
 };
 
-Sailed sail(const synthetic::BankSequence& seq) {
-  TamarOptions o;
+Sailed sail(const synthetic::BankSequence& seq, TamarOptions o = {}) {
   o.camera = seq.camera;
   o.front_end.orientation.R_cam_imu = seq.R_cam_imu;
   TamarOdometry est(o);
@@ -125,6 +125,36 @@ TEST(Tamar, StillWaterNoWorseThanDeadReckoning) {
   std::printf("still: outage %.1f m: deadreckoning %.2f m, tamar %.2f m\n", outage_m, dr_err, tamar_err);
   EXPECT_LT(tamar_err, 0.02 * outage_m);
   EXPECT_LT(tamar_err, dr_err + 0.01 * outage_m);
+}
+
+// The gyro-bias state (off by default, docs/tamar.md "The gyro-bias state"): the same images with a
+// bias-free gyro and with a 5e-4 rad/s yaw bias (the figure; no still start to measure it).
+// The state's answer moves by the bias within 20 % after 30 s, and the attitude it leaves is less
+// than half the gyro's error. Its absolute value also carries the images' own error (printed): on
+// this bank the "within 20 % of the bias" is not met.
+TEST(Tamar, GyroBiasStateFollowsAYawBias) {
+  auto opt = passage(34);
+  opt.duration_s = 30.0;
+  TamarOptions on;
+  on.vo.bundle_adjustment.gyro_noise_rad_per_sqrt_s = 1e-6;  // the gyro's relative rotations kept
+  on.vo.bundle_adjustment.gyro_bias_sigma_radps = 1e-3;
+  auto attitudeError = [](const synthetic::BankSequence& seq, const std::vector<PoseEstimate>& p) {
+    return Eigen::AngleAxisd(seq.T_world_cam.back().linear().transpose() * p.back().T_world_cam.linear()).angle();
+  };
+  const auto clean = synthetic::makeBankSequence(opt);
+  opt.gyro_bias_radps = Eigen::Vector3d(0.0, 0.0, 5e-4);  // IMU z is up: a yaw bias
+  const auto biased = synthetic::makeBankSequence(opt);
+  const Eigen::Vector3d b_cam = biased.R_cam_imu * opt.gyro_bias_radps;
+  const Sailed run0 = sail(clean, on), run1 = sail(biased, on), gyro_only = sail(biased);
+  const Eigen::Vector3d b0 = run0.stats.gyro_bias_cam_radps, b1 = run1.stats.gyro_bias_cam_radps;
+  std::printf("bias %.2e rad/s (camera y %.2e): estimated %.2e with the bias, %.2e without\n", b_cam.norm(), b_cam.y(),
+              b1.y(), b0.y());
+  const double response = (b1 - b0).dot(b_cam.normalized());
+  EXPECT_NEAR(response, b_cam.norm(), 0.2 * b_cam.norm());
+  EXPECT_LT(((b1 - b0) - response * b_cam.normalized()).norm(), 0.2 * b_cam.norm());  // not on the other axes
+  const double e_state = attitudeError(biased, run1.tamar), e_gyro = attitudeError(biased, gyro_only.tamar);
+  std::printf("final attitude error: %.2e rad with the state, %.2e rad with the gyro alone\n", e_state, e_gyro);
+  EXPECT_LT(e_state, 0.5 * e_gyro);
 }
 
 TEST(Tamar, SameInputSameTrajectory) {

@@ -47,6 +47,50 @@ TEST(PeerBundleAdjustment, ReprojectionJacobiansMatchCentralDifferences) {
   }
 }
 
+// tamar's gyro prior: zero when the rotations are the gyro's with the bias removed, and its
+// autodiff Jacobians against central differences.
+TEST(PeerBundleAdjustment, GyroCostIsZeroAtTheTruthAndItsJacobiansMatch) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto rot = [](const Eigen::Vector3d& v) {
+    return v.norm() < 1e-15 ? Eigen::Matrix3d::Identity() : Eigen::AngleAxisd(v.norm(), v.normalized()).toRotationMatrix();
+  };
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::Vector3d aa_a(0.5 * u(rng), 0.5 * u(rng), 0.5 * u(rng)), step(0.05 * u(rng), 0.05 * u(rng), 0.05 * u(rng));
+    const Eigen::Vector3d b(1e-3 * u(rng), 1e-3 * u(rng), 1e-3 * u(rng));
+    const double dt = 0.5 + u(rng) * 0.4;
+    const Eigen::Matrix3d R_a = rot(aa_a), R_b = R_a * rot(step);
+    const Eigen::Matrix3d dR_gyro = rot(step) * rot(b * dt);  // what a gyro reading true + b integrates
+    const Eigen::AngleAxisd aa_b_(R_b);
+    const Eigen::Vector3d aa_b = aa_b_.angle() * aa_b_.axis();
+    const auto cost = makeGyroCost(dR_gyro, dt, 1e-4);
+    auto eval = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& bb, const Eigen::Vector3d& bias, Eigen::Matrix<double, 3, 9>* J) {
+      const double* params[3] = {a.data(), bb.data(), bias.data()};
+      Eigen::Vector3d r;
+      Eigen::Matrix<double, 3, 3, Eigen::RowMajor> J0, J1, J2;
+      double* jac[3] = {J0.data(), J1.data(), J2.data()};
+      EXPECT_TRUE(cost->Evaluate(params, r.data(), J ? jac : nullptr));
+      if (J) *J << J0, J1, J2;
+      return r;
+    };
+    EXPECT_LT(eval(aa_a, aa_b, b, nullptr).norm(), 1e-6) << "trial " << trial;          // the truth: zero
+    // Without the bias the residual is the bias's angle over the prior's sigma (small angles).
+    const double expected = b.norm() * dt / (1e-4 * std::sqrt(dt));
+    EXPECT_NEAR(eval(aa_a, aa_b, Eigen::Vector3d::Zero(), nullptr).norm(), expected, 0.01 * expected + 1e-6);
+    const Eigen::Vector3d bias_off = b + Eigen::Vector3d(2e-4, -1e-4, 3e-4);
+    Eigen::Matrix<double, 3, 9> J;
+    eval(aa_a, aa_b, bias_off, &J);
+    const auto numeric = test::numericJacobian(
+        [&](const Eigen::VectorXd& d) -> Eigen::VectorXd {
+          return eval(aa_a + d.segment<3>(0), aa_b + d.segment<3>(3), bias_off + d.segment<3>(6), nullptr);
+        },
+        9, 1e-7);
+    EXPECT_TRUE(test::jacobiansMatch(J, numeric, 1e-4)) << "trial " << trial;
+  }
+  EXPECT_THROW(makeGyroCost(Eigen::Matrix3d::Identity(), 0.0, 1e-4), std::invalid_argument);
+  EXPECT_THROW(makeGyroCost(Eigen::Matrix3d::Identity(), 1.0, 0.0), std::invalid_argument);
+}
+
 struct Window {
   std::vector<BaCamera> truth_cams;
   std::vector<Eigen::Vector3d> truth_points;

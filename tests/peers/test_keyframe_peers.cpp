@@ -112,10 +112,12 @@ TEST_P(KeyframePeers, KeyframeDirectionsAndScaleHoldWithoutGps) {
     EXPECT_LT(drift_per_100m, 0.01);
   } else {
     // Vision-only rotation: essential5pt misses the targets (2 deg, 1 % per 100 m); these
-    // bounds sit just above what it measures here (2.25 deg, 2.8 % per 100 m), so that it cannot
-    // get worse unnoticed. docs/peers.md says why.
-    EXPECT_LT(p90, 3.0) << "90th percentile of " << err_deg.size() << " keyframe directions";
-    EXPECT_LT(drift_per_100m, 0.05);
+    // bounds sit just above what it measures here, so that it cannot get worse unnoticed.
+    // docs/peers.md says why. Holding 4 of 12 keyframes (2026-12-20) in place of 2 of 8 moved it
+    // from 2.25 deg and 2.8 % per 100 m to 3.9 deg and 1.4 % per 100 m: a better scale, worse
+    // keyframe directions.
+    EXPECT_LT(p90, 4.5) << "90th percentile of " << err_deg.size() << " keyframe directions";
+    EXPECT_LT(drift_per_100m, 0.025);
   }
   EXPECT_EQ(run.stats.map_losses, 0);
   const int bad = run.stats.vo_statuses.count("degraded") ? run.stats.vo_statuses.at("degraded") : 0;

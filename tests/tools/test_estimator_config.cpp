@@ -51,6 +51,22 @@ TEST(EstimatorConfig, NestedKeysReachTheirFields) {
   EXPECT_EQ(c.paper.tracker.klt_window_px, TrackerOptions{}.klt_window_px);  // sections stay apart
 }
 
+TEST(EstimatorConfig, TamarKeysReachTheirFields) {
+  const EstimatorConfig c = load(
+      "tamar: {position_prior_sigma_m: 0.3, gyro_noise_rad_per_sqrt_s: 1e-6, gyro_bias_sigma_radps: 2e-4, "
+      "vo: {window_keyframes: 10, bundle_adjustment: {fixed_keyframes: 3}}}");
+  EXPECT_DOUBLE_EQ(c.tamar.vo.position_prior_sigma_m, 0.3);
+  EXPECT_DOUBLE_EQ(c.tamar.vo.bundle_adjustment.gyro_noise_rad_per_sqrt_s, 1e-6);
+  EXPECT_DOUBLE_EQ(c.tamar.vo.bundle_adjustment.gyro_bias_sigma_radps, 2e-4);
+  EXPECT_EQ(c.tamar.vo.window_keyframes, 10);
+  EXPECT_EQ(c.tamar.vo.bundle_adjustment.fixed_keyframes, 3);
+  const EstimatorConfig d = load("tamar: {}");  // tamar's own defaults: 4 of 12 held, the gyro-bias state off
+  EXPECT_EQ(d.tamar.vo.window_keyframes, 12);
+  EXPECT_EQ(d.tamar.vo.bundle_adjustment.fixed_keyframes, 4);
+  EXPECT_EQ(d.tamar.vo.bundle_adjustment.gyro_noise_rad_per_sqrt_s, 0.0);
+  EXPECT_NE(errorOf("tamar: {gyro_bias_sigma_radps: 0}").find("gyro_bias_sigma_radps"), std::string::npos);
+}
+
 TEST(EstimatorConfig, UnknownKeysAndWrongTypesNameTheDottedKey) {
   EXPECT_NE(errorOf("paper: {motion_prior: 1}").find("estimator.paper.motion_prior"), std::string::npos);
   EXPECT_NE(errorOf("paper: {motion_prior: 1}").find("motion_prior_sigma_m"), std::string::npos);  // known keys listed

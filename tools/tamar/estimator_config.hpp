@@ -10,12 +10,13 @@
 //     peers:                       # PeerOptions shared by essential5pt and opengv2pt (docs/peers.md)
 //       scale: map                 # or sog
 //       tracker: {max_features: 300}
-//       vo: {keyframe_parallax_deg: 1.5, window_keyframes: 8, bundle_adjustment: {huber_px: 1.5}}
+//       vo: {keyframe_parallax_deg: 1.5, window_keyframes: 12, bundle_adjustment: {huber_px: 1.5}}
 //     tamar:                       # TamarOptions (docs/tamar.md)
 //       tracker: {max_features: 300}
 //       position_prior_sigma_m: 0.5  # the GPS track's prior on keyframes (tamar only)
 //       accel_sigma_mps2: 0          # the boat's dynamics in the bundle adjustment (tamar only; 0 = off)
-//       vo: {window_keyframes: 12}   # every peers.vo key (tamar holds 4 of 12; the peers 2 of 8)
+//       gyro_noise_rad_per_sqrt_s: 0 # the gyro-bias state (tamar only; 0 = off)
+//       vo: {window_keyframes: 12}   # every peers.vo key
 //     (the peers and tamar take the paper's front end and water mask: exactly as informed as ours)
 //
 // Every key is checked: an unknown key or a wrong type is an error naming the file, the dotted

@@ -433,7 +433,9 @@ nlohmann::json scoreEstimator(const hil::EstimatorFeed& feed, const eval::Trajec
                 {"map_points_created", ts.map_points_created},
                 {"map_losses", ts.map_losses},
                 {"registrations", ts.registrations},
-                {"yaw_correction_deg", num(ts.yaw_correction_deg)}};
+                {"yaw_correction_deg", num(ts.yaw_correction_deg)},
+                {"gyro_bias_cam_radps", {num(ts.gyro_bias_cam_radps.x()), num(ts.gyro_bias_cam_radps.y()),
+                                         num(ts.gyro_bias_cam_radps.z())}}};
     e["information"] = {{"outage_keyframes", ts.budget_keyframes},
                         {"along_images_share", num(ts.along_images_share)},
                         {"cross_images_share", num(ts.cross_images_share)},

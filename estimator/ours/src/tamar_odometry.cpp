@@ -37,6 +37,8 @@ TamarOdometry::TamarOdometry(TamarOptions options)
 void TamarOdometry::addImu(const ImuSample& s) { front_end_.addImu(s); }
 
 void TamarOdometry::addGps(const GpsFix& fix, const Eigen::Vector3d& p) {
+  // The front end turns its world once, when it aligns the heading, and is ready only after that;
+  // tamar gives the map no attitude before, so the gyro prior never spans that turn.
   const GpsUpdate u = front_end_.addGps(fix, p);
   if (!u.accepted) return;
   if (!u.valid) {
@@ -150,7 +152,9 @@ PoseEstimate TamarOdometry::outagePose(TimeNs t_ns, const peers::VoResult& vo, c
     in_outage_ = true;
     outage_offset_m_ = last_anchor_world_m_ - registration_.apply(last_anchor_map_);
   }
-  out.T_world_cam.linear() = registration_.R_world_map * R_wc_gyro;
+  // With the gyro prior on, the map's adjusted attitude (the gyro less its estimated bias).
+  const bool gyro_estimated = vo_.options().bundle_adjustment.gyro_noise_rad_per_sqrt_s > 0.0;
+  out.T_world_cam.linear() = registration_.R_world_map * (gyro_estimated ? vo.pose.R_map_cam : R_wc_gyro);
   out.T_world_cam.translation() = registration_.apply(vo.pose.p_cam_in_map) + outage_offset_m_;
   out.status = vo.status == TrackingStatus::kInitialising ? TrackingStatus::kDegraded : vo.status;
   if (vo.status == TrackingStatus::kTracking) ++stats_.outage_frames_from_map;
@@ -194,6 +198,7 @@ TamarStats TamarOdometry::stats() const {
   s.map_points = vo_.mapPoints();
   s.map_points_created = vo_.mapPointsCreated();
   s.map_losses = vo_.epoch();
+  s.gyro_bias_cam_radps = vo_.gyroBias().b_cam_radps;
   s.yaw_correction_deg = std::atan2(registration_.R_world_map(1, 0), registration_.R_world_map(0, 0)) * 180.0 / M_PI;
   if (s.budget_keyframes > 0) {
     s.along_images_share = along_sum_ / static_cast<double>(s.budget_keyframes);

@@ -35,7 +35,30 @@ struct AccelerationResidual {
   }
 };
 
-struct PositionPriorResidual {
+struct GyroResidual {
+  Eigen::Quaterniond q_gyro;  // dR_gyro_a_b
+  double dt, w;               // 1/(sigma sqrt(dt))
+  template <typename T>
+  bool operator()(const T* aa_a, const T* aa_b, const T* b, T* r) const {
+    T qa[4], qb[4], qa_inv[4], q_ab[4], q_corr[4], q_pred[4], q_pred_inv[4], q_err[4];
+    ceres::AngleAxisToQuaternion(aa_a, qa);
+    ceres::AngleAxisToQuaternion(aa_b, qb);
+    qa_inv[0] = qa[0], qa_inv[1] = -qa[1], qa_inv[2] = -qa[2], qa_inv[3] = -qa[3];
+    ceres::QuaternionProduct(qa_inv, qb, q_ab);  // R_a^T R_b
+    const T minus_b_dt[3] = {-b[0] * T(dt), -b[1] * T(dt), -b[2] * T(dt)};
+    ceres::AngleAxisToQuaternion(minus_b_dt, q_corr);
+    const T qg[4] = {T(q_gyro.w()), T(q_gyro.x()), T(q_gyro.y()), T(q_gyro.z())};
+    ceres::QuaternionProduct(qg, q_corr, q_pred);  // the gyro's, bias removed
+    q_pred_inv[0] = q_pred[0], q_pred_inv[1] = -q_pred[1], q_pred_inv[2] = -q_pred[2], q_pred_inv[3] = -q_pred[3];
+    ceres::QuaternionProduct(q_pred_inv, q_ab, q_err);
+    // Small-angle log (the error is a few mrad): 2 vec(q), sign-fixed to the short way round.
+    const T s = q_err[0] < T(0) ? T(-2) : T(2);
+    for (int i = 0; i < 3; ++i) r[i] = T(w) * s * q_err[i + 1];
+    return true;
+  }
+};
+
+struct VectorPriorResidual {  // w (v - v0): a position prior, and the gyro bias's
   Eigen::Vector3d p0;
   double w;
   template <typename T>
@@ -76,6 +99,10 @@ void BundleAdjustmentOptions::validate() const {
   if (fixed_keyframes < 1) throw std::invalid_argument("bundle_adjustment.fixed_keyframes must be >= 1");
   if (!(accel_sigma_mps2 >= 0.0) || !std::isfinite(accel_sigma_mps2))
     throw std::invalid_argument("bundle_adjustment.accel_sigma_mps2 must be >= 0 (0: off)");
+  if (!(gyro_noise_rad_per_sqrt_s >= 0.0) || !std::isfinite(gyro_noise_rad_per_sqrt_s))
+    throw std::invalid_argument("bundle_adjustment.gyro_noise_rad_per_sqrt_s must be >= 0 (0: off)");
+  if (!(gyro_bias_sigma_radps > 0.0) || !std::isfinite(gyro_bias_sigma_radps))
+    throw std::invalid_argument("bundle_adjustment.gyro_bias_sigma_radps must be > 0");
 }
 
 std::unique_ptr<ceres::CostFunction> makeAccelerationCost(double t_a, double t_b, double t_c, double sigma_mps2) {
@@ -85,13 +112,21 @@ std::unique_ptr<ceres::CostFunction> makeAccelerationCost(double t_a, double t_b
       new AccelerationResidual{1.0 / (t_b - t_a), 1.0 / (t_c - t_b), 2.0 / (sigma_mps2 * (t_c - t_a))});
 }
 
+std::unique_ptr<ceres::CostFunction> makeGyroCost(const Eigen::Matrix3d& dR_gyro_a_b, double dt_s, double sigma_rad_per_sqrt_s) {
+  if (!(dt_s > 0.0) || !(sigma_rad_per_sqrt_s > 0.0))
+    throw std::invalid_argument("makeGyroCost: needs dt > 0 and sigma > 0");
+  return std::make_unique<ceres::AutoDiffCostFunction<GyroResidual, 3, 3, 3, 3>>(
+      new GyroResidual{Eigen::Quaterniond(dR_gyro_a_b).normalized(), dt_s, 1.0 / (sigma_rad_per_sqrt_s * std::sqrt(dt_s))});
+}
+
 std::unique_ptr<ceres::CostFunction> makeReprojectionCost(const Eigen::Vector3d& m, double focal_px) {
   return std::make_unique<ceres::AutoDiffCostFunction<ReprojectionResidual, 2, 3, 3, 3>>(
       new ReprojectionResidual{m.head<2>() / m.z(), focal_px});
 }
 
 BaReport bundleAdjust(std::vector<BaCamera>& cameras, std::vector<Eigen::Vector3d>& points,
-                      const std::vector<BaObservation>& observations, const BundleAdjustmentOptions& o) {
+                      const std::vector<BaObservation>& observations, const BundleAdjustmentOptions& o,
+                      GyroBias* gyro_bias) {
   o.validate();
   for (const auto& ob : observations)
     if (ob.camera < 0 || ob.camera >= static_cast<int>(cameras.size()) || ob.point < 0 ||
@@ -118,8 +153,8 @@ BaReport bundleAdjust(std::vector<BaCamera>& cameras, std::vector<Eigen::Vector3
   for (std::size_t i = 0; i < cameras.size(); ++i) {
     if (!problem.HasParameterBlock(p[i].data())) continue;
     if (cameras[i].p_prior && cameras[i].p_prior_sigma_m > 0.0)
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PositionPriorResidual, 3, 3>(
-                                   new PositionPriorResidual{*cameras[i].p_prior, 1.0 / cameras[i].p_prior_sigma_m}),
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<VectorPriorResidual, 3, 3>(
+                                   new VectorPriorResidual{*cameras[i].p_prior, 1.0 / cameras[i].p_prior_sigma_m}),
                                nullptr, p[i].data());
     if (o.accel_sigma_mps2 > 0.0 && i >= 2 && problem.HasParameterBlock(p[i - 1].data()) &&
         problem.HasParameterBlock(p[i - 2].data()) && cameras[i - 2].t_s < cameras[i - 1].t_s &&
@@ -128,9 +163,28 @@ BaReport bundleAdjust(std::vector<BaCamera>& cameras, std::vector<Eigen::Vector3
           makeAccelerationCost(cameras[i - 2].t_s, cameras[i - 1].t_s, cameras[i].t_s, o.accel_sigma_mps2).release(),
           nullptr, p[i - 2].data(), p[i - 1].data(), p[i].data());
   }
+  // Beyond the peers (tamar): the gyro's relative rotations as priors, with one bias for the window.
+  const bool gyro = gyro_bias && o.gyro_noise_rad_per_sqrt_s > 0.0;
+  Eigen::Vector3d b = gyro ? gyro_bias->b_cam_radps : Eigen::Vector3d::Zero();
+  if (gyro) {
+    for (std::size_t i = 1; i < cameras.size(); ++i) {
+      const auto &ca = cameras[i - 1], &cb = cameras[i];
+      if (!ca.R_map_cam_gyro || !cb.R_map_cam_gyro || !(cb.t_s > ca.t_s) || (ca.fixed && cb.fixed)) continue;
+      if (!problem.HasParameterBlock(aa[i - 1].data()) || !problem.HasParameterBlock(aa[i].data())) continue;
+      problem.AddResidualBlock(makeGyroCost(ca.R_map_cam_gyro->transpose() * *cb.R_map_cam_gyro, cb.t_s - ca.t_s,
+                                            o.gyro_noise_rad_per_sqrt_s)
+                                   .release(),
+                               nullptr, aa[i - 1].data(), aa[i].data(), b.data());
+    }
+    if (problem.HasParameterBlock(b.data()))
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<VectorPriorResidual, 3, 3>(
+                                   new VectorPriorResidual{gyro_bias->b_cam_radps, 1.0 / o.gyro_bias_sigma_radps}),
+                               nullptr, b.data());
+  }
   for (std::size_t i = 0; i < cameras.size(); ++i) {
     if (!problem.HasParameterBlock(aa[i].data())) continue;
-    if (cameras[i].fixed || cameras[i].fixed_rotation) problem.SetParameterBlockConstant(aa[i].data());
+    const bool hold_rotation = cameras[i].fixed_rotation && !(gyro && cameras[i].R_map_cam_gyro);
+    if (cameras[i].fixed || hold_rotation) problem.SetParameterBlockConstant(aa[i].data());
     if (cameras[i].fixed) problem.SetParameterBlockConstant(p[i].data());
     else if (cameras[i].fixed_coordinate >= 0 && cameras[i].fixed_coordinate < 3)
       problem.SetManifold(p[i].data(), new ceres::SubsetManifold(3, {cameras[i].fixed_coordinate}));
@@ -146,6 +200,7 @@ BaReport bundleAdjust(std::vector<BaCamera>& cameras, std::vector<Eigen::Vector3
     cameras[i].pose.R_map_cam = rotationOf(aa[i]);
     cameras[i].pose.p_cam_in_map = p[i];
   }
+  if (gyro && problem.HasParameterBlock(b.data())) gyro_bias->b_cam_radps = b;
   report.iterations = static_cast<int>(summary.iterations.size());
   report.converged = summary.termination_type == ceres::CONVERGENCE;
   report.final_rms_px = rmsPx(cameras, points, observations, o.focal_px);

@@ -54,7 +54,8 @@ VoResult KeyframeVo::track(TimeNs t_ns, const std::vector<Track>& tracks,
                            const std::optional<Eigen::Vector3d>& p_prior) {
   Frame f;
   f.t_ns = t_ns;
-  f.R_gyro = R_gyro;
+  f.R_gyro_raw = R_gyro;
+  f.R_gyro = correctedAttitude(t_ns, R_gyro);
   f.p_hint = p_hint;
   if (options_.position_prior_sigma_m > 0.0) f.p_prior = p_prior;
   for (const Track& tr : tracks) f.obs.emplace(tr.id, tr.m_cur);
@@ -71,8 +72,8 @@ VoResult KeyframeVo::track(TimeNs t_ns, const std::vector<Track>& tracks,
   }
   if (window_.empty()) {
     MapPose start;
-    if (last_pose_) start = predict(t_ns, R_gyro);
-    else if (R_gyro) start.R_map_cam = *R_gyro;  // the map is upright: the front end's attitude
+    if (last_pose_) start = predict(t_ns, f.R_gyro);
+    else if (f.R_gyro) start.R_map_cam = *f.R_gyro;  // the map is upright: the front end's attitude
     if (!last_pose_ && f.p_prior) start.p_cam_in_map = R_map_world_ * *f.p_prior + t_map_world_;  // tamar: metric
     startMap(f, start);
     r.status = ever_initialised_ ? TrackingStatus::kDegraded : TrackingStatus::kInitialising;
@@ -83,6 +84,16 @@ VoResult KeyframeVo::track(TimeNs t_ns, const std::vector<Track>& tracks,
   r = initialised_ ? trackMap(f) : bootstrap(f);
   setLast(t_ns, r.pose);
   return r;
+}
+
+std::optional<Eigen::Matrix3d> KeyframeVo::correctedAttitude(TimeNs t_ns, const std::optional<Eigen::Matrix3d>& R_raw) const {
+  // tamar: the newest keyframe's adjusted attitude, carried on by the gyro less the estimated bias.
+  if (!gyroEstimated() || !R_raw || window_.empty() || !window_.back().R_gyro_raw) return R_raw;
+  const Keyframe& kf = window_.back();
+  const Eigen::Vector3d minus_b_dt = -gyro_bias_.b_cam_radps * nsToSeconds(t_ns - kf.t_ns);
+  const double a = minus_b_dt.norm();
+  const Eigen::Matrix3d R_bias = a < 1e-15 ? Eigen::Matrix3d::Identity() : Eigen::AngleAxisd(a, minus_b_dt / a).toRotationMatrix();
+  return orthonormal(kf.pose.R_map_cam * kf.R_gyro_raw->transpose() * *R_raw * R_bias);
 }
 
 void KeyframeVo::setLast(TimeNs t_ns, const MapPose& pose) {
@@ -108,6 +119,7 @@ void KeyframeVo::startMap(const Frame& f, const MapPose& pose) {
   kf.t_ns = f.t_ns;
   kf.pose = pose;
   kf.R_gyro = f.R_gyro;
+  kf.R_gyro_raw = f.R_gyro_raw;
   kf.p_hint = f.p_hint;
   kf.p_prior = f.p_prior;
   kf.obs = f.obs;
@@ -255,6 +267,7 @@ std::size_t KeyframeVo::pushKeyframe(const Frame& f, const MapPose& pose) {
   kf.t_ns = f.t_ns;
   kf.pose = pose;
   kf.R_gyro = f.R_gyro;
+  kf.R_gyro_raw = f.R_gyro_raw;
   kf.p_hint = f.p_hint;
   kf.p_prior = f.p_prior;
   kf.obs = f.obs;
@@ -332,6 +345,7 @@ void KeyframeVo::adjustWindow() {
     cams[k].pose = window_[k].pose;
     cams[k].fixed = static_cast<int>(k) < fixed;
     cams[k].fixed_rotation = method_ == PeerMethod::kOpengv2pt;
+    if (gyroEstimated()) cams[k].R_map_cam_gyro = window_[k].R_gyro_raw;
     cams[k].t_s = nsToSeconds(window_[k].t_ns);
     if (window_[k].p_prior && revise_prior_)
       if (const auto revised = revise_prior_(window_[k].t_ns)) window_[k].p_prior = revised;
@@ -365,9 +379,10 @@ void KeyframeVo::adjustWindow() {
       if (const auto it = window_[k].obs.find(ids[j]); it != window_[k].obs.end())
         obs.push_back({static_cast<int>(k), static_cast<int>(j), it->second});
   }
-  bundleAdjust(cams, pts, obs, options_.bundle_adjustment);
+  bundleAdjust(cams, pts, obs, options_.bundle_adjustment, gyroEstimated() ? &gyro_bias_ : nullptr);
   for (std::size_t k = 0; k < window_.size(); ++k) {
     window_[k].pose = cams[k].pose;
+    if (gyroEstimated() && window_[k].R_gyro) window_[k].R_gyro = cams[k].pose.R_map_cam;  // the adjusted attitude
     records_[window_[k].record].pose = cams[k].pose;
   }
   for (std::size_t j = 0; j < ids.size(); ++j) points_[ids[j]] = pts[j];

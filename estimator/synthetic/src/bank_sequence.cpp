@@ -61,6 +61,7 @@ void BankSequenceOptions::validate() const {
   if (!(noise_px >= 0.0) || !(gps_noise_m >= 0.0)) bad("noise", "must be >= 0");
   if (!(track_break_per_frame >= 0.0 && track_break_per_frame < 1.0)) bad("track_break_per_frame", "must be in [0, 1)");
   if (!(outlier_fraction >= 0.0 && outlier_fraction <= 0.5)) bad("outlier_fraction", "must be in [0, 0.5]");
+  if (!gyro_bias_radps.allFinite() || !(gyro_bias_radps.norm() < 0.1)) bad("gyro_bias_radps", "must be finite, |b| < 0.1 rad/s");
   camera.validate();
 }
 
@@ -87,7 +88,7 @@ void addBankImu(const BankSequenceOptions& o, const Motion& motion, BankSequence
     const Eigen::AngleAxisd d(motion.R_world_imu(std::max(t - h, 0.0)).transpose() * motion.R_world_imu(t + h));
     ImuSample s;
     s.t_ns = secondsToNs(t);
-    s.gyro_radps = d.angle() * d.axis() / (t + h - std::max(t - h, 0.0));
+    s.gyro_radps = d.angle() * d.axis() / (t + h - std::max(t - h, 0.0)) + o.gyro_bias_radps;
     s.accel_mps2 = motion.R_world_imu(t).transpose() * Eigen::Vector3d(0.0, 0.0, 9.81);
     s.sequence = static_cast<std::uint32_t>(k);
     seq.imu.push_back(s);

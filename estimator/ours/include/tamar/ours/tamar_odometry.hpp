@@ -44,12 +44,6 @@ struct TamarOptions {
   peers::KeyframeVoOptions vo = [] {  ///< the peers' pipeline, with tamar's additions switched on
     peers::KeyframeVoOptions v;
     v.position_prior_sigma_m = 0.5;          // the GPS track's relative error over a window (m)
-    // A longer window with more of it held: the oldest 4 of 12 keyframes fix the gauge, so the map's
-    // scale is tied over a longer baseline (ORB-SLAM's local BA holds the older keyframes that see
-    // the window's points for the same reason). Measured against 8 and 2 (docs/tamar.md, "The
-    // gauge"): 12.9 -> 5.1 %, 9.6 -> 3.3 %, 29.0 -> 17.5 % on the three rendered runs.
-    v.window_keyframes = 12;
-    v.bundle_adjustment.fixed_keyframes = 4;
     // The boat-dynamics prior (bundle_adjustment.accel_sigma_mps2) is off: measured, it shrank the
     // map once the GPS priors left the window (docs/tamar.md).
     return v;
@@ -74,6 +68,8 @@ struct TamarStats {
   std::size_t outage_frames_from_map = 0;  ///< outage frames whose position the map tracked
   std::size_t registrations = 0;         ///< yaw fits of the map to the GPS track
   double yaw_correction_deg = 0.0;       ///< the last fit's yaw (world from the gyro's map)
+  /// The gyro bias the bundle adjustment estimated (camera axes, rad/s; zero with the gyro prior off).
+  Eigen::Vector3d gyro_bias_cam_radps = Eigen::Vector3d::Zero();
 };
 
 class TamarOdometry : public Odometry {

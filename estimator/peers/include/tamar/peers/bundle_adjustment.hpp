@@ -1,10 +1,13 @@
 // Local bundle adjustment of the keyframe peers with Ceres: the last N keyframes and the map
 // points they see, reprojection residuals in pixels, a robust (Huber) loss, automatic derivatives.
-// Gauge (7 DOF for a monocular map): the two oldest keyframes are held (position, orientation,
-// scale). With `fixed_keyframes: 1` only the oldest is held and the scale by the largest coordinate
-// of the next one's offset from it (ceres::SubsetManifold); measured worse on the synthetic bank
-// (essential5pt 13 % scale drift per 100 m against 7 %), so not the default.
-// opengv2pt holds every rotation (they come from the gyro) and adjusts positions and points only.
+// Gauge (7 DOF for a monocular map): the oldest `fixed_keyframes` are held (position, orientation,
+// scale; 2 here, 4 in KeyframeVoOptions). With `fixed_keyframes: 1` only the oldest is held and
+// the scale by the largest coordinate of the next one's offset from it (ceres::SubsetManifold);
+// measured worse on the synthetic bank (essential5pt 13 % scale drift per 100 m against 7 %), so
+// not the default.
+// opengv2pt holds every rotation (they come from the gyro) and adjusts positions and points only;
+// tamar's gyro-bias state (gyro_noise_rad_per_sqrt_s > 0, off by default) adjusts them too, under
+// the gyro's relative rotations less one bias per window (docs/tamar.md, "The gyro-bias state").
 #pragma once
 
 #include <Eigen/Core>
@@ -29,7 +32,19 @@ struct BundleAdjustmentOptions {
   /// Beyond the peers (`tamar` only; 0 = off): the boat's dynamics as a prior, the velocity change
   /// between consecutive keyframe steps ~ N(0, (accel_sigma_mps2 * dt)^2) per axis (m/s^2).
   double accel_sigma_mps2 = 0.0;
+  /// Beyond the peers (`tamar` only; 0 = off, the rotations are the gyro's and held): the gyro's
+  /// relative rotation between consecutive keyframes becomes a prior, with this angle random walk
+  /// (rad/sqrt(s)), and the rotations and a constant gyro bias are adjusted with the points.
+  double gyro_noise_rad_per_sqrt_s = 0.0;
+  /// The bias's prior about its last estimate (rad/s per axis), in each adjustment.
+  double gyro_bias_sigma_radps = 1e-4;
   void validate() const;
+};
+
+/// The gyro bias estimated by the bundle adjustment (camera axes, rad/s): the gyro reads the true
+/// rate plus this. In and out of bundleAdjust (the prior's mean in, the estimate out).
+struct GyroBias {
+  Eigen::Vector3d b_cam_radps = Eigen::Vector3d::Zero();
 };
 
 struct BaCamera {
@@ -41,6 +56,9 @@ struct BaCamera {
   /// Beyond the peers (`tamar` only): a prior on the position (map = world), e.g. the GPS track.
   std::optional<Eigen::Vector3d> p_prior;
   double p_prior_sigma_m = 1.0;
+  /// Beyond the peers (`tamar` only): the gyro's attitude at this camera (map axes, before any bias
+  /// correction), for the relative-rotation prior.
+  std::optional<Eigen::Matrix3d> R_map_cam_gyro;
 };
 
 struct BaObservation {
@@ -64,8 +82,16 @@ std::unique_ptr<ceres::CostFunction> makeReprojectionCost(const Eigen::Vector3d&
 /// r = ((p_c - p_b)/(t_c - t_b) - (p_b - p_a)/(t_b - t_a)) / (sigma * (t_c - t_a) / 2), 3 residuals.
 std::unique_ptr<ceres::CostFunction> makeAccelerationCost(double t_a, double t_b, double t_c, double sigma_mps2);
 
+/// The gyro prior of two consecutive cameras a, b (dt = t_b - t_a > 0): with the gyro's relative
+/// rotation dR = R_a_gyro^T R_b_gyro, r = Log((dR Exp(-b dt))^T R_a^T R_b) / (sigma sqrt(dt)),
+/// 3 residuals over (angle-axis of R_a [3], angle-axis of R_b [3], bias [3]).
+std::unique_ptr<ceres::CostFunction> makeGyroCost(const Eigen::Matrix3d& dR_gyro_a_b, double dt_s, double sigma_rad_per_sqrt_s);
+
 /// Adjusts `cameras` and `points` in place. Throws std::invalid_argument on indices out of range.
+/// `gyro_bias`: with options.gyro_noise_rad_per_sqrt_s > 0, the bias's prior mean in, its estimate
+/// out (nullptr: the gyro prior is not used).
 BaReport bundleAdjust(std::vector<BaCamera>& cameras, std::vector<Eigen::Vector3d>& points,
-                      const std::vector<BaObservation>& observations, const BundleAdjustmentOptions& options);
+                      const std::vector<BaObservation>& observations, const BundleAdjustmentOptions& options,
+                      GyroBias* gyro_bias = nullptr);
 
 }  // namespace tamar::peers

@@ -40,7 +40,11 @@ struct KeyframeVoOptions {
   double keyframe_parallax_deg = 1.5;  ///< median de-rotated parallax since the last keyframe
   int keyframe_max_frames = 20;        ///< or this many frames (1 s at 20 fps)
   int keyframe_min_map_inliers = 60;   ///< or fewer map points tracked than this
-  int window_keyframes = 8;            ///< local bundle adjustment window
+  /// Local bundle adjustment window; its oldest bundle_adjustment.fixed_keyframes (4) are held.
+  /// 4 of 12 in place of 2 of 8 (measured, docs/tamar.md "The gauge": tamar better on 7 of 8 rendered
+  /// runs, opengv2pt on 4 of 6, both better on the mean; ORB-SLAM's local BA likewise holds the older keyframes that see
+  /// the window's points, which ties the scale over a longer baseline).
+  int window_keyframes = 12;
   int init_max_frames = 60;            ///< a bootstrap that finds no two-view motion restarts after this
   int min_init_points = 30;            ///< points the two first keyframes must triangulate
   int lost_after_frames = 10;          ///< consecutive frames without a pose: the map is lost
@@ -49,7 +53,11 @@ struct KeyframeVoOptions {
   TranslationOnlyOptions translation;
   AbsolutePoseOptions absolute;
   TriangulationOptions triangulation;
-  BundleAdjustmentOptions bundle_adjustment;
+  BundleAdjustmentOptions bundle_adjustment = [] {
+    BundleAdjustmentOptions b;
+    b.fixed_keyframes = 4;
+    return b;
+  }();
   /// Beyond the peers (`tamar` only; 0 = off, the peers' choice): the map is the world frame, started
   /// at the first position prior given to track(), and each keyframe's prior (the GPS track) enters
   /// the bundle adjustment with this standard deviation (m).
@@ -113,13 +121,17 @@ class KeyframeVo {
   int epoch() const { return epoch_; }
   bool everInitialised() const { return ever_initialised_; }
   PeerMethod method() const { return method_; }
+  /// tamar (bundle_adjustment.gyro_noise_rad_per_sqrt_s > 0): the gyro bias the adjustments
+  /// estimated (camera axes, rad/s); zero otherwise.
+  const GyroBias& gyroBias() const { return gyro_bias_; }
 
  private:
   using Obs = std::unordered_map<std::uint64_t, Eigen::Vector3d>;
   struct Keyframe {
     TimeNs t_ns = 0;
     MapPose pose;
-    std::optional<Eigen::Matrix3d> R_gyro;
+    std::optional<Eigen::Matrix3d> R_gyro;      ///< the attitude the geometry used (bias-corrected with the gyro prior)
+    std::optional<Eigen::Matrix3d> R_gyro_raw;  ///< the front end's, as given
     std::optional<Eigen::Vector3d> p_hint;
     std::optional<Eigen::Vector3d> p_prior;
     Obs obs;
@@ -128,7 +140,8 @@ class KeyframeVo {
   struct Frame {
     TimeNs t_ns = 0;
     Obs obs;
-    std::optional<Eigen::Matrix3d> R_gyro;
+    std::optional<Eigen::Matrix3d> R_gyro;      ///< as in Keyframe
+    std::optional<Eigen::Matrix3d> R_gyro_raw;
     std::optional<Eigen::Vector3d> p_hint;
     std::optional<Eigen::Vector3d> p_prior;
   };
@@ -145,6 +158,8 @@ class KeyframeVo {
   void startMap(const Frame& f, const MapPose& pose);
   std::size_t pushKeyframe(const Frame& f, const MapPose& pose);
   void setLast(TimeNs t_ns, const MapPose& pose);
+  bool gyroEstimated() const { return options_.bundle_adjustment.gyro_noise_rad_per_sqrt_s > 0.0; }
+  std::optional<Eigen::Matrix3d> correctedAttitude(TimeNs t_ns, const std::optional<Eigen::Matrix3d>& R_raw) const;
 
   PeerMethod method_;
   KeyframeVoOptions options_;
@@ -165,6 +180,7 @@ class KeyframeVo {
   std::function<std::optional<Eigen::Vector3d>(TimeNs)> revise_prior_;
   Eigen::Matrix3d R_map_world_ = Eigen::Matrix3d::Identity();
   Eigen::Vector3d t_map_world_ = Eigen::Vector3d::Zero();
+  GyroBias gyro_bias_;
 };
 
 }  // namespace tamar::peers

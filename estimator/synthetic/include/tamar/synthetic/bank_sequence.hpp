@@ -37,6 +37,7 @@ struct BankSequenceOptions {
   double track_break_per_frame = 0.01;   ///< probability a track ends and restarts with a new id
   double outlier_fraction = 0.02;        ///< tracks that drift 0.3 px per frame
   double gps_noise_m = 1.0;              ///< horizontal, per fix
+  Eigen::Vector3d gyro_bias_radps = Eigen::Vector3d::Zero();  ///< added to every gyro sample (IMU axes)
   double camera_height_m = 2.0;
   double roll_amplitude_rad = 0.03, pitch_amplitude_rad = 0.015, yaw_amplitude_rad = 0.01;
   PinholeRadtan camera = flea3Default();
