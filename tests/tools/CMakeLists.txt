@@ -36,3 +36,7 @@ if(Python3_Interpreter_FOUND)
   set_tests_properties(LongFunctions.NoneOver100LinesInTheLibrariesAndTools LongFunctions.ScriptFindsTheLongOnes
                        PROPERTIES LABELS unit)
 endif()
+# tamar beats dead reckoning in a short rendered outage (issue 14): about 80 s on 2 idle cores.
+tamar_add_gtest(NAME test_tools_tamar_outage SOURCES test_tamar_outage.cpp LIBS nlohmann_json::nlohmann_json
+  LABELS integration TIMEOUT 900)
+add_dependencies(test_tools_tamar_outage tamar)
