@@ -42,7 +42,7 @@ struct KeyframeVoOptions {
   int keyframe_min_map_inliers = 60;   ///< or fewer map points tracked than this
   /// Local bundle adjustment window; its oldest bundle_adjustment.fixed_keyframes (4) are held.
   /// 4 of 12 in place of 2 of 8 (measured, docs/tamar.md "The gauge": tamar better on 7 of 8 rendered
-  /// runs, opengv2pt on 4 of 6, both better on the mean; ORB-SLAM's local BA likewise holds the older keyframes that see
+  /// runs, opengv2pt on 5 of 7, both better on the mean; ORB-SLAM's local BA likewise holds the older keyframes that see
   /// the window's points, which ties the scale over a longer baseline).
   int window_keyframes = 12;
   int init_max_frames = 60;            ///< a bootstrap that finds no two-view motion restarts after this
