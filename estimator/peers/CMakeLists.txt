@@ -11,6 +11,7 @@ tamar_add_library(NAME peers
     src/registration.cpp
     src/keyframe_vo.cpp
     src/frame_tracks.cpp
+    src/anchored_output.cpp
     src/peer_odometry.cpp
   PUBLIC_DEPS tamar::estimator
   PRIVATE_DEPS opengv opencv_calib3d Ceres::ceres)

@@ -76,25 +76,15 @@ PoseEstimate TamarOdometry::addFrame(const CameraFrame& frame) {
     const auto R_wc_gyro = front_end_.ready() ? front_end_.cameraOrientationAt(frame.t_ns) : std::nullopt;
     tracks = frame_tracks_.track(frame, R_wc_gyro);
   }
-  if (!tracks) {  // invalid, of another size, or out of order
-    PoseEstimate out;
-    out.t_ns = frame.t_ns;
-    out.status = TrackingStatus::kLost;
-    if (prev_T_world_cam_) out.T_world_cam = *prev_T_world_cam_;
-    return out;
-  }
+  if (!tracks) return output_.lost(frame.t_ns);  // invalid, of another size, or out of order
   return addTracks(frame.t_ns, *tracks);
 }
 
 PoseEstimate TamarOdometry::addTracks(TimeNs t_ns, const std::vector<Track>& tracks) {
+  if (t_ns <= prev_t_ns_) return output_.lost(t_ns);
   PoseEstimate out;
   out.t_ns = t_ns;
   out.status = TrackingStatus::kInitialising;
-  if (t_ns <= prev_t_ns_) {
-    out.status = TrackingStatus::kLost;
-    if (prev_T_world_cam_) out.T_world_cam = *prev_T_world_cam_;
-    return out;
-  }
   const auto R_wc_gyro = front_end_.ready() ? front_end_.cameraOrientationAt(t_ns) : std::nullopt;
   const auto p_gps = front_end_.anchor(t_ns);
   // The GPS track: the receiver's velocity integrated from the first anchor of a GPS segment
@@ -108,21 +98,8 @@ PoseEstimate TamarOdometry::addTracks(TimeNs t_ns, const std::vector<Track>& tra
     anchors_.push_back({vo_.keyframes().size() - 1, vo_.keyframes().back().t_ns});
     refitRegistration();
   }
-  if (R_wc_gyro && p_gps) {
-    out.T_world_cam.linear() = *R_wc_gyro;
-    out.T_world_cam.translation() = *p_gps;
-    out.status = TrackingStatus::kGpsAnchored;
-    in_outage_ = false;
-    last_anchor_world_m_ = *p_gps;
-    last_anchor_map_ = vo.pose.p_cam_in_map;
-  } else if (R_wc_gyro && prev_T_world_cam_) {
-    out = outagePose(t_ns, vo, *R_wc_gyro);
-  } else if (prev_T_world_cam_) {
-    out.T_world_cam = *prev_T_world_cam_;
-    out.status = TrackingStatus::kLost;
-  }
-  if (out.status != TrackingStatus::kInitialising) prev_T_world_cam_ = out.T_world_cam;
-  prev_anchored_ = out.status == TrackingStatus::kGpsAnchored;
+  out = output_.choose(out, R_wc_gyro, p_gps, vo.pose.p_cam_in_map,
+                       [&](const Eigen::Matrix3d& R) { return outagePose(t_ns, vo, R); });
   prev_t_ns_ = t_ns;
   return out;
 }
@@ -137,25 +114,15 @@ PoseEstimate TamarOdometry::outagePose(TimeNs t_ns, const peers::VoResult& vo, c
   ++stats_.outage_frames;
   if (!vo_.everInitialised()) {
     // No map yet: the front end's dead-reckoned prior, and say so.
-    MotionPriorInput in;
-    in.p_prev_cam_in_world = prev_T_world_cam_->translation();
-    in.t_prev_ns = prev_t_ns_;
-    in.prev_gps_anchored = prev_anchored_;
-    in.t_ns = t_ns;
-    in.R_world_cam = R_wc_gyro;
-    out.T_world_cam.translation() = front_end_.predict(in).p_pred_cam_in_world;
+    out.T_world_cam.translation() = output_.deadReckoned(front_end_, prev_t_ns_, t_ns, R_wc_gyro);
     out.status = TrackingStatus::kDegraded;
     return out;
-  }
-  if (!in_outage_) {
-    // Continuity at the outage start: the last GPS anchor, as every estimator.
-    in_outage_ = true;
-    outage_offset_m_ = last_anchor_world_m_ - registration_.apply(last_anchor_map_);
   }
   // With the gyro prior on, the map's adjusted attitude (the gyro less its estimated bias).
   const bool gyro_estimated = vo_.options().bundle_adjustment.gyro_noise_rad_per_sqrt_s > 0.0;
   out.T_world_cam.linear() = registration_.R_world_map * (gyro_estimated ? vo.pose.R_map_cam : R_wc_gyro);
-  out.T_world_cam.translation() = registration_.apply(vo.pose.p_cam_in_map) + outage_offset_m_;
+  // Continuity at the outage start: the last GPS anchor, as every estimator.
+  out.T_world_cam.translation() = registration_.apply(vo.pose.p_cam_in_map) + output_.outageOffset(registration_);
   out.status = vo.status == TrackingStatus::kInitialising ? TrackingStatus::kDegraded : vo.status;
   if (vo.status == TrackingStatus::kTracking) ++stats_.outage_frames_from_map;
   if (vo.keyframe) accountBudget();

@@ -47,13 +47,7 @@ PoseEstimate PeerOdometry::addFrame(const CameraFrame& frame) {
     const auto R_wc_gyro = front_end_.ready() ? front_end_.cameraOrientationAt(frame.t_ns) : std::nullopt;
     tracks = frame_tracks_.track(frame, R_wc_gyro);
   }
-  if (!tracks) {  // invalid, of another size, or out of order
-    PoseEstimate out;
-    out.t_ns = frame.t_ns;
-    out.status = TrackingStatus::kLost;
-    if (prev_T_world_cam_) out.T_world_cam = *prev_T_world_cam_;
-    return out;
-  }
+  if (!tracks) return output_.lost(frame.t_ns);  // invalid, of another size, or out of order
   return addTracks(frame.t_ns, *tracks);
 }
 
@@ -77,14 +71,10 @@ void PeerOdometry::refitRegistration(TimeNs t_ns) {
 }
 
 PoseEstimate PeerOdometry::addTracks(TimeNs t_ns, const std::vector<Track>& tracks) {
+  if (t_ns <= prev_t_ns_) return output_.lost(t_ns);
   PoseEstimate out;
   out.t_ns = t_ns;
   out.status = TrackingStatus::kInitialising;
-  if (t_ns <= prev_t_ns_) {
-    out.status = TrackingStatus::kLost;
-    if (prev_T_world_cam_) out.T_world_cam = *prev_T_world_cam_;
-    return out;
-  }
   const auto R_wc_gyro = front_end_.ready() ? front_end_.cameraOrientationAt(t_ns) : std::nullopt;
   const auto p_gps = front_end_.anchor(t_ns);
   const VoResult vo = vo_.track(t_ns, tracks, R_wc_gyro, p_gps);
@@ -93,7 +83,7 @@ PoseEstimate PeerOdometry::addTracks(TimeNs t_ns, const std::vector<Track>& trac
   out.quality.inliers = vo.inliers;
   out.quality.parallax_deg = vo.parallax_deg;
   if (p_gps) {
-    if (!gps_track_m_ || !prev_anchored_) {  // a new GPS segment: a new track, new pairs
+    if (!gps_track_m_ || !output_.previousAnchored()) {  // a new GPS segment: a new track, new pairs
       gps_track_m_ = *p_gps;
       if (options_.register_to_velocity) anchors_.clear();
     }
@@ -105,21 +95,8 @@ PoseEstimate PeerOdometry::addTracks(TimeNs t_ns, const std::vector<Track>& trac
       anchors_.erase(anchors_.begin());
     refitRegistration(t_ns);
   }
-  if (R_wc_gyro && p_gps) {
-    out.T_world_cam.linear() = *R_wc_gyro;
-    out.T_world_cam.translation() = *p_gps;
-    out.status = TrackingStatus::kGpsAnchored;
-    in_outage_ = false;
-    last_anchor_world_m_ = *p_gps;
-    last_anchor_map_ = vo.pose.p_cam_in_map;
-  } else if (R_wc_gyro && prev_T_world_cam_) {
-    out = outagePose(t_ns, vo, *R_wc_gyro);
-  } else if (prev_T_world_cam_) {
-    out.T_world_cam = *prev_T_world_cam_;
-    out.status = TrackingStatus::kLost;
-  }
-  if (out.status != TrackingStatus::kInitialising) prev_T_world_cam_ = out.T_world_cam;
-  prev_anchored_ = out.status == TrackingStatus::kGpsAnchored;
+  out = output_.choose(out, R_wc_gyro, p_gps, vo.pose.p_cam_in_map,
+                       [&](const Eigen::Matrix3d& R) { return outagePose(t_ns, vo, R); });
   prev_p_map_ = vo.pose.p_cam_in_map;
   prev_t_ns_ = t_ns;
   return out;
@@ -132,29 +109,17 @@ PoseEstimate PeerOdometry::outagePose(TimeNs t_ns, const VoResult& vo, const Eig
   out.quality.inliers = vo.inliers;
   out.quality.parallax_deg = vo.parallax_deg;
   const double dt = nsToSeconds(t_ns - prev_t_ns_);
-  (void)dt;
-  Eigen::Vector3d p = prev_T_world_cam_->translation();
+  Eigen::Vector3d p = output_.previous()->translation();
   if (!registration_) {
     // No metric map (never registered): the front end's dead-reckoned prior, and say so.
-    MotionPriorInput in;
-    in.p_prev_cam_in_world = p;
-    in.t_prev_ns = prev_t_ns_;
-    in.prev_gps_anchored = prev_anchored_;
-    in.t_ns = t_ns;
-    in.R_world_cam = R_wc_gyro;
-    p = front_end_.predict(in).p_pred_cam_in_world;
     out.status = TrackingStatus::kDegraded;
     out.T_world_cam.linear() = R_wc_gyro;
-    out.T_world_cam.translation() = p;
+    out.T_world_cam.translation() = output_.deadReckoned(front_end_, prev_t_ns_, t_ns, R_wc_gyro);
     return out;
   }
-  if (!in_outage_) {
-    // Continuity at the outage start: the last GPS anchor, as ours.
-    in_outage_ = true;
-    outage_offset_m_ = last_anchor_world_m_ - registration_->apply(last_anchor_map_);
-  }
+  const Eigen::Vector3d& offset_m = output_.outageOffset(*registration_);  // continuity at the outage start
   if (options_.scale == PeerScale::kMap) {
-    p = registration_->apply(vo.pose.p_cam_in_map) + outage_offset_m_;
+    p = registration_->apply(vo.pose.p_cam_in_map) + offset_m;
   } else {
     // The direction from the map, the length from the last speed over ground.
     const Eigen::Vector3d step = registration_->R_world_map * (vo.pose.p_cam_in_map - prev_p_map_);

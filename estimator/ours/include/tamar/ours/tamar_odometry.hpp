@@ -28,6 +28,7 @@
 #include "tamar/peers/frame_tracks.hpp"
 #include "tamar/estimator/front_end.hpp"
 #include "tamar/estimator/odometry.hpp"
+#include "tamar/peers/anchored_output.hpp"
 #include "tamar/peers/keyframe_vo.hpp"
 #include "tamar/peers/registration.hpp"
 
@@ -97,7 +98,7 @@ class TamarOdometry : public Odometry {
   peers::FrameTracks frame_tracks_;
   peers::KeyframeVo vo_;
   TimeNs prev_t_ns_ = -1;
-  bool prev_anchored_ = false;
+  peers::AnchoredOutput output_;
   /// The GPS track of the current GPS segment: the receiver's velocity (world, m/s) at each fix,
   /// integrated by the trapezoid rule from the segment's first fix (linear between fixes; past the
   /// last one, its velocity held until the next comes and revises the priors). A velocity held
@@ -109,11 +110,6 @@ class TamarOdometry : public Odometry {
   };
   GpsTrack gps_track_;
   bool gps_segment_open_ = false;
-  bool in_outage_ = false;
-  Eigen::Vector3d outage_offset_m_ = Eigen::Vector3d::Zero();  ///< world = map + offset in the outage
-  Eigen::Vector3d last_anchor_world_m_ = Eigen::Vector3d::Zero();
-  Eigen::Vector3d last_anchor_map_ = Eigen::Vector3d::Zero();
-  std::optional<Eigen::Isometry3d> prev_T_world_cam_;
   /// The map is metric (the GPS priors) but its yaw is the gyro's, aligned once from a course
   /// that includes the crab: a rigid yaw + translation fit of the keyframes to the GPS track
   /// removes that offset (peers::fitMapToWorld without scale).

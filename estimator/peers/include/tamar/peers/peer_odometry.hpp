@@ -18,6 +18,7 @@
 
 #include "tamar/estimator/camera_model.hpp"
 #include "tamar/estimator/feature_tracker.hpp"
+#include "tamar/peers/anchored_output.hpp"
 #include "tamar/peers/frame_tracks.hpp"
 #include "tamar/estimator/front_end.hpp"
 #include "tamar/estimator/odometry.hpp"
@@ -86,8 +87,8 @@ class PeerOdometry : public Odometry {
   FrontEnd front_end_;
   FrameTracks frame_tracks_;
   KeyframeVo vo_;
-  bool prev_anchored_ = false;
   TimeNs prev_t_ns_ = -1;
+  AnchoredOutput output_;
 
   struct KeyframeAnchor {
     std::size_t record = 0;
@@ -98,12 +99,7 @@ class PeerOdometry : public Odometry {
   std::optional<Eigen::Vector3d> gps_track_m_;  ///< the velocity-integrated GPS track at the last frame
   std::optional<MapToWorld> registration_;
   std::size_t registrations_ = 0;
-  bool in_outage_ = false;
-  Eigen::Vector3d outage_offset_m_ = Eigen::Vector3d::Zero();
-  std::optional<Eigen::Isometry3d> prev_T_world_cam_;
   Eigen::Vector3d prev_p_map_ = Eigen::Vector3d::Zero();
-  Eigen::Vector3d last_anchor_world_m_ = Eigen::Vector3d::Zero();
-  Eigen::Vector3d last_anchor_map_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d last_step_dir_world_ = Eigen::Vector3d::Zero();
   std::map<std::string, int> vo_statuses_;
 };
