@@ -3,7 +3,8 @@
 // of issue 16: reflections and the Flea3 sensor (noise, blur over the 5 ms exposure, gain).
 // Prints frames/s, process CPU ms per frame (all threads: hardly load-dependent), the triangle
 // count and the time split per stage as counters. Run: build/bin/bench_render
-// Args: (waves on, depth mode 0 log / 1 standard, realism 0 off / 1 reflections + sensor).
+// Args: (waves on, depth mode 0 log per vertex / 1 standard / 2 log per fragment, realism 0 off /
+// 1 reflections + sensor).
 // TAMAR_BENCH_MIN_TIME_S (default 3) sets the time per configuration (longer runs for perf).
 // Instructions independent of load: valgrind --tool=callgrind --instr-atstart=no
 // build/bin/bench_render --benchmark_filter=BM_RenderDefaultEstuary/1/0/1 with TAMAR_BENCH_FRAMES=4
@@ -70,7 +71,9 @@ tamar::sim::WaveSample benchSurface(double x, double y, double t) {
 void BM_RenderDefaultEstuary(benchmark::State& state) {
   const auto route = defaultRoute();
   SceneOptions o;
-  o.depth_mode = state.range(1) ? DepthMode::kStandard : DepthMode::kLogarithmic;
+  o.depth_mode = state.range(1) == 0 ? DepthMode::kLogarithmic
+                 : state.range(1) == 1 ? DepthMode::kStandard
+                                       : DepthMode::kLogarithmicFragment;
   const bool realism = state.range(2) != 0;
   o.reflections = realism;
   const Estuary e = EstuaryGenerator(o).generate(route, 1);
@@ -124,10 +127,11 @@ void BM_RenderDefaultEstuary(benchmark::State& state) {
   state.counters["cpu_readback"] = cpu.readback_ms / n;
   state.counters["canvas_px"] = r.canvasSize().area();
 }
-// Args: (waves on, depth mode: 0 logarithmic, 1 standard OpenGL depth, realism).
+// Args: (waves on, depth mode: 0 logarithmic (per vertex), 1 standard OpenGL depth, 2 logarithmic
+// per fragment, realism).
 // TAMAR_BENCH_FRAMES=N: exactly N timed frames (for callgrind) instead of TAMAR_BENCH_MIN_TIME_S.
 benchmark::internal::Benchmark* renderArgs(benchmark::internal::Benchmark* b) {
-  b->Args({0, 0, 0})->Args({1, 0, 0})->Args({1, 0, 1})->Args({1, 1, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+  b->Args({0, 0, 0})->Args({1, 0, 0})->Args({1, 0, 1})->Args({1, 1, 1})->Args({1, 2, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
   if (const char* n = std::getenv("TAMAR_BENCH_FRAMES")) return b->Iterations(std::max(1, std::atoi(n)));
   return b->MinTime(std::getenv("TAMAR_BENCH_MIN_TIME_S") ? std::atof(std::getenv("TAMAR_BENCH_MIN_TIME_S")) : 3.0);
 }

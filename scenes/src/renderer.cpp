@@ -142,18 +142,38 @@ struct ShaderSetup {
 
   /// `label`: the pixel class (labelOf) written to the alpha channel; `tcoord_impl`: replaces
   /// VTK's texture lookup (the water's reflection), empty for VTK's own.
-  void apply(vtkActor* actor, bool haze, int label, const std::string& tcoord_impl = {}) const {
+  void apply(vtkActor* actor, bool haze, int label, const std::string& tcoord_impl = {},
+             bool exact_depth = false) const {
     vtkShaderProperty* sp = actor->GetShaderProperty();
     // gl_FragCoord.w = 1 / w_clip = 1 / z_cam for a perspective projection: the metric depth of
     // the fragment, in float precision, whatever the depth buffer does with it.
-    if (depth_mode == DepthMode::kLogarithmic) {
+    const double log_fn = std::log(far_m / near_m);
+    char buf[320];
+    if (depth_mode == DepthMode::kLogarithmicFragment || (exact_depth && depth_mode == DepthMode::kLogarithmic)) {
       // Logarithmic depth: d = ln(z / near) / ln(far / near), uniform relative precision
-      // (2^-24 ln(far/near) ~ 6e-7 of z for 0.5 m .. 20 km).
-      char buf[256];
+      // (2^-24 ln(far/near) ~ 6e-7 of z for 0.5 m .. 20 km), exact per fragment.
       std::snprintf(buf, sizeof buf,
                     "gl_FragDepth = clamp(log((1.0 / gl_FragCoord.w) / %.9g) / %.9g, 0.0, 0.99999994);\n", near_m,
-                    std::log(far_m / near_m));
+                    log_fn);
       sp->AddFragmentShaderReplacement("//VTK::Depth::Impl", true, buf, false);
+    } else if (depth_mode == DepthMode::kLogarithmic) {
+      // The same d at the vertices: z_clip = w (2 d - 1), so that z_ndc = 2 d - 1 (w = z_cam for
+      // a perspective projection). The fragment shader then leaves the depth alone and llvmpipe
+      // tests it before shading (bench_render: the main pass draws ~1.6x faster than with
+      // gl_FragDepth). Across a triangle d is interpolated linearly on screen, where ln z is not:
+      // the error is 0 for constant depth and at most ~ln(z_max/z_min)^2 / 8 of z (interpolated
+      // depths lie behind the surface). Behind the near plane (w < near) z_clip continues along
+      // the tangent of w (2 d - 1) at w = near, so that z_clip + w is convex in w: a triangle
+      // crossing the near plane is then clipped in front of it, never beyond (no hole); the
+      // cut may fall behind the eye for a triangle far larger than its distance, where the
+      // side planes clip it (the first water rings are the only triangles that cross).
+      std::snprintf(buf, sizeof buf,
+                    "//VTK::PositionVC::Impl\n"
+                    "  { float w = gl_Position.w;\n"
+                    "    gl_Position.z = w >= %.9g ? w * (2.0 * log(w / %.9g) / %.9g - 1.0)\n"
+                    "                            : -w + 2.0 * (w - %.9g) / %.9g; }\n",
+                    near_m, near_m, log_fn, near_m, log_fn);
+      sp->AddVertexShaderReplacement("//VTK::PositionVC::Impl", true, buf, false);
     }
     std::string code = tcoord_impl.empty() ? std::string("//VTK::TCoord::Impl\n") : tcoord_impl;
     if (haze && haze_visibility_m > 0.0) {
@@ -216,7 +236,10 @@ std::vector<SceneActor> buildActors(const Estuary& estuary, const ShaderSetup& s
       p->SetSpecularPower(20.0);
     }
     p->BackfaceCullingOff();
-    shaders.apply(actor, !isTestMaterial(m.material), labelOf(m.material));
+    // Per-vertex logarithmic depth only on the detail meshes (trees, reeds, boats: small
+    // triangles, deep overlap, where the early depth test pays); terrain, hills, quays and
+    // buildings are large triangles seen at grazing angles and keep the exact depth.
+    shaders.apply(actor, !isTestMaterial(m.material), labelOf(m.material), {}, !m.detail);
     renderer->AddActor(actor);
     out.push_back({actor, m.bounds(), m.triangles.size(), m.detail});
   }
@@ -550,7 +573,7 @@ void EstuaryRenderer::Impl::addWaterActor(const SceneOptions& o) {
   p->SetSpecularColor(1.0, 0.97, 0.9);
   p->BackfaceCullingOff();
   const std::string tcoord_impl = o.reflections ? attachReflection(o) : std::string();
-  shaders.apply(water_actor, true, kLabelWater, tcoord_impl);
+  shaders.apply(water_actor, true, kLabelWater, tcoord_impl, true);
   renderer->AddActor(water_actor);
 }
 
@@ -805,7 +828,7 @@ double EstuaryRenderer::Impl::mirrorDepth(const Eigen::Vector2d& px, double log_
   for (int y = y0; y >= std::max(0, y0 - kMirrorSearch) && d >= 0.99999994; --y)  // GL rows: down the image
     d = refl_depth[static_cast<std::size_t>(y) * static_cast<std::size_t>(rw) + static_cast<std::size_t>(x)];
   if (d >= 0.99999994) return std::numeric_limits<double>::infinity();
-  return options.depth_mode == DepthMode::kLogarithmic ? near_m * std::exp(d * log_fn)
+  return options.depth_mode != DepthMode::kStandard ? near_m * std::exp(d * log_fn)
                                                        : 2.0 * far_m * near_m / (2.0 * far_m - 2.0 * (far_m - near_m) * d);
 }
 
@@ -924,7 +947,7 @@ void EstuaryRenderer::postProcess(const cv::Mat& rgba, const cv::Mat& zraw, Rend
   const double n = o.near_clip_m, f = o.far_clip_m;
   cv::Mat sky;
   cv::compare(zwarp, 0.99999994, sky, cv::CMP_GE);
-  if (o.depth_mode == DepthMode::kLogarithmic) {
+  if (o.depth_mode != DepthMode::kStandard) {
     // Inverse of the shader's d = ln(z/near)/ln(far/near).
     cv::Mat e;
     zwarp.convertTo(e, CV_32F, std::log(f / n));

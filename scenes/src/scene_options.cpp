@@ -7,12 +7,19 @@
 
 namespace tamar::scenes {
 
-std::string toString(DepthMode m) { return m == DepthMode::kLogarithmic ? "logarithmic" : "standard"; }
+std::string toString(DepthMode m) {
+  switch (m) {
+    case DepthMode::kLogarithmic: return "logarithmic";
+    case DepthMode::kLogarithmicFragment: return "logarithmic_fragment";
+    default: return "standard";
+  }
+}
 
 DepthMode depthModeFromString(const std::string& s) {
   if (s == "logarithmic") return DepthMode::kLogarithmic;
+  if (s == "logarithmic_fragment") return DepthMode::kLogarithmicFragment;
   if (s == "standard") return DepthMode::kStandard;
-  throw std::invalid_argument("depth_mode must be 'logarithmic' or 'standard', not '" + s + "'");
+  throw std::invalid_argument("depth_mode must be 'logarithmic', 'logarithmic_fragment' or 'standard', not '" + s + "'");
 }
 
 void SceneOptions::validate() const {

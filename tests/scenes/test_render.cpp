@@ -3,6 +3,7 @@
 // frames (a renderer costs ~1 s to set up on llvmpipe).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <opencv2/imgproc.hpp>
@@ -102,7 +103,7 @@ TEST(Render, KnownObjectsReadBackAtTheirDepth) {
     double u_px;
   };
   const Target targets[] = {{5.0, 200.0}, {500.0, 400.0}, {4000.0, 600.0}};
-  for (const DepthMode mode : {DepthMode::kLogarithmic, DepthMode::kStandard}) {
+  for (const DepthMode mode : {DepthMode::kLogarithmic, DepthMode::kLogarithmicFragment, DepthMode::kStandard}) {
     std::vector<Mesh> meshes;
     for (const auto& t : targets) {
       const Eigen::Vector3d m = cam.unproject({t.u_px, 300.0});
@@ -119,10 +120,51 @@ TEST(Render, KnownObjectsReadBackAtTheirDepth) {
           EXPECT_EQ(f.grey.at<std::uint8_t>(300 + dv, static_cast<int>(t.u_px) + du), 255);
         }
       std::printf("%s depth at %6.0f m: worst relative error %.2e\n", toString(mode).c_str(), t.z_m, worst);
-      // Stated accuracy: logarithmic depth 1e-5 (measured ~1e-6); OpenGL's standard depth 1e-2.
-      EXPECT_LT(worst, mode == DepthMode::kLogarithmic ? 1e-5 : 1e-2) << toString(mode) << " at " << t.z_m << " m";
+      // Stated accuracy: logarithmic depth (either) 1e-5 (measured ~1e-6); OpenGL's standard 1e-2.
+      EXPECT_LT(worst, mode == DepthMode::kStandard ? 1e-2 : 1e-5) << toString(mode) << " at " << t.z_m << " m";
     }
   }
+}
+
+// The default logarithmic depth is written per vertex on the detail meshes (trees, reeds, boats)
+// and per fragment elsewhere: on a whole frame of the default estuary it stays within its stated
+// bound of the exact per-fragment depth everywhere, and the two draw the same picture but at a
+// few edges.
+TEST(Render, PerVertexLogDepthStaysCloseToTheExactDepth) {
+  const auto route = defaultRoute();
+  SceneOptions o;
+  o.depth_mode = DepthMode::kLogarithmic;
+  const Estuary a = EstuaryGenerator(o).generate(route, 11);
+  o.depth_mode = DepthMode::kLogarithmicFragment;
+  const Estuary b = EstuaryGenerator(o).generate(route, 11);
+  EstuaryRenderer ra(a, flea3Default()), rb(b, flea3Default());
+  const auto fa = ra.render(portCamera(route, 6), 0.0), fb = rb.render(portCamera(route, 6), 0.0);
+  std::vector<double> rel;
+  int sky_differs = 0, exact = 0;
+  for (int v = 0; v < fa.depth_m.rows; ++v)
+    for (int u = 0; u < fa.depth_m.cols; ++u) {
+      const float za = fa.depth_m.at<float>(v, u), zb = fb.depth_m.at<float>(v, u);
+      if (std::isinf(za) != std::isinf(zb)) ++sky_differs;
+      else if (std::isfinite(za)) {
+        rel.push_back(std::abs(za - zb) / zb);
+        exact += za == zb;
+      }
+    }
+  ASSERT_GT(rel.size(), 100000u);
+  std::sort(rel.begin(), rel.end());
+  const double p99 = rel[rel.size() * 99 / 100];
+  cv::Mat diff;
+  cv::absdiff(fa.grey, fb.grey, diff);
+  const int grey_differs = cv::countNonZero(diff > 8);
+  std::printf("per-vertex (detail meshes) vs per-fragment log depth: %.1f %% of pixels identical, p99 %.1e, max %.1e "
+              "relative; %d sky pixels and %d grey pixels (> 8 levels) differ of %d\n",
+              100.0 * exact / static_cast<double>(rel.size()), p99, rel.back(), sky_differs, grey_differs,
+              fa.grey.rows * fa.grey.cols);
+  EXPECT_GT(exact, static_cast<int>(rel.size() / 2)) << "terrain and water keep the exact depth";
+  EXPECT_LT(p99, 1e-3);
+  EXPECT_LT(rel.back(), 3e-3);
+  EXPECT_LT(sky_differs, 200);
+  EXPECT_LT(grey_differs, fa.grey.rows * fa.grey.cols / 1000);
 }
 
 TEST(Render, SurfacesOneMetreApartAtThreeKilometresDoNotZFight) {

@@ -10,8 +10,14 @@ namespace tamar::scenes {
 
 /// How metric depth is stored in the depth buffer (docs/rendering.md has the measurements).
 enum class DepthMode {
-  kLogarithmic,  ///< gl_FragDepth = ln(z/near)/ln(far/near): uniform relative precision (default)
-  kStandard,     ///< OpenGL's hyperbolic depth, as VTK writes it (kept to measure against)
+  /// Window depth d = ln(z/near)/ln(far/near), uniform relative precision (the default). Written
+  /// per vertex on the detail meshes (trees, reeds, boats: the rasteriser interpolates it, so
+  /// llvmpipe keeps its early depth test there; within ~ln(z_max/z_min)^2 / 8 of z across a
+  /// triangle, measured <= 5e-4), per fragment (exact) on terrain, hills, buildings and water
+  /// (docs/rendering.md, "Depth").
+  kLogarithmic,
+  kLogarithmicFragment,  ///< the same d computed per fragment (gl_FragDepth): exact, no early depth test
+  kStandard,             ///< OpenGL's hyperbolic depth, as VTK writes it (kept to measure against)
 };
 std::string toString(DepthMode m);
 DepthMode depthModeFromString(const std::string& s);  ///< throws std::invalid_argument
