@@ -1,5 +1,6 @@
 // The seeded procedural estuary: a channel along the route whose banks bend, with mud flats, reed
-// edges, quays, moored boats, buildings, wooded slopes and ridges 1-5 km away.
+// edges, quays, moored boats, buildings, wooded valley sides and, beyond their rims, a plateau
+// rising to uplands 3.5-5 km away.
 //
 // Geometry is laid out in route coordinates: s (arc length along the route) and the lateral
 // distance from the waterline, e (metres, positive inland). Each bank is a grid of stations x
@@ -478,11 +479,24 @@ struct World {
     // The valley side: rising valley_height_min..max over the first few hundred metres.
     z += (o.valley_height_min_m + (o.valley_height_max_m - o.valley_height_min_m) * valley(x, y)) *
          smoothstep(mud_w + 12.0, mud_w + 900.0, e);
-    // Ridges: broad crests with finer spurs, rising toward the far ring (higher behind).
-    const double crest = ridges(x, y), spur = ridge_detail(x, y);
-    const double hills = o.hill_height_max_m * (0.15 + 0.6 * crest + 0.25 * crest * spur) *
-                         (0.55 + 0.45 * smoothstep(o.hill_distance_min_m, o.hill_distance_max_m, d));
-    z += hills * smoothstep(0.6 * o.hill_distance_min_m, 1.4 * o.hill_distance_min_m, d);
+    // Beyond the rims, the plateau rising inland to the uplands: hill_height_max_m t^p, t = 0 at
+    // hill_distance_min_m, 1 at upland_distance_m. With p >= 1 the height grows faster than the
+    // distance d, so the elevation angle z / d seen from the river grows with d up to the uplands,
+    // which stand above the nearer rims and make the skyline at most azimuths. (The old ridges, at
+    // most 1.8 x higher at 5 km than at 1.4 km, were lower in angle than the first crest, which
+    // hid them.) Past t = 1 the rise rounds over (same slope at t = 1, at most 0.25 more): no
+    // mesa edge. Broad domes (the rolling noise at 8 x its scale: 0.7-3.2 km) vary the uplands by
+    // +-20 %; combes are cut where the ridged noise peaks, on narrow lines, so the plateau between
+    // them stays broad; spurs roughen the top by +-5 %.
+    const double t = (d - o.hill_distance_min_m) / (o.upland_distance_m - o.hill_distance_min_m);
+    const double p = o.upland_exponent;
+    const double rise = t <= 0.0   ? 0.0
+                        : t <= 1.0 ? std::pow(t, p)
+                                   : 1.0 + 0.25 * (1.0 - std::exp(-4.0 * p * (t - 1.0)));
+    const double dome = rolling(0.125 * x, 0.125 * y);
+    const double combe = smoothstep(0.15, 0.45, ridges(x, y)), spur = ridge_detail(x, y);
+    z += o.hill_height_max_m * rise * (0.8 + 0.4 * dome) * (1.0 - o.hill_dissection * combe) *
+         (0.95 + 0.1 * spur);
     return z;
   }
 
@@ -829,7 +843,10 @@ void buildFarStrip(World& w, const Bank& bank, const std::vector<Eigen::Vector2d
   // strip's outer edge and turns to its own (smoother) normal beyond, so it neither gaps nor folds.
   const auto far_st_near_n = makeStations(r, kFarDs, far_margin, 30.0);
   const std::size_t nf = far_st.size();
-  const double offs[] = {0, 60, 150, 300, 500, 800, 1200, 1700, 2300, 3000, 3800, 4700, 5800};
+  // Rings every 400 m beyond 1.2 km: the plateau's rise and its combes, seen from the river above
+  // the rims, are the skyline (coarser rings drew them as large flat facets, mesas and walls).
+  const double offs[] = {0,    60,   150,  300,  500,  800,  1200, 1600, 2000,
+                         2400, 2800, 3200, 3600, 4000, 4400, 4800, 5800};
   std::vector<std::vector<Eigen::Vector3d>> FP(nf);
   std::vector<std::vector<double>> FD(nf);
   for (std::size_t i = 0; i < nf; ++i) {

@@ -62,7 +62,13 @@ void SceneOptions::validate() const {
     bad("landmark", "must be none, viaduct, cotehele_quay, lime_kilns or wooded_bends, not '" + landmark + "'");
   if (!std::isfinite(landmark_s_m)) bad("landmark_s_m", "must be finite");
   finite_pos(hill_distance_min_m, "hill_distance_min_m");
-  if (!(hill_distance_max_m > hill_distance_min_m)) bad("hill_distance_max_m", "must be > hill_distance_min_m");
+  if (!(upland_distance_m > hill_distance_min_m) || !std::isfinite(upland_distance_m))
+    bad("upland_distance_m", "must be finite and > hill_distance_min_m");
+  if (!(hill_distance_max_m >= upland_distance_m))
+    bad("hill_distance_max_m", "must be >= upland_distance_m");
+  if (!(upland_exponent >= 1.0 && upland_exponent <= 4.0))
+    bad("upland_exponent", "must be in [1, 4] (below 1 the near rims hide the uplands)");
+  fraction(hill_dissection, "hill_dissection");
   if (!(sun_elevation_deg > 0.0 && sun_elevation_deg <= 90.0)) bad("sun_elevation_deg", "must be in (0, 90]");
   if (!std::isfinite(sun_azimuth_deg)) bad("sun_azimuth_deg", "must be finite");
   fraction(cloud_cover, "cloud_cover");
@@ -98,6 +104,9 @@ SceneOptions loadSceneOptions(const YAML::Node& node, const std::string& where) 
   r.get("hill_height_max_m", o.hill_height_max_m);
   r.get("hill_distance_min_m", o.hill_distance_min_m);
   r.get("hill_distance_max_m", o.hill_distance_max_m);
+  r.get("upland_distance_m", o.upland_distance_m);
+  r.get("upland_exponent", o.upland_exponent);
+  r.get("hill_dissection", o.hill_dissection);
   r.get("sun_elevation_deg", o.sun_elevation_deg);
   r.get("sun_azimuth_deg", o.sun_azimuth_deg);
   r.get("cloud_cover", o.cloud_cover);

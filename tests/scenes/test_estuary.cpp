@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 #include "tamar/scenes/estuary.hpp"
 #include "tamar/scenes/scene_options.hpp"
@@ -60,6 +61,41 @@ TEST(Estuary, BanksStayWithinTheirRangesAndTheChannelWidthIsSensible) {
   EXPECT_GT(top, 100.0f);
 }
 
+TEST(Estuary, TheUplandsStandAboveTheRimsInElevationAngle) {
+  // From the middle of the route (heading east, port is north), 1.4 m above the water: in 2-degree
+  // sectors across the camera's 62-degree field to port, the steepest ground (mud, meadow, hills;
+  // no trees or buildings) beyond 2 km rises above the steepest ground within 1.5 km in most
+  // sectors, for every seed: the plateau rises faster than the distance (SceneOptions).
+  const auto route = defaultRoute();
+  const Eigen::Vector3d cam(400.0, 40.0, 1.4);
+  for (const std::uint64_t seed : {1u, 2u, 3u, 4u, 5u}) {
+    const Estuary e = EstuaryGenerator(SceneOptions{}).generate(route, seed);
+    constexpr int kSectors = 31;
+    std::vector<double> near(kSectors, -1.0), far(kSectors, -1.0);
+    for (const Mesh& m : e.meshes) {
+      if (m.detail || !(m.material == Material::kMud || m.material == Material::kMeadow ||
+                        m.material == Material::kHills))
+        continue;
+      for (const Eigen::Vector3f& v : m.vertices_m) {
+        const Eigen::Vector3d q = v.cast<double>() - cam;
+        const double r = std::hypot(q.x(), q.y());
+        const double az_deg =
+            std::atan2(q.x(), q.y()) * 180.0 / std::numbers::pi;  // from north, clockwise
+        const int k = static_cast<int>(std::floor((az_deg + 31.0) / 2.0));
+        if (k < 0 || k >= kSectors || r < 5.0) continue;
+        const double angle = std::atan2(q.z(), r);
+        if (r < 1500.0) near[k] = std::max(near[k], angle);
+        if (r >= 2000.0) far[k] = std::max(far[k], angle);
+      }
+    }
+    int above = 0;
+    for (int k = 0; k < kSectors; ++k) above += far[k] > near[k];
+    std::printf("seed %d: the uplands above the rims in %d of %d sectors\n", static_cast<int>(seed),
+                above, kSectors);
+    EXPECT_GE(above, 2 * kSectors / 3) << "seed " << seed;
+  }
+}
+
 TEST(Estuary, GeneratorRejectsBadRoutes) {
   const EstuaryGenerator g(SceneOptions{});
   EXPECT_THROW(g.generate({}, 1), std::invalid_argument);
@@ -80,6 +116,13 @@ TEST(SceneOptions, ValidateNamesTheField) {
   }
   o = SceneOptions{};
   o.cloud_cover = 2.0;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+  o = SceneOptions{};
+  // The plateau would rise slower than the distance: the rims would hide the uplands.
+  o.upland_exponent = 0.8;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+  o = SceneOptions{};
+  o.upland_distance_m = o.hill_distance_max_m + 1.0;
   EXPECT_THROW(o.validate(), std::invalid_argument);
 }
 

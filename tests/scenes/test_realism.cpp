@@ -253,14 +253,15 @@ TEST(Realism, LabelsAgreeWithDepth) {
   EXPECT_GT(cv::countNonZero(f.labels == kLabelLand), 5000);
 }
 
-TEST(Realism, EveryBuiltInRouteIsCornerRichAcrossTheFrame) {
+TEST(Realism, EveryBuiltInRouteIsCornerRichAcrossTheFrameAndSeesTheUplands) {
+  // Issue 16's check on seeds no other test uses: the uplands 3-5 km away stand above the valley
+  // rims in elevation angle by construction (SceneOptions: the plateau rises faster than the
+  // distance), not for one seed, so the farthest visible point is beyond 1.5 km on every route.
   const std::filesystem::path dir = tamar::test::sourceDir() / "scenes/scenarios";
-  for (const char* name : {"halton_quay", "calstock", "cotehele", "bohetherick"}) {
+  for (const char* name :
+       {"halton_quay", "halton_quay_still", "calstock", "cotehele", "bohetherick"}) {
     const sim::Scenario sc = sim::loadScenario(dir / (std::string(name) + ".yaml"));
     const SceneOptions opt = loadSceneOptions(sc.scene, sc.source);
-    const Estuary e = EstuaryGenerator(opt).generate(sc.route.waypoints_enu_m, 11);
-    EstuaryRenderer r(e, sc.camera.intrinsics);
-    r.setSensor(sc.camera.sensor, sc.camera.exposure_s, 11);
     // 30 s along the route, level, looking to port, 1.4 m above the water.
     const auto& w = sc.route.waypoints_enu_m;
     double s = 30.0 * sc.route.speed_kn * 1852.0 / 3600.0;
@@ -273,20 +274,35 @@ TEST(Realism, EveryBuiltInRouteIsCornerRichAcrossTheFrame) {
     T.linear().col(0) = Eigen::Vector3d(t.x(), t.y(), 0.0);
     T.linear().col(1) = T.linear().col(2).cross(T.linear().col(0));
     T.translation() = Eigen::Vector3d(p.x(), p.y(), 1.4);
-    const RenderedFrame f = r.render(T, 30.0);
-    std::vector<cv::Point2f> corners;
-    cv::goodFeaturesToTrack(f.grey, corners, 1000, 0.01, 8.0);
-    bool cols[8] = {}, rows[6] = {};
-    for (const auto& c : corners) cols[static_cast<int>(c.x * 8 / 800)] = rows[static_cast<int>(c.y * 6 / 600)] = true;
-    const int nc = static_cast<int>(std::count(cols, cols + 8, true)), nr = static_cast<int>(std::count(rows, rows + 6, true));
-    double far = 0.0;
-    cv::Mat finite = f.depth_m < std::numeric_limits<float>::infinity();
-    cv::minMaxLoc(f.depth_m, nullptr, &far, nullptr, nullptr, finite);
-    std::printf("%s: %zu corners, spread %d/8 columns x %d/6 rows, farthest %.0f m\n", name, corners.size(), nc, nr, far);
-    EXPECT_GE(corners.size(), 300u) << name;
-    EXPECT_EQ(nc, 8) << name;
-    EXPECT_GE(nr, 3) << name;
-    EXPECT_GE(far, 1500.0) << name;
+    for (const std::uint64_t seed : {11u, 12u, 13u}) {
+      const Estuary e = EstuaryGenerator(opt).generate(sc.route.waypoints_enu_m, seed);
+      EstuaryRenderer r(e, sc.camera.intrinsics);
+      r.setSensor(sc.camera.sensor, sc.camera.exposure_s, seed);
+      const RenderedFrame f = r.render(T, 30.0);
+      std::vector<cv::Point2f> corners;
+      cv::goodFeaturesToTrack(f.grey, corners, 1000, 0.01, 8.0);
+      bool cols[8] = {}, rows[6] = {};
+      for (const auto& c : corners)
+        cols[static_cast<int>(c.x * 8 / 800)] = rows[static_cast<int>(c.y * 6 / 600)] = true;
+      const int nc = static_cast<int>(std::count(cols, cols + 8, true)),
+                nr = static_cast<int>(std::count(rows, rows + 6, true));
+      double far = 0.0;
+      cv::Mat finite = f.depth_m < std::numeric_limits<float>::infinity();
+      cv::minMaxLoc(f.depth_m, nullptr, &far, nullptr, nullptr, finite);
+      // Image columns that show ground beyond 1.5 km (over the rims and between the trees).
+      int far_columns = 0;
+      const cv::Mat beyond = (f.depth_m >= 1500.0) & finite;
+      for (int u = 0; u < beyond.cols; ++u) far_columns += cv::countNonZero(beyond.col(u)) > 0;
+      std::printf(
+          "%s seed %d: %zu corners, spread %d/8 columns x %d/6 rows, farthest %.0f m, %d%% of "
+          "columns beyond 1.5 km\n",
+          name, static_cast<int>(seed), corners.size(), nc, nr, far,
+          100 * far_columns / beyond.cols);
+      EXPECT_GE(corners.size(), 300u) << name << " seed " << seed;
+      EXPECT_EQ(nc, 8) << name << " seed " << seed;
+      EXPECT_GE(nr, 3) << name << " seed " << seed;
+      EXPECT_GE(far, 1500.0) << name << " seed " << seed;
+    }
   }
 }
 

@@ -50,9 +50,19 @@ struct SceneOptions {
   /// Quay), wooded_bends (Bohetherick: dense woods down to the water).
   std::string landmark = "none";
   double landmark_s_m = 100.0;
-  double hill_height_max_m = 400.0;    ///< tallest ridge (Kit Hill, 334 m, stands 4 km from Calstock)
-  double hill_distance_min_m = 1000.0; ///< ridges start this far from the channel
-  double hill_distance_max_m = 5000.0; ///< and end this far (the far ring of the scene)
+  // Beyond the valley rims, a dissected plateau rising inland to the uplands (Kit Hill, 334 m,
+  // stands ~4 km from Calstock; Hingston Down and Dartmoor's edge beyond). Its height above the
+  // rims is about hill_height_max_m t^upland_exponent (broad domes +-20 %), t = 0 at
+  // hill_distance_min_m and 1 at upland_distance_m (rounding over beyond, at most 1.25), cut by
+  // combes up to hill_dissection of it deep. It grows faster than the distance, so that seen from
+  // the river the uplands stand above the nearer rims (a higher elevation angle) and make the
+  // skyline, 3.5-5 km away (docs/rendering.md, "The plateau and the uplands").
+  double hill_height_max_m = 400.0;    ///< the uplands stand this much above the valley rims
+  double hill_distance_min_m = 1000.0; ///< the plateau starts rising here (at the rims)
+  double upland_distance_m = 3500.0;   ///< and reaches the uplands' height here
+  double hill_distance_max_m = 5000.0; ///< the uplands end here (the far ring of the scene)
+  double upland_exponent = 1.5;        ///< >= 1: the farther, the higher in elevation angle
+  double hill_dissection = 0.4;        ///< combes cut up to this fraction of the plateau's height
 
   // Sky, light, atmosphere.
   double sun_elevation_deg = 32.0;
