@@ -498,7 +498,11 @@ void EstuaryRenderer::Impl::addSky(const SceneOptions& o, std::uint64_t seed) {
   tex->SetInputData(toVtkImage(sky_bgr));
   tex->InterpolateOn();
   tex->RepeatOn();
-  tex->MipmapOn();
+  // No mipmaps: the panorama (1024 texels for 360 degrees) is always magnified on screen (~4.5x
+  // for flea3Default), and at the azimuth where VTK's sphere projection wraps its u coordinate
+  // (atan's jump from +pi to -pi) the texture-coordinate derivative is huge, so a mipmapped lookup
+  // read the coarsest level there: a vertical blue line through the sky at one azimuth.
+  tex->MipmapOff();
   skybox = vtkSmartPointer<vtkSkybox>::New();
   skybox->SetTexture(tex);
   skybox->SetProjectionToSphere();

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <numbers>
 #include <opencv2/imgproc.hpp>
 
 #include "tamar/scenes/estuary.hpp"
@@ -253,6 +254,34 @@ TEST(Render, SameSeedAndPoseGiveIdenticalPixels) {
   EXPECT_EQ(cv::norm(fa.bgr, fa2.bgr, cv::NORM_INF), 0.0);
   const cv::Mat fin = fa.depth_m < std::numeric_limits<float>::infinity();
   EXPECT_EQ(cv::norm(fa.depth_m, fb.depth_m, cv::NORM_INF, fin), 0.0);
+}
+
+// The sky panorama wraps around in azimuth without a seam: at every heading the sky above the
+// horizon has no column that stands out from its neighbours (a mipmapped lookup drew a blue line
+// where VTK's sphere projection wraps its texture coordinate).
+TEST(Render, TheSkyHasNoSeamAtAnyHeading) {
+  Mesh marker = makeQuad({Eigen::Vector3d(1e4, 1e4, -50), Eigen::Vector3d(1e4 + 1, 1e4, -50),
+                          Eigen::Vector3d(1e4 + 1, 1e4 + 1, -50), Eigen::Vector3d(1e4, 1e4 + 1, -50)},
+                         Material::kTestWhite);  // out of view: the scene is the sky and the water
+  Estuary e = targetsOnly({marker});
+  e.seed = 101;  // a panorama with clouds where the wrap falls (mipmapped, the line read 8 levels)
+  EstuaryRenderer r(e, flea3Default());
+  double worst = 0.0;
+  for (int k = 0; k < 36; ++k) {
+    Eigen::Isometry3d T = northCamera(2.0);
+    T.linear() = Eigen::AngleAxisd(k * std::numbers::pi / 18.0, Eigen::Vector3d::UnitZ()) * T.linear();
+    const auto f = r.render(T, 0.0);
+    cv::Mat band;
+    f.grey(cv::Rect(0, 20, f.grey.cols, 200)).convertTo(band, CV_64F);
+    cv::Mat col_mean;
+    cv::reduce(band, col_mean, 0, cv::REDUCE_AVG);
+    for (int u = 1; u + 1 < col_mean.cols; ++u)
+      worst = std::max(worst, std::abs(col_mean.at<double>(0, u - 1) - 2.0 * col_mean.at<double>(0, u) +
+                                       col_mean.at<double>(0, u + 1)));
+
+  }
+  std::printf("sky: largest second difference of a column's mean grey over 36 headings: %.2f levels\n", worst);
+  EXPECT_LT(worst, 2.0);
 }
 
 TEST(Render, WaterMovesWithTheWavesAndTheSkyDoesNot) {
