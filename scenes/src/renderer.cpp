@@ -159,14 +159,15 @@ struct ShaderSetup {
     } else if (depth_mode == DepthMode::kLogarithmic) {
       // The same d at the vertices: z_clip = w (2 d - 1), so that z_ndc = 2 d - 1 (w = z_cam for
       // a perspective projection). The fragment shader then leaves the depth alone and llvmpipe
-      // tests it before shading (bench_render: the main pass draws ~1.6x faster than with
-      // gl_FragDepth). Across a triangle d is interpolated linearly on screen, where ln z is not:
+      // tests it before shading (bench_render under callgrind: 5 % fewer instructions a frame
+      // than with gl_FragDepth everywhere). Across a triangle d is interpolated linearly on
+      // screen, where ln z is not:
       // the error is 0 for constant depth and at most ~ln(z_max/z_min)^2 / 8 of z (interpolated
       // depths lie behind the surface). Behind the near plane (w < near) z_clip continues along
       // the tangent of w (2 d - 1) at w = near, so that z_clip + w is convex in w: a triangle
       // crossing the near plane is then clipped in front of it, never beyond (no hole); the
       // cut may fall behind the eye for a triangle far larger than its distance, where the
-      // side planes clip it (the first water rings are the only triangles that cross).
+      // side planes clip it (the detail meshes' triangles are a few metres at most).
       std::snprintf(buf, sizeof buf,
                     "//VTK::PositionVC::Impl\n"
                     "  { float w = gl_Position.w;\n"
