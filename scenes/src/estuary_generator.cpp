@@ -378,15 +378,33 @@ void addLandmark(const std::string& kind, double s0, const LandmarkSite& site, s
   std::uniform_real_distribution<double> U(0.0, 1.0);
   if (kind == "viaduct") {
     // Calstock's railway viaduct (12 granite arches, ~36 m): piers and a deck across the valley
-    // side, facing the river (the real one crosses the river itself).
+    // side, facing the river (the real one crosses the river itself). Straight, as a viaduct is:
+    // piers, spandrels and deck on one line along the bank's direction at s0, each pier standing
+    // on the ground under it (the bank bends away from the line, so a pier stands on its own
+    // (s, e), found by one projection onto the bank's local normal). Piers that followed the
+    // bend under a straight deck stood off it at the ends, skewed and apparently afloat.
+    const auto [p0, n0] = site.point(s0, 30.0);
+    const Eigen::Vector2d t0(-n0.y(), n0.x());
+    const double sgn = (site.point(s0 + 1.0, 30.0).first - p0).dot(t0) >= 0.0 ? 1.0 : -1.0;  // t0 along +s
+    const double yaw = std::atan2(n0.y(), n0.x()) + kPi / 2;
     const double deck_z = site.ground(s0, 30.0) + 36.0;
+    auto groundUnder = [&](double ds) {  // ground height under the line's point ds along it
+      const Eigen::Vector2d q = p0 + sgn * ds * t0;
+      const auto [pb, nb] = site.point(s0 + ds, 30.0);
+      return site.ground(s0 + ds, 30.0 + (q - pb).dot(nb));
+    };
+    auto box = [&](double ds, double along, double across, double height, double z0) {
+      const Eigen::Vector2d q = p0 + sgn * ds * t0;
+      site.mesh(Material::kStone).append(
+          makeBox({q.x(), q.y(), z0 + height / 2}, {along, across, height}, yaw, Material::kStone, 3.0));
+    };
     for (int i = 0; i < 12; ++i) {
-      const double s = s0 - 110.0 + 20.0 * i;
-      const double g = site.ground(s, 30.0) - 2.0;
-      landmarkBox(site, s, 30.0, 3.2, 6.0, deck_z - g, Material::kStone, g);
-      landmarkBox(site, s + 10.0, 30.0, 17.0, 6.0, 4.5, Material::kStone, deck_z - 5.0);  // arch spandrel
+      const double ds = -110.0 + 20.0 * i;
+      const double g = groundUnder(ds) - 2.0;
+      box(ds, 3.2, 6.0, deck_z - g, g);              // pier
+      box(ds + 10.0, 17.0, 6.0, 4.5, deck_z - 5.0);  // arch spandrel
     }
-    landmarkBox(site, s0, 30.0, 244.0, 7.0, 2.0, Material::kStone, deck_z);
+    box(0.0, 244.0, 7.0, 2.0, deck_z);               // deck
   } else if (kind == "cotehele_quay") {
     // Cotehele Quay: a row of granite quay buildings and warehouses, the museum's barge alongside.
     for (int i = 0; i < 6; ++i) {
