@@ -3,8 +3,8 @@
 // of issue 16: reflections and the Flea3 sensor (noise, blur over the 5 ms exposure, gain).
 // Prints frames/s, process CPU ms per frame (all threads: hardly load-dependent), the triangle
 // count and the time split per stage as counters. Run: build/bin/bench_render
-// Args: (waves on, depth mode 0 log per vertex / 1 standard / 2 log per fragment, realism 0 off /
-// 1 reflections + sensor).
+// Args: (waves on, depth mode 0 logarithmic (the default: per vertex on detail meshes) / 1 standard
+// / 2 logarithmic per fragment everywhere, realism 0 off / 1 reflections + sensor).
 // TAMAR_BENCH_MIN_TIME_S (default 3) sets the time per configuration (longer runs for perf).
 // Instructions independent of load: valgrind --tool=callgrind --instr-atstart=no
 // build/bin/bench_render --benchmark_filter=BM_RenderDefaultEstuary/1/0/1 with TAMAR_BENCH_FRAMES=4
@@ -127,8 +127,8 @@ void BM_RenderDefaultEstuary(benchmark::State& state) {
   state.counters["cpu_readback"] = cpu.readback_ms / n;
   state.counters["canvas_px"] = r.canvasSize().area();
 }
-// Args: (waves on, depth mode: 0 logarithmic (per vertex), 1 standard OpenGL depth, 2 logarithmic
-// per fragment, realism).
+// Args: (waves on, depth mode: 0 logarithmic (the default split), 1 standard OpenGL depth,
+// 2 logarithmic per fragment everywhere, realism).
 // TAMAR_BENCH_FRAMES=N: exactly N timed frames (for callgrind) instead of TAMAR_BENCH_MIN_TIME_S.
 benchmark::internal::Benchmark* renderArgs(benchmark::internal::Benchmark* b) {
   b->Args({0, 0, 0})->Args({1, 0, 0})->Args({1, 0, 1})->Args({1, 1, 1})->Args({1, 2, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
