@@ -70,6 +70,15 @@ VoResult KeyframeVo::track(TimeNs t_ns, const std::vector<Track>& tracks,
     if (last_pose_) r.pose = *last_pose_;
     return r;
   }
+  if (window_.empty() && !last_pose_ && !R_gyro) {
+    // No map is started before the front end has an attitude: the map must be upright (the
+    // registration fits scale, yaw and a horizontal offset, taking the map's x-y plane as level).
+    // A map started in the first camera's frame (y down, z along the optical axis) had its level
+    // plane in x-z: the registration then dropped the motion toward the bank, so essential5pt's
+    // track kept its first heading through every turn (docs/peers.md, "The map is upright").
+    r.status = TrackingStatus::kInitialising;
+    return r;
+  }
   if (window_.empty()) {
     MapPose start;
     if (last_pose_) start = predict(t_ns, f.R_gyro);
