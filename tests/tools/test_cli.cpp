@@ -3,14 +3,18 @@
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <unistd.h>
 
 #include "tamar/test/process.hpp"
 
 namespace {
 
 using tamar::test::runTamar;
+using tamar::test::runTamarSplit;
 
 TEST(Cli, VersionPrintsProjectVersion) {
   const auto r = runTamar("--version");
@@ -36,6 +40,34 @@ TEST(Cli, UnknownSubcommandFailsWithMessage) {
   const auto r = runTamar("frobnicate");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_FALSE(r.output.empty());
+}
+
+// `tamar render --poses FILE`: the frame at a run's own pose (a TUM camera trajectory, e.g. its
+// truth.tum), not the route's kinematics; a file with no pose near the time is refused.
+TEST(Cli, RenderAtThePoseOfATumFile) {
+  const auto dir = std::filesystem::temp_directory_path() / ("tamar_cli_poses_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto tum = dir / "poses.tum";
+  {
+    std::ofstream f(tum);
+    // Two camera poses 50 ms apart, 30 m east of the origin, looking north (x east, y down, z north).
+    f << "# t_s x_m y_m z_m qx qy qz qw\n";
+    f << "5.0025 30 1 0.7 -0.70710678 0 0 0.70710678\n";
+    f << "5.0525 30.15 1 0.7 -0.70710678 0 0 0.70710678\n";
+  }
+  const auto out = dir / "frame";
+  const auto r = runTamarSplit("render halton_quay --time 5.0 --poses " + tum.string() + " --out " + out.string(), 120);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto stats = nlohmann::json::parse(tamar::test::readFile((out / "stats.json").string()));
+  EXPECT_NEAR(stats["time_s"].get<double>(), 5.0025, 1e-9);
+  EXPECT_NEAR(stats["T_world_cam"]["p_m"][0].get<double>(), 30.0, 1e-9);
+  EXPECT_NEAR(stats["T_world_cam"]["p_m"][1].get<double>(), 1.0, 1e-9);
+  EXPECT_NEAR(stats["T_world_cam"]["q_xyzw"][0].get<double>(), -0.70710678, 1e-6);
+  EXPECT_EQ(stats["pose_source"].get<std::string>(), tum.string());
+  const auto far = runTamarSplit("render halton_quay --time 9 --poses " + tum.string() + " --out " + out.string(), 60);
+  EXPECT_NE(far.exit_code, 0);
+  EXPECT_NE(far.err.find("no pose within 0.05 s"), std::string::npos) << far.err;
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

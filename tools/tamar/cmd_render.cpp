@@ -20,6 +20,7 @@
 #include "cli_checks.hpp"
 #include "commands.hpp"
 #include "scenario_setup.hpp"
+#include "tamar/eval/io.hpp"
 #include "tamar/scenes/estuary.hpp"
 #include "tamar/scenes/renderer.hpp"
 #include "tamar/scenes/scene_options.hpp"
@@ -36,8 +37,39 @@ struct RenderRequest {
   std::int64_t seed = -1;  ///< -1: the scenario's seed
   std::string out_dir;
   bool map = false;
+  std::string poses_file;  ///< a TUM camera trajectory (a run's truth.tum): the pose at the time from it
   std::vector<std::string> overrides;
 };
+
+/// --poses: the sample of a TUM camera trajectory nearest t_s (a run's truth.tum holds one a frame,
+/// at the frame's mid-exposure time) and the one after it (the motion over the exposure).
+struct PoseSample {
+  double t_s = 0.0;
+  Eigen::Isometry3d T_world_cam = Eigen::Isometry3d::Identity();
+  double t_next_s = 0.0;
+  Eigen::Isometry3d T_world_cam_next = Eigen::Isometry3d::Identity();
+};
+
+PoseSample poseFromFile(const std::string& file, double t_s) {
+  const eval::Trajectory traj = eval::readTum(file);
+  if (traj.poses.size() < 2) throw std::invalid_argument("render: --poses " + file + " holds fewer than two poses");
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < traj.poses.size(); ++i)
+    if (std::abs(nsToSeconds(traj.poses[i].t_ns) - t_s) < std::abs(nsToSeconds(traj.poses[best].t_ns) - t_s)) best = i;
+  const double gap = std::abs(nsToSeconds(traj.poses[best].t_ns) - t_s);
+  if (gap > 0.05)
+    throw std::invalid_argument("render: --poses " + file + " has no pose within 0.05 s of " + std::to_string(t_s) +
+                                " s (nearest " + std::to_string(gap) + " s away)");
+  const std::size_t next = best + 1 < traj.poses.size() ? best + 1 : best - 1;
+  auto iso = [](const eval::StampedPose& p) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = p.q_world_body.normalized().toRotationMatrix();
+    T.translation() = p.p_body_in_world_m;
+    return T;
+  };
+  return {nsToSeconds(traj.poses[best].t_ns), iso(traj.poses[best]), nsToSeconds(traj.poses[next].t_ns),
+          iso(traj.poses[next])};
+}
 
 double routeLength(const std::vector<Eigen::Vector2d>& route) {
   double L = 0.0;
@@ -202,11 +234,19 @@ int runRender(const RenderRequest& req) {
   auto poseAt = [&](double t) {
     return routePose(scenario.route.waypoints_enu_m, speed_mps, t, waves) * scenario.camera.T_body_cam();
   };
-  const Eigen::Isometry3d T_world_cam = poseAt(t_s);
+  Eigen::Isometry3d T_world_cam = poseAt(t_s);
   // The kinematic motion over the exposure (the pose 10 ms later, scaled to exposure_s).
-  const Eigen::Isometry3d motion =
+  Eigen::Isometry3d motion =
       scenes::exposureMotion(T_world_cam, t_s, poseAt(t_s + 0.01), t_s + 0.01, scenario.camera.exposure_s);
-  const scenes::RenderedFrame f = renderer.render(T_world_cam, t_s, motion);
+  double t_render_s = t_s;
+  if (!req.poses_file.empty()) {
+    // The run's own pose (physics and waves), not the route's kinematics: the frame the run saw.
+    const PoseSample p = poseFromFile(req.poses_file, t_s);
+    t_render_s = p.t_s;
+    T_world_cam = p.T_world_cam;
+    motion = scenes::exposureMotion(T_world_cam, p.t_s, p.T_world_cam_next, p.t_next_s, scenario.camera.exposure_s);
+  }
+  const scenes::RenderedFrame f = renderer.render(T_world_cam, t_render_s, motion);
 
   const std::filesystem::path dir(req.out_dir);
   std::filesystem::create_directories(dir);
@@ -214,7 +254,8 @@ int runRender(const RenderRequest& req) {
   if (!cv::imwrite((dir / "depth.tiff").string(), f.depth_m)) throw std::runtime_error("render: cannot write depth.tiff");
   if (!cv::imwrite((dir / "labels.png").string(), f.labels)) throw std::runtime_error("render: cannot write labels.png");
   double mn = 0, mx = 0;
-  nlohmann::json stats = frameStats(scenario, t_s, f, mn, mx);
+  nlohmann::json stats = frameStats(scenario, t_render_s, f, mn, mx);
+  stats["pose_source"] = req.poses_file.empty() ? std::string("route kinematics (no physics)") : req.poses_file;
   stats["triangles_scene"] = renderer.sceneTriangles();
   const Eigen::Quaterniond q(T_world_cam.linear());
   stats["T_world_cam"] = {{"p_m", {T_world_cam.translation().x(), T_world_cam.translation().y(), T_world_cam.translation().z()}},
@@ -244,6 +285,9 @@ Command renderCommand() {
         ->check(CLI::NonNegativeNumber);
     sub->add_option("--out", req->out_dir, "Output folder")->required()->check(nonEmpty());
     sub->add_flag("--map", req->map, "Also write the top-down map (map.png, map.json)");
+    sub->add_option("--poses", req->poses_file,
+                    "Camera poses (TUM, e.g. a run's truth.tum): render at the pose nearest the time, as the run saw it")
+        ->check(CLI::ExistingFile);
     sub->add_option("--set", req->overrides, "Override a scenario key: dotted.key=value (repeatable)");
     return sub;
   };
