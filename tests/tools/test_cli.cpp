@@ -64,6 +64,16 @@ TEST(Cli, RenderAtThePoseOfATumFile) {
   EXPECT_NEAR(stats["T_world_cam"]["p_m"][1].get<double>(), 1.0, 1e-9);
   EXPECT_NEAR(stats["T_world_cam"]["q_xyzw"][0].get<double>(), -0.70710678, 1e-6);
   EXPECT_EQ(stats["pose_source"].get<std::string>(), tum.string());
+  // Each frame's motion over the exposure comes from the file: the last sample takes it from the
+  // one before (as `tamar run` takes it from the frame before), so it is blurred as the first is.
+  EXPECT_GT(stats["sensor"]["motion_blur_max_px"].get<double>(), 0.0);
+  const auto last = runTamarSplit("render halton_quay --time 5.05 --poses " + tum.string() + " --out " + out.string(), 120);
+  ASSERT_EQ(last.exit_code, 0) << last.err;
+  const auto last_stats = nlohmann::json::parse(tamar::test::readFile((out / "stats.json").string()));
+  EXPECT_NEAR(last_stats["time_s"].get<double>(), 5.0525, 1e-9);
+  // The same motion, seen 0.15 m on (the nearest depth differs a little): not the unblurred frame
+  // that an exposure motion of zero would give.
+  EXPECT_GT(last_stats["sensor"]["motion_blur_max_px"].get<double>(), 0.5 * stats["sensor"]["motion_blur_max_px"].get<double>());
   const auto far = runTamarSplit("render halton_quay --time 9 --poses " + tum.string() + " --out " + out.string(), 60);
   EXPECT_NE(far.exit_code, 0);
   EXPECT_NE(far.err.find("no pose within 0.05 s"), std::string::npos) << far.err;

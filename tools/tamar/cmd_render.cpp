@@ -41,34 +41,40 @@ struct RenderRequest {
   std::vector<std::string> overrides;
 };
 
-/// --poses: the sample of a TUM camera trajectory nearest t_s (a run's truth.tum holds one a frame,
-/// at the frame's mid-exposure time) and the one after it (the motion over the exposure).
-struct PoseSample {
+/// The camera pose a frame is rendered at, its time and its motion over the exposure.
+struct FramePose {
   double t_s = 0.0;
   Eigen::Isometry3d T_world_cam = Eigen::Isometry3d::Identity();
-  double t_next_s = 0.0;
-  Eigen::Isometry3d T_world_cam_next = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();  ///< T_start_end over the exposure
 };
 
-PoseSample poseFromFile(const std::string& file, double t_s) {
+/// --poses: the sample of a TUM camera trajectory nearest t_s (a run's truth.tum holds one a frame,
+/// at the frame's mid-exposure time). Its exposure motion is taken from the sample before it, as
+/// `tamar run`'s renderer takes it from the frame before (EstuaryRenderer::renderNext); the first
+/// sample takes it from the one after.
+FramePose poseFromFile(const std::string& file, double t_s, double exposure_s) {
   const eval::Trajectory traj = eval::readTum(file);
   if (traj.poses.size() < 2) throw std::invalid_argument("render: --poses " + file + " holds fewer than two poses");
+  auto gapTo = [&](std::size_t i) { return std::abs(nsToSeconds(traj.poses[i].t_ns) - t_s); };
   std::size_t best = 0;
   for (std::size_t i = 1; i < traj.poses.size(); ++i)
-    if (std::abs(nsToSeconds(traj.poses[i].t_ns) - t_s) < std::abs(nsToSeconds(traj.poses[best].t_ns) - t_s)) best = i;
-  const double gap = std::abs(nsToSeconds(traj.poses[best].t_ns) - t_s);
-  if (gap > 0.05)
+    if (gapTo(i) < gapTo(best)) best = i;
+  if (gapTo(best) > 0.05)
     throw std::invalid_argument("render: --poses " + file + " has no pose within 0.05 s of " + std::to_string(t_s) +
-                                " s (nearest " + std::to_string(gap) + " s away)");
-  const std::size_t next = best + 1 < traj.poses.size() ? best + 1 : best - 1;
-  auto iso = [](const eval::StampedPose& p) {
+                                " s (nearest " + std::to_string(gapTo(best)) + " s away)");
+  auto iso = [&](std::size_t i) {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = p.q_world_body.normalized().toRotationMatrix();
-    T.translation() = p.p_body_in_world_m;
+    T.linear() = traj.poses[i].q_world_body.normalized().toRotationMatrix();
+    T.translation() = traj.poses[i].p_body_in_world_m;
     return T;
   };
-  return {nsToSeconds(traj.poses[best].t_ns), iso(traj.poses[best]), nsToSeconds(traj.poses[next].t_ns),
-          iso(traj.poses[next])};
+  const std::size_t a = best > 0 ? best - 1 : best, b = best > 0 ? best : best + 1;
+  FramePose out;
+  out.t_s = nsToSeconds(traj.poses[best].t_ns);
+  out.T_world_cam = iso(best);
+  out.motion = scenes::exposureMotion(iso(a), nsToSeconds(traj.poses[a].t_ns), iso(b), nsToSeconds(traj.poses[b].t_ns),
+                                      exposure_s);
+  return out;
 }
 
 double routeLength(const std::vector<Eigen::Vector2d>& route) {
@@ -234,19 +240,18 @@ int runRender(const RenderRequest& req) {
   auto poseAt = [&](double t) {
     return routePose(scenario.route.waypoints_enu_m, speed_mps, t, waves) * scenario.camera.T_body_cam();
   };
-  Eigen::Isometry3d T_world_cam = poseAt(t_s);
-  // The kinematic motion over the exposure (the pose 10 ms later, scaled to exposure_s).
-  Eigen::Isometry3d motion =
-      scenes::exposureMotion(T_world_cam, t_s, poseAt(t_s + 0.01), t_s + 0.01, scenario.camera.exposure_s);
-  double t_render_s = t_s;
+  FramePose pose;
   if (!req.poses_file.empty()) {
     // The run's own pose (physics and waves), not the route's kinematics: the frame the run saw.
-    const PoseSample p = poseFromFile(req.poses_file, t_s);
-    t_render_s = p.t_s;
-    T_world_cam = p.T_world_cam;
-    motion = scenes::exposureMotion(T_world_cam, p.t_s, p.T_world_cam_next, p.t_next_s, scenario.camera.exposure_s);
+    pose = poseFromFile(req.poses_file, t_s, scenario.camera.exposure_s);
+  } else {
+    pose.t_s = t_s;
+    pose.T_world_cam = poseAt(t_s);
+    // The kinematic motion over the exposure (the pose 10 ms later, scaled to exposure_s).
+    pose.motion = scenes::exposureMotion(pose.T_world_cam, t_s, poseAt(t_s + 0.01), t_s + 0.01, scenario.camera.exposure_s);
   }
-  const scenes::RenderedFrame f = renderer.render(T_world_cam, t_render_s, motion);
+  const Eigen::Isometry3d& T_world_cam = pose.T_world_cam;
+  const scenes::RenderedFrame f = renderer.render(T_world_cam, pose.t_s, pose.motion);
 
   const std::filesystem::path dir(req.out_dir);
   std::filesystem::create_directories(dir);
@@ -254,7 +259,7 @@ int runRender(const RenderRequest& req) {
   if (!cv::imwrite((dir / "depth.tiff").string(), f.depth_m)) throw std::runtime_error("render: cannot write depth.tiff");
   if (!cv::imwrite((dir / "labels.png").string(), f.labels)) throw std::runtime_error("render: cannot write labels.png");
   double mn = 0, mx = 0;
-  nlohmann::json stats = frameStats(scenario, t_render_s, f, mn, mx);
+  nlohmann::json stats = frameStats(scenario, pose.t_s, f, mn, mx);
   stats["pose_source"] = req.poses_file.empty() ? std::string("route kinematics (no physics)") : req.poses_file;
   stats["triangles_scene"] = renderer.sceneTriangles();
   const Eigen::Quaterniond q(T_world_cam.linear());

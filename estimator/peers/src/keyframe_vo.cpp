@@ -82,7 +82,7 @@ VoResult KeyframeVo::track(TimeNs t_ns, const std::vector<Track>& tracks,
   if (window_.empty()) {
     MapPose start;
     if (last_pose_) start = predict(t_ns, f.R_gyro);
-    else if (f.R_gyro) start.R_map_cam = *f.R_gyro;  // the map is upright: the front end's attitude
+    else start.R_map_cam = *f.R_gyro;  // the map is upright: the front end's attitude (given, above)
     if (!last_pose_ && f.p_prior) start.p_cam_in_map = R_map_world_ * *f.p_prior + t_map_world_;  // tamar: metric
     startMap(f, start);
     r.status = ever_initialised_ ? TrackingStatus::kDegraded : TrackingStatus::kInitialising;
