@@ -4,7 +4,7 @@
 // Prints frames/s, process CPU ms per frame (all threads: hardly load-dependent), the triangle
 // count and the time split per stage as counters. Run: build/bin/bench_render
 // Args: (waves on, depth mode 0 logarithmic (the default: per vertex on detail meshes) / 1 standard
-// / 2 logarithmic per fragment everywhere, realism 0 off / 1 reflections + sensor).
+// / 2 logarithmic per fragment everywhere, realism 0 off / 1 reflections + sensor, pipelined 0 / 1).
 // TAMAR_BENCH_MIN_TIME_S (default 3) sets the time per configuration (longer runs for perf).
 // Instructions independent of load: valgrind --tool=callgrind --instr-atstart=no
 // build/bin/bench_render --benchmark_filter=BM_RenderDefaultEstuary/1/0/1 with TAMAR_BENCH_FRAMES=4
@@ -12,6 +12,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <ctime>
 #if __has_include(<valgrind/callgrind.h>)
@@ -77,18 +78,22 @@ void BM_RenderDefaultEstuary(benchmark::State& state) {
   const bool realism = state.range(2) != 0;
   o.reflections = realism;
   const Estuary e = EstuaryGenerator(o).generate(route, 1);
-  EstuaryRenderer r(e, tamar::flea3Default(), state.range(0) ? SurfaceSampler(benchSurface) : SurfaceSampler{});
+  // Pipelined: 0 serial render(); 1 submit/take, drawn in this thread; N >= 2: N - 1 draw threads.
+  const int pipe = static_cast<int>(state.range(3));
+  EstuaryRenderer r(e, tamar::flea3Default(), state.range(0) ? SurfaceSampler(benchSurface) : SurfaceSampler{},
+                    pipe >= 2 ? pipe - 1 : 0);
   if (realism) r.setSensor(tamar::sim::CameraSensorOptions{}, 0.005, 1);
+  const bool pipelined = state.range(3) != 0;
   r.render(portCameraAt(route, 0.5), 0.0);  // warm-up: shader compilation, texture upload
   RenderTiming sum, cpu;
   double tris = 0;
-  int n = 0;
+  int n = 0, submitted = 0;
   const double cpu0 = processCpuMs();
+  const auto wall0 = std::chrono::steady_clock::now();
   CALLGRIND_START_INSTRUMENTATION;
-  for (auto _ : state) {
-    // 6 kn along the 800 m route at 20 frames/s: 0.154 m a frame (f steps of 0.154 / 800).
-    const double f = 0.1 + 0.8 * (n % 400) / 400.0;
-    const auto frame = r.render(portCameraAt(route, f), 0.05 * n);
+  // 6 kn along the 800 m route at 20 frames/s: 0.154 m a frame (f steps of 0.154 / 800).
+  auto poseOf = [&](int k) { return portCameraAt(route, 0.1 + 0.8 * (k % 400) / 400.0); };
+  auto add = [&](const RenderedFrame& frame) {
     sum.scene_ms += frame.timing.scene_ms;
     sum.water_ms += frame.timing.water_ms;
     sum.draw_ms += frame.timing.draw_ms;
@@ -105,10 +110,24 @@ void BM_RenderDefaultEstuary(benchmark::State& state) {
     cpu.readback_ms += frame.cpu.readback_ms;
     tris += static_cast<double>(frame.triangles_drawn);
     ++n;
+  };
+  for (auto _ : state) {
+    if (!pipelined) {
+      add(r.render(poseOf(submitted), 0.05 * submitted));
+      ++submitted;
+      continue;
+    }
+    // Pipelined (as tamar run renders): this frame is drawn while the last one is warped and
+    // exposed in the renderer's worker thread.
+    r.submit(poseOf(submitted), 0.05 * submitted);
+    ++submitted;
+    if (r.inFlight() > 1) add(r.take());
   }
+  while (r.inFlight() > 0) add(r.take());
   CALLGRIND_STOP_INSTRUMENTATION;
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   state.counters["cpu_ms"] = (processCpuMs() - cpu0) / n;
-  state.counters["fps"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
+  state.counters["fps"] = n / wall_s;  // frames out, first submitted to last taken
   state.counters["tris_drawn"] = tris / n;
   state.counters["tris_scene"] = static_cast<double>(r.sceneTriangles());
   state.counters["scene_ms"] = sum.scene_ms / n;
@@ -131,7 +150,7 @@ void BM_RenderDefaultEstuary(benchmark::State& state) {
 // 2 logarithmic per fragment everywhere, realism).
 // TAMAR_BENCH_FRAMES=N: exactly N timed frames (for callgrind) instead of TAMAR_BENCH_MIN_TIME_S.
 benchmark::internal::Benchmark* renderArgs(benchmark::internal::Benchmark* b) {
-  b->Args({0, 0, 0})->Args({1, 0, 0})->Args({1, 0, 1})->Args({1, 1, 1})->Args({1, 2, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+  b->Args({0, 0, 0, 0})->Args({1, 0, 0, 0})->Args({1, 0, 1, 0})->Args({1, 0, 1, 1})->Args({1, 0, 1, 3})->Args({1, 1, 1, 0})->Args({1, 2, 1, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
   if (const char* n = std::getenv("TAMAR_BENCH_FRAMES")) return b->Iterations(std::max(1, std::atoi(n)));
   return b->MinTime(std::getenv("TAMAR_BENCH_MIN_TIME_S") ? std::atof(std::getenv("TAMAR_BENCH_MIN_TIME_S")) : 3.0);
 }

@@ -33,9 +33,15 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
 #include <ctime>
 #include <cmath>
+#include <deque>
+#include <exception>
 #include <limits>
+#include <map>
+#include <mutex>
+#include <thread>
 #include <numbers>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -349,7 +355,8 @@ struct EstuaryRenderer::Impl {
   std::vector<float> refl_depth;             ///< rw x rh window depth of the mirror pass, GL rows
   int rw = 0, rh = 0;
 
-  // The constructor's stages, in order.
+  static std::unique_ptr<Impl> make(const Estuary& estuary, const PinholeRadtan& camera, SurfaceSampler surface);
+  // make()'s stages, in order.
   void fitCanvas(const PinholeRadtan& camera);
   void buildWarpMaps(const PinholeRadtan& camera);
   void openWindow();
@@ -372,23 +379,22 @@ struct EstuaryRenderer::Impl {
   Eigen::Vector3f waterColour(const Eigen::Vector3d& view, const Eigen::Vector3d& n, Eigen::Vector3d refl) const;
 };
 
-EstuaryRenderer::EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& camera, SurfaceSampler surface)
-    : impl_(std::make_unique<Impl>()), camera_(camera) {
-  camera_.validate();
-  estuary.options.validate();
-  Impl& I = *impl_;
+/// The whole scene of one renderer: canvas, warp maps, OSMesa context, VTK actors, water, sky.
+std::unique_ptr<EstuaryRenderer::Impl> EstuaryRenderer::Impl::make(const Estuary& estuary, const PinholeRadtan& camera,
+                                                                   SurfaceSampler surface) {
+  auto impl = std::make_unique<Impl>();
+  Impl& I = *impl;
   I.options = estuary.options;
   I.surface = std::move(surface);
   const SceneOptions& o = estuary.options;
-  I.fitCanvas(camera_);
-  I.buildWarpMaps(camera_);
+  I.fitCanvas(camera);
+  I.buildWarpMaps(camera);
   I.openWindow();
   I.configureShaders(o);
   I.addSun(o);
   I.addSky(o, estuary.seed);
   if (o.reflections) I.addClipPlane();
   I.actors = buildActors(estuary, I.shaders, I.renderer);
-  for (const auto& a : I.actors) scene_triangles_ += a.triangles;
   I.buildWaterMesh(o);
   I.addWaterActor(o);
   // The sky is drawn last: it writes no depth of its own (z = w), so the early depth test skips
@@ -399,6 +405,22 @@ EstuaryRenderer::EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& ca
   I.renderer->RemoveActor(I.skybox);
   I.renderer->AddActor(I.skybox);
   I.setProjection(o);
+  return impl;
+}
+
+EstuaryRenderer::EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& camera, SurfaceSampler surface,
+                                 int draw_threads)
+    : camera_(camera), draw_threads_(draw_threads) {
+  camera_.validate();
+  estuary.options.validate();
+  if (draw_threads < 0 || draw_threads > 16) throw std::invalid_argument("EstuaryRenderer: draw_threads must be in 0..16");
+  if (draw_threads == 0) {
+    impl_ = Impl::make(estuary, camera_, std::move(surface));
+    base_ = impl_.get();
+  } else {
+    startPipeline(&estuary, std::move(surface), draw_threads);
+  }
+  for (const auto& a : base_->actors) scene_triangles_ += a.triangles;
 }
 
 /// Canvas bounds: undistort every border pixel of the output image.
@@ -624,7 +646,7 @@ void EstuaryRenderer::Impl::setProjection(const SceneOptions& o) {
 
 EstuaryRenderer::~EstuaryRenderer() = default;
 
-cv::Size EstuaryRenderer::canvasSize() const { return {impl_->cw, impl_->ch}; }
+cv::Size EstuaryRenderer::canvasSize() const { return {base_->cw, base_->ch}; }
 
 namespace {
 
@@ -675,26 +697,277 @@ std::size_t cullActors(std::vector<SceneActor>& actors, const Eigen::Isometry3d&
 
 void EstuaryRenderer::setSensor(const sim::CameraSensorOptions& options, double exposure_s, std::uint64_t seed) {
   if (!(exposure_s >= 0.0 && exposure_s < 1.0)) throw std::invalid_argument("EstuaryRenderer::setSensor: exposure_s must be in [0, 1)");
+  if (inFlight() > 0) throw std::logic_error("EstuaryRenderer::setSensor: take the submitted frames first");
   sensor_ = std::make_unique<CameraSensor>(options, camera_, seed);
   exposure_s_ = exposure_s;
   has_last_ = false;
 }
 
-RenderedFrame EstuaryRenderer::render(const Eigen::Isometry3d& T_world_cam, double t_s) {
+/// A frame drawn and read back: the canvas (GL rows) and what its drawing took.
+struct EstuaryRenderer::Drawn {
+  RenderedFrame frame;  ///< triangles, timing and cpu of the drawing stages so far
+  cv::Mat rgba;         ///< CV_8UC4 canvas, alpha = label
+  cv::Mat zraw;         ///< CV_32F window depth
+  double t_s = 0.0;
+  Eigen::Isometry3d T_start_end = Eigen::Isometry3d::Identity();
+};
+
+/// submit()/take(): draw_threads threads (or the caller) draw the submitted frames, each into
+/// its own copy of the scene; one thread finishes them (warp, sensor) in submission order.
+struct EstuaryRenderer::Pipeline {
+  struct Job {
+    std::uint64_t seq = 0;
+    Eigen::Isometry3d T_world_cam = Eigen::Isometry3d::Identity();
+    double t_s = 0.0;
+    Eigen::Isometry3d T_start_end = Eigen::Isometry3d::Identity();
+  };
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::deque<Job> jobs;                  ///< submitted, not yet drawn
+  std::map<std::uint64_t, Drawn> drawn;  ///< drawn, waiting to be finished in order
+  std::size_t drawing = 0;               ///< jobs being drawn now
+  std::size_t finishing = 0;             ///< frames being finished now
+  std::deque<RenderedFrame> done;        ///< finished, not yet taken
+  std::exception_ptr error;
+  std::uint64_t next_seq = 0, next_finish = 0;
+  std::size_t in_flight = 0;  ///< submitted, not taken
+  std::size_t max_waiting = 2;
+  bool stop = false;
+  std::vector<std::unique_ptr<Impl>> scenes;  ///< one per draw thread, made and destroyed there
+  std::vector<std::thread> drawers;
+  std::thread finisher;
+
+  std::size_t waiting() const { return jobs.size() + drawing + drawn.size() + finishing; }
+
+  void fail(std::exception_ptr e) {
+    {
+      std::lock_guard lock(mutex);
+      if (!error) error = std::move(e);
+    }
+    changed.notify_all();
+  }
+
+  ~Pipeline() {
+    {
+      std::lock_guard lock(mutex);
+      stop = true;
+    }
+    changed.notify_all();
+    for (auto& t : drawers)
+      if (t.joinable()) t.join();
+    if (finisher.joinable()) finisher.join();
+  }
+};
+
+/// A draw thread's loop: the next submitted frame, drawn into this thread's scene, until stopped.
+void EstuaryRenderer::drawLoop(Pipeline& P, Impl& scene) {
+  for (;;) {
+    Pipeline::Job job;
+    {
+      std::unique_lock lock(P.mutex);
+      P.changed.wait(lock, [&] { return P.stop || (!P.error && !P.jobs.empty()); });
+      if (P.stop) break;
+      job = P.jobs.front();
+      P.jobs.pop_front();
+      ++P.drawing;
+    }
+    try {
+      Drawn d = draw(scene, job.T_world_cam, job.t_s, /*own_buffers=*/true);
+      d.T_start_end = job.T_start_end;
+      {
+        std::lock_guard lock(P.mutex);
+        P.drawn.emplace(job.seq, std::move(d));
+        --P.drawing;
+      }
+    } catch (...) {
+      {
+        std::lock_guard lock(P.mutex);
+        --P.drawing;
+      }
+      P.fail(std::current_exception());
+    }
+    P.changed.notify_all();
+  }
+}
+
+/// The finishing thread: frames in submission order through finish() (warp, sensor).
+void EstuaryRenderer::finishLoop(Pipeline& P) {
+  for (;;) {
+    Drawn d;
+    {
+      std::unique_lock lock(P.mutex);
+      P.changed.wait(lock, [&] { return P.stop || (!P.error && P.drawn.count(P.next_finish) > 0); });
+      if (P.stop) return;
+      auto it = P.drawn.find(P.next_finish);
+      d = std::move(it->second);
+      P.drawn.erase(it);
+      ++P.finishing;
+    }
+    std::exception_ptr error;
+    RenderedFrame f;
+    try {
+      f = finish(d);
+    } catch (...) {
+      error = std::current_exception();
+    }
+    {
+      std::lock_guard lock(P.mutex);
+      --P.finishing;
+      ++P.next_finish;
+      if (error) {
+        if (!P.error) P.error = error;  // the sensor's state is unknown: no later frame is finished
+      } else {
+        P.done.push_back(std::move(f));
+      }
+    }
+    P.changed.notify_all();
+  }
+}
+
+void EstuaryRenderer::startPipeline(const Estuary* estuary, SurfaceSampler surface, int draw_threads) {
+  pipeline_ = std::make_unique<Pipeline>();
+  Pipeline& P = *pipeline_;
+  P.max_waiting = static_cast<std::size_t>(draw_threads) + 2;
+  P.scenes.resize(static_cast<std::size_t>(draw_threads));
+  // Each draw thread makes its scene (its own OSMesa context and VTK objects), draws with it until
+  // stopped, then destroys it: a GL context lives and ends in one thread.
+  std::size_t built = 0;
+  for (int k = 0; k < draw_threads; ++k) {
+    P.drawers.emplace_back([this, &P, estuary, surface, k, &built] {
+      Impl* scene = nullptr;
+      try {
+        auto made = Impl::make(*estuary, camera_, surface);
+        scene = made.get();
+        std::lock_guard lock(P.mutex);
+        P.scenes[static_cast<std::size_t>(k)] = std::move(made);
+      } catch (...) {
+        P.fail(std::current_exception());
+      }
+      {
+        std::lock_guard lock(P.mutex);
+        ++built;  // `built` and `estuary` live until the constructor has seen every thread here
+      }
+      P.changed.notify_all();
+      if (scene) drawLoop(P, *scene);
+      std::unique_ptr<Impl> mine;
+      {
+        std::lock_guard lock(P.mutex);
+        mine = std::move(P.scenes[static_cast<std::size_t>(k)]);
+      }
+      mine.reset();
+    });
+  }
+  P.finisher = std::thread([this, &P] { finishLoop(P); });
+  if (draw_threads == 0) return;
+  std::unique_lock lock(P.mutex);
+  P.changed.wait(lock, [&] { return built == static_cast<std::size_t>(draw_threads); });
+  if (P.error) {
+    const std::exception_ptr e = P.error;
+    lock.unlock();
+    pipeline_.reset();  // stops and joins every thread
+    std::rethrow_exception(e);
+  }
+  base_ = P.scenes[0].get();
+}
+
+Eigen::Isometry3d EstuaryRenderer::motionTo(const Eigen::Isometry3d& T_world_cam, double t_s) {
   Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
   if (has_last_ && t_s > last_t_s_ && t_s - last_t_s_ <= 0.5)
     motion = exposureMotion(last_T_world_cam_, last_t_s_, T_world_cam, t_s, exposure_s_);
   has_last_ = true;
   last_T_world_cam_ = T_world_cam;
   last_t_s_ = t_s;
+  return motion;
+}
+
+RenderedFrame EstuaryRenderer::render(const Eigen::Isometry3d& T_world_cam, double t_s) {
+  if (inFlight() > 0) throw std::logic_error("EstuaryRenderer::render: take the submitted frames first");
+  if (draw_threads_ > 0) {
+    submit(T_world_cam, t_s);
+    return take();
+  }
+  const Eigen::Isometry3d motion = motionTo(T_world_cam, t_s);
   return render(T_world_cam, t_s, motion);
 }
 
 RenderedFrame EstuaryRenderer::render(const Eigen::Isometry3d& T_world_cam, double t_s, const Eigen::Isometry3d& T_start_end) {
-  RenderedFrame out = renderIdeal(T_world_cam, t_s);
+  if (inFlight() > 0) throw std::logic_error("EstuaryRenderer::render: take the submitted frames first");
+  if (draw_threads_ > 0) {
+    submitWithMotion(T_world_cam, t_s, T_start_end);
+    return take();
+  }
+  Drawn d = draw(*impl_, T_world_cam, t_s, /*own_buffers=*/false);
+  d.T_start_end = T_start_end;
+  return finish(d);
+}
+
+std::size_t EstuaryRenderer::inFlight() const {
+  if (!pipeline_) return 0;
+  std::lock_guard lock(pipeline_->mutex);
+  return pipeline_->in_flight;
+}
+
+void EstuaryRenderer::submit(const Eigen::Isometry3d& T_world_cam, double t_s) {
+  if (!T_world_cam.matrix().allFinite()) throw std::invalid_argument("EstuaryRenderer::submit: pose is not finite");
+  submitWithMotion(T_world_cam, t_s, motionTo(T_world_cam, t_s));
+}
+
+void EstuaryRenderer::submitWithMotion(const Eigen::Isometry3d& T_world_cam, double t_s, const Eigen::Isometry3d& T_start_end) {
+  if (!T_world_cam.matrix().allFinite()) throw std::invalid_argument("EstuaryRenderer::submit: pose is not finite");
+  if (!pipeline_) startPipeline(nullptr, {}, 0);  // draw_threads 0: the caller draws, one thread finishes
+  Pipeline& P = *pipeline_;
+  std::unique_lock lock(P.mutex);
+  P.changed.wait(lock, [&] { return P.waiting() < P.max_waiting || P.error; });
+  if (P.error) std::rethrow_exception(P.error);
+  const std::uint64_t seq = P.next_seq++;
+  ++P.in_flight;
+  if (draw_threads_ > 0) {
+    P.jobs.push_back(Pipeline::Job{seq, T_world_cam, t_s, T_start_end});
+    lock.unlock();
+    P.changed.notify_all();
+    return;
+  }
+  ++P.drawing;
+  lock.unlock();
+  try {
+    Drawn d = draw(*impl_, T_world_cam, t_s, /*own_buffers=*/true);
+    d.T_start_end = T_start_end;
+    lock.lock();
+    --P.drawing;
+    P.drawn.emplace(seq, std::move(d));
+    lock.unlock();
+  } catch (...) {
+    P.fail(std::current_exception());
+    throw;
+  }
+  P.changed.notify_all();
+}
+
+RenderedFrame EstuaryRenderer::take() {
+  if (inFlight() == 0) throw std::logic_error("EstuaryRenderer::take: no frame was submitted");
+  Pipeline& P = *pipeline_;
+  std::unique_lock lock(P.mutex);
+  P.changed.wait(lock, [&] { return !P.done.empty() || P.error; });
+  if (P.done.empty()) std::rethrow_exception(P.error);
+  RenderedFrame f = std::move(P.done.front());
+  P.done.pop_front();
+  --P.in_flight;
+  return f;
+}
+
+/// The warp, depth, labels and grey (postProcess), then the sensor: everything after drawing,
+/// without GL (so in any one thread at a time).
+RenderedFrame EstuaryRenderer::finish(Drawn& d) {
+  RenderedFrame out = std::move(d.frame);
+  Stopwatch t0;
+  postProcess(d.rgba, d.zraw, out);
+  out.timing.post_ms = t0.wall();
+  out.cpu.post_ms = t0.cpu();
+  out.timing.total_ms += out.timing.post_ms;
+  out.cpu.total_ms += out.cpu.post_ms;
   if (sensor_) {
-    const Stopwatch t0;
-    out.exposure = sensor_->expose(out, t_s, T_start_end);
+    t0 = Stopwatch();
+    out.exposure = sensor_->expose(out, d.t_s, d.T_start_end);
     out.timing.sensor_ms = t0.wall();
     out.cpu.sensor_ms = t0.cpu();
     out.timing.total_ms += out.timing.sensor_ms;
@@ -752,10 +1025,11 @@ std::size_t EstuaryRenderer::Impl::drawMirrorPass(const Eigen::Isometry3d& T_wor
   return triangles;
 }
 
-RenderedFrame EstuaryRenderer::renderIdeal(const Eigen::Isometry3d& T_world_cam, double t_s) {
-  Impl& I = *impl_;
+EstuaryRenderer::Drawn EstuaryRenderer::draw(Impl& I, const Eigen::Isometry3d& T_world_cam, double t_s, bool own_buffers) {
   const SceneOptions& o = I.options;
-  RenderedFrame out;
+  Drawn drawn;
+  drawn.t_s = t_s;
+  RenderedFrame& out = drawn.frame;
   const Stopwatch t_start;
   if (!T_world_cam.matrix().allFinite()) throw std::invalid_argument("EstuaryRenderer::render: pose is not finite");
   I.ctx->makeCurrent();
@@ -782,7 +1056,7 @@ RenderedFrame EstuaryRenderer::renderIdeal(const Eigen::Isometry3d& T_world_cam,
 
   // ---- water mesh from the surface function ----
   t0 = Stopwatch();
-  updateWater(T_world_cam, t_s);
+  updateWater(I, T_world_cam, t_s);
   out.triangles_drawn += static_cast<std::size_t>(2 * (I.ring_r.size() - 1) * I.sectors);
   out.timing.water_ms = t0.wall();
   out.cpu.water_ms = t0.cpu();
@@ -794,22 +1068,22 @@ RenderedFrame EstuaryRenderer::renderIdeal(const Eigen::Isometry3d& T_world_cam,
   out.timing.draw_ms = t0.wall();
   out.cpu.draw_ms = t0.cpu();
 
-  // ---- read back ----
+  // ---- read back (into buffers of the frame's own when it is finished in another thread) ----
   t0 = Stopwatch();
-  I.window->GetZbufferData(0, 0, I.cw - 1, I.ch - 1, I.depth_raw.data());
-  const cv::Mat rgba(I.ch, I.cw, CV_8UC4, const_cast<std::uint8_t*>(I.ctx->rgba().data()));
-  const cv::Mat zraw(I.ch, I.cw, CV_32F, I.depth_raw.data());
+  if (own_buffers) {
+    drawn.zraw.create(I.ch, I.cw, CV_32F);
+    I.window->GetZbufferData(0, 0, I.cw - 1, I.ch - 1, drawn.zraw.ptr<float>());
+    drawn.rgba = cv::Mat(I.ch, I.cw, CV_8UC4, const_cast<std::uint8_t*>(I.ctx->rgba().data())).clone();
+  } else {
+    I.window->GetZbufferData(0, 0, I.cw - 1, I.ch - 1, I.depth_raw.data());
+    drawn.rgba = cv::Mat(I.ch, I.cw, CV_8UC4, const_cast<std::uint8_t*>(I.ctx->rgba().data()));
+    drawn.zraw = cv::Mat(I.ch, I.cw, CV_32F, I.depth_raw.data());
+  }
   out.timing.readback_ms = t0.wall();
   out.cpu.readback_ms = t0.cpu();
-
-  // ---- distortion warp, metric depth, labels, grey ----
-  t0 = Stopwatch();
-  postProcess(rgba, zraw, out);
-  out.timing.post_ms = t0.wall();
-  out.cpu.post_ms = t0.cpu();
   out.timing.total_ms = t_start.wall();
   out.cpu.total_ms = t_start.cpu();
-  return out;
+  return drawn;
 }
 
 /// Canvas pixel (GL rows, bottom-up) of a direction in the cam frame.
@@ -874,8 +1148,7 @@ Eigen::Vector3f EstuaryRenderer::Impl::waterColour(const Eigen::Vector3d& view, 
   return F * Eigen::Vector3f(sky.z(), sky.y(), sky.x()) * 0.9f + (1.0f - F) * body;
 }
 
-void EstuaryRenderer::updateWater(const Eigen::Isometry3d& T_world_cam, double t_s) {
-  Impl& I = *impl_;
+void EstuaryRenderer::updateWater(Impl& I, const Eigen::Isometry3d& T_world_cam, double t_s) {
   const SceneOptions& o = I.options;
   const Eigen::Matrix3d R = T_world_cam.linear();
   const Eigen::Matrix3d R_cam_world = R.transpose();
@@ -940,7 +1213,7 @@ void EstuaryRenderer::updateWater(const Eigen::Isometry3d& T_world_cam, double t
 }
 
 void EstuaryRenderer::postProcess(const cv::Mat& rgba, const cv::Mat& zraw, RenderedFrame& out) const {
-  const Impl& I = *impl_;
+  const Impl& I = *base_;  // the warp maps and options, the same in every copy of the scene
   const SceneOptions& o = I.options;
   cv::Mat warped, zwarp, alpha, awarp;
   cv::remap(rgba, warped, I.lin_xy, I.lin_w, cv::INTER_LINEAR, cv::BORDER_REPLICATE);

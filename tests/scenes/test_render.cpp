@@ -29,6 +29,19 @@ Eigen::Isometry3d portCamera(const std::vector<Eigen::Vector2d>& route, std::siz
   return T;
 }
 
+/// One travelling sine wave of amplitude a_m (heights and slopes; no displacement).
+SurfaceSampler swell(double a_m) {
+  return [a_m](double x, double y, double t) {
+    const double ph = 0.5 * x + 0.3 * y - 1.7 * t;
+    sim::WaveSample s{};
+    s.height_m = a_m * std::sin(ph);
+    s.slope = Eigen::Vector2d(0.5 * a_m * std::cos(ph), 0.3 * a_m * std::cos(ph));
+    s.displacement_m = Eigen::Vector2d::Zero();
+    s.velocity_mps = Eigen::Vector3d::Zero();
+    return s;
+  };
+}
+
 /// A camera at (0, 0, h) looking north (world +y), level.
 Eigen::Isometry3d northCamera(double h) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -237,14 +250,7 @@ TEST(Render, SameSeedAndPoseGiveIdenticalPixels) {
   const Estuary a = EstuaryGenerator(SceneOptions{}).generate(route, 3);
   const Estuary b = EstuaryGenerator(SceneOptions{}).generate(route, 3);
   ASSERT_EQ(a.triangleCount(), b.triangleCount());
-  auto wave = [](double x, double y, double t) {
-    sim::WaveSample s{};
-    s.height_m = 0.2 * std::sin(0.5 * x + 0.3 * y - 1.7 * t);
-    s.slope = Eigen::Vector2d(0.1 * std::cos(0.5 * x + 0.3 * y - 1.7 * t), 0.06 * std::cos(0.5 * x + 0.3 * y - 1.7 * t));
-    s.displacement_m = Eigen::Vector2d::Zero();
-    s.velocity_mps = Eigen::Vector3d::Zero();
-    return s;
-  };
+  const SurfaceSampler wave = swell(0.2);
   EstuaryRenderer ra(a, flea3Default(), wave);
   EstuaryRenderer rb(b, flea3Default(), wave);
   const auto fa = ra.render(portCamera(route, 5), 2.5);
@@ -374,6 +380,69 @@ TEST(Render, RejectsBadInput) {
   T.translation().x() = std::nan("");
   EXPECT_THROW(r.render(T, 0.0), std::invalid_argument);
   EXPECT_THROW(renderMap(e, 2), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace tamar::scenes
+
+namespace tamar::scenes {
+namespace {
+
+// Pipelined rendering (submit/take, what tamar run uses) gives the very frames of render(),
+// in order, whether the caller draws (draw_threads 0) or two threads draw frames at once, each
+// into its own copy of the scene; with waves, the mirror pass and the sensor (motion blur from
+// the previous pose, auto exposure, noise), all of which could differ if frames went out of
+// order or a scene carried anything from one frame to the next.
+TEST(Render, PipelinedFramesAreThoseOfRenderInOrder) {
+  SceneOptions o;
+  o.reflections = true;
+  const auto route = defaultRoute();
+  const Estuary e = EstuaryGenerator(o).generate(route, 3);
+  const SurfaceSampler wave = swell(0.15);
+  // Six frames 0.05 s apart, the camera moving along the route and turning.
+  std::vector<Eigen::Isometry3d> poses;
+  for (int k = 0; k < 6; ++k) {
+    Eigen::Isometry3d T = portCamera(route, 6);
+    T.translation() += 0.6 * k * T.linear().col(0);
+    T.linear() = T.linear() * Eigen::AngleAxisd(0.01 * k, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    poses.push_back(T);
+  }
+  auto serial = [&] {
+    EstuaryRenderer r(e, flea3Default(), wave);
+    r.setSensor(sim::CameraSensorOptions{}, 0.005, 7);
+    std::vector<RenderedFrame> out;
+    for (int k = 0; k < 6; ++k) out.push_back(r.render(poses[k], 0.05 * k));
+    return out;
+  }();
+  for (int draw_threads : {0, 2}) {
+    EstuaryRenderer r(e, flea3Default(), wave, draw_threads);
+    r.setSensor(sim::CameraSensorOptions{}, 0.005, 7);
+    EXPECT_THROW(r.take(), std::logic_error);
+    std::vector<RenderedFrame> out;
+    for (int k = 0; k < 6; ++k) {
+      r.submit(poses[k], 0.05 * k);
+      if (k == 3) {
+        EXPECT_THROW(r.render(poses[k], 0.05 * k), std::logic_error);
+      }
+      if (r.inFlight() > 2) out.push_back(r.take());
+    }
+    while (r.inFlight() > 0) out.push_back(r.take());
+    ASSERT_EQ(out.size(), 6u);
+    for (int k = 0; k < 6; ++k) {
+      SCOPED_TRACE("draw_threads " + std::to_string(draw_threads) + ", frame " + std::to_string(k));
+      EXPECT_EQ(cv::norm(out[k].bgr, serial[k].bgr, cv::NORM_INF), 0.0);
+      EXPECT_EQ(cv::norm(out[k].labels, serial[k].labels, cv::NORM_INF), 0.0);
+      EXPECT_EQ(cv::norm(out[k].grey, serial[k].grey, cv::NORM_INF), 0.0);
+      EXPECT_EQ(out[k].exposure.gain, serial[k].exposure.gain);
+      EXPECT_EQ(out[k].exposure.blur_max_px, serial[k].exposure.blur_max_px);
+    }
+    EXPECT_GT(serial[5].exposure.blur_max_px, 0.3);  // the blur was on: order mattered
+    Eigen::Isometry3d bad = poses[0];
+    bad.translation().x() = std::nan("");
+    EXPECT_THROW(r.submit(bad, 1.0), std::invalid_argument);
+    // After all that, render() still works, and continues the same sequence's state.
+    EXPECT_NO_THROW(r.render(poses[0], 2.0));
+  }
 }
 
 }  // namespace

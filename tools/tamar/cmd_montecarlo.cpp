@@ -98,6 +98,7 @@ struct StudyArgs {
   bool keep_runs = false;
   std::filesystem::path frame_cache;
   bool no_pipeline = false;
+  int draw_threads = RunRequest{}.draw_threads;
 };
 
 void addStudyOptions(CLI::App& sub, StudyArgs& a) {
@@ -113,6 +114,9 @@ void addStudyOptions(CLI::App& sub, StudyArgs& a) {
                  "Frame cache folder (shared by the ranks): a study varying only estimator options renders once")
       ->check(nonEmpty());
   sub.add_flag("--no-pipeline", a.no_pipeline, "Render in the estimators' thread (the same output, slower)");
+  sub.add_option("--draw-threads", a.draw_threads, "Threads drawing frames at once per run (each a copy of the scene)")
+      ->check(CLI::Range(0, 16))
+      ->capture_default_str();
 }
 
 /// Run i's request: the study's overrides, then its --vary draws (from its seed; kept in `drawn`
@@ -138,6 +142,7 @@ RunRequest studyRunRequest(const StudyArgs& a, const std::vector<Vary>& varies, 
   req.plots = false;
   req.frame_cache = a.frame_cache;
   req.pipeline = !a.no_pipeline;
+  req.draw_threads = a.draw_threads;
   return req;
 }
 

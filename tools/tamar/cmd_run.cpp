@@ -83,6 +83,10 @@ Command runCommand() {
         ->check(nonEmpty());
     sub->add_flag("--no-pipeline", *no_pipeline,
                   "Render in the estimators' thread, one frame at a time (the same output, slower)");
+    sub->add_option("--draw-threads", req->draw_threads,
+                    "Pipelined: threads drawing frames at once, each with its own copy of the scene (memory); the same output")
+        ->check(CLI::Range(0, 16))
+        ->capture_default_str();
     return sub;
   };
   c.run = [=]() {

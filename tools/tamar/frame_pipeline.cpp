@@ -65,28 +65,96 @@ FrameProducerStats FrameProducer::stats() const {
 }
 
 void FrameProducer::renderLoop() {
-  for (;;) {
+  // Frames go to the renderer with submit() and come back, finished, from take(), in order: the
+  // renderer draws the next one while its worker warps and exposes the last (and, with draw
+  // threads, draws several at once). `flight` holds the jobs submitted and not yet taken.
+  struct InFlight {
     Job job;
-    {
-      std::unique_lock lock(mutex_);
-      cv_.wait(lock, [&] { return stop_ || !jobs_.empty(); });
-      if (stop_) break;
-      job = std::move(jobs_.front());
-      jobs_.pop_front();
-    }
-    try {
-      ProducedFrame f = produce(job);
-      std::lock_guard lock(mutex_);
-      done_.push_back(std::move(f));
-    } catch (...) {
-      std::lock_guard lock(mutex_);
-      error_ = std::current_exception();
-      cv_.notify_all();
-      break;
-    }
+    bool catch_up;
+  };
+  std::deque<InFlight> flight;
+  auto collect = [&] {
+    InFlight f = std::move(flight.front());
+    flight.pop_front();
+    ProducedFrame out;
+    out.frame = cameraFrameOf(renderer_->take(), f.job.event, &out.render_ms, options_.labels ? &out.labels : nullptr);
+    if (f.catch_up) return;
+    const sim::CameraEvent& e = f.job.event;
+    if (cache_) cache_->put(f.job.index, CachedFrame{FrameView{e.t_ns, e.frame_id, e.exposure_s, e.T_world_cam}, out.frame.image, out.labels});
+    std::lock_guard lock(mutex_);
+    ++counts_.rendered;
+    done_.push_back(std::move(out));
     cv_.notify_all();
+  };
+  auto send = [&](const Job& job, bool catch_up) {
+    renderer_->submit(job.event.T_world_cam, nsToSeconds(job.event.t_ns));
+    flight.push_back(InFlight{job, catch_up});
+    if (catch_up) {
+      std::lock_guard lock(mutex_);
+      ++counts_.catch_up;
+    }
+    if (flight.size() >= kRenderDepth) collect();
+  };
+  try {
+    for (;;) {
+      Job job;
+      bool have = false;
+      {
+        std::unique_lock lock(mutex_);
+        if (flight.empty()) cv_.wait(lock, [&] { return stop_ || !jobs_.empty(); });
+        if (stop_) break;
+        if (!jobs_.empty()) {
+          job = std::move(jobs_.front());
+          jobs_.pop_front();
+          have = true;
+        }
+      }
+      if (!have) {  // nothing more submitted yet: finish the frames in hand
+        collect();
+        continue;
+      }
+      const std::size_t i = job.index;
+      history_.push_back(job.event);  // history_[i]: jobs come in index order
+      if (auto cached = fromCache(job)) {
+        while (!flight.empty()) collect();  // frames leave in order
+        std::lock_guard lock(mutex_);
+        done_.push_back(std::move(*cached));
+        cv_.notify_all();
+        continue;
+      }
+      if (!renderer_) renderer_ = make_renderer_();
+      if (rendered_up_to_ < i) {
+        // The renderer follows frames in time order (motion blur, auto exposure): render the
+        // frames the cache gave since, so that this one comes out as in a run without the cache.
+        spdlog::info("frame cache: frame {} is missing; rendering frames {}..{} again to reach it", i, rendered_up_to_, i - 1);
+        for (std::size_t j = rendered_up_to_; j < i; ++j) send(Job{j, history_[j]}, true);
+      }
+      send(job, false);
+      rendered_up_to_ = i + 1;
+    }
+  } catch (...) {
+    std::lock_guard lock(mutex_);
+    error_ = std::current_exception();
   }
+  cv_.notify_all();
   renderer_.reset();  // VTK and its OSMesa context end in the thread that made them
+}
+
+std::optional<ProducedFrame> FrameProducer::fromCache(const Job& job) {
+  if (!cache_) return std::nullopt;
+  const sim::CameraEvent& e = job.event;
+  auto c = cache_->get(job.index, FrameView{e.t_ns, e.frame_id, e.exposure_s, e.T_world_cam}, options_.labels);
+  if (!c) return std::nullopt;
+  ProducedFrame out;
+  out.frame.t_ns = e.t_ns;
+  out.frame.frame_id = e.frame_id;
+  out.frame.exposure_s = e.exposure_s;
+  out.frame.image = std::move(c->grey);
+  out.labels = std::move(c->labels);
+  out.cached = true;
+  std::lock_guard lock(mutex_);
+  ++counts_.cached;
+  return out;
 }
 
 ProducedFrame FrameProducer::produce(const Job& job) {
@@ -94,20 +162,8 @@ ProducedFrame FrameProducer::produce(const Job& job) {
   history_.push_back(job.event);  // history_[i]: jobs come in index order
   const sim::CameraEvent& e = job.event;
   const FrameView view{e.t_ns, e.frame_id, e.exposure_s, e.T_world_cam};
+  if (auto cached = fromCache(job)) return std::move(*cached);
   ProducedFrame out;
-  if (cache_) {
-    if (auto c = cache_->get(i, view, options_.labels)) {
-      out.frame.t_ns = e.t_ns;
-      out.frame.frame_id = e.frame_id;
-      out.frame.exposure_s = e.exposure_s;
-      out.frame.image = std::move(c->grey);
-      out.labels = std::move(c->labels);
-      out.cached = true;
-      std::lock_guard lock(mutex_);
-      ++counts_.cached;
-      return out;
-    }
-  }
   if (!renderer_) renderer_ = make_renderer_();
   if (rendered_up_to_ < i) {
     // The renderer follows frames in time order (motion blur, auto exposure): render the frames

@@ -19,6 +19,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -76,7 +77,10 @@ class FrameProducer {
     std::size_t index;
     sim::CameraEvent event;
   };
+  /// Frames the render thread keeps submitted to the renderer before it takes the oldest back.
+  static constexpr std::size_t kRenderDepth = 3;
   ProducedFrame produce(const Job& job);
+  std::optional<ProducedFrame> fromCache(const Job& job);  ///< a hit, counted; nullopt on a miss
   void renderLoop();
 
   RendererFactory make_renderer_;

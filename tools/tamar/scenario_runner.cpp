@@ -153,6 +153,7 @@ void RunRequest::validate() const {
   if (scenario.empty()) throw std::invalid_argument("run: scenario must not be empty");
   if (estimators.empty()) throw std::invalid_argument("run: at least one estimator is needed");
   if (render_ahead < 1 || render_ahead > 256) throw std::invalid_argument("run: render_ahead must be in [1, 256]");
+  if (draw_threads < 0 || draw_threads > 16) throw std::invalid_argument("run: draw_threads must be in [0, 16]");
   for (const auto& e : estimators) requireKnownEstimator(e, "run: ");
 }
 
@@ -374,7 +375,8 @@ OutageWindow outageWindowOf(const sim::Scenario& scenario) {
 
 /// metrics.json's run-level part: the scenario, frames, timing, the pipeline, the world.
 nlohmann::json runFigures(const sim::Scenario& scenario, const RunRecord& rec, const OutageWindow& outage, double wall_s,
-                          const FrameProducer::Options& producer_options, const FrameProducerStats& produced) {
+                          const FrameProducer::Options& producer_options, int draw_threads,
+                          const FrameProducerStats& produced) {
   const double duration_s = scenario.duration_s;
   const double outage_distance_m =
       outage.have_outage ? eval::pathLength(eval::cropToWindow(rec.truth, outage.window)) : 0.0;
@@ -392,6 +394,7 @@ nlohmann::json runFigures(const sim::Scenario& scenario, const RunRecord& rec, c
   // How the frames were made (not results: they are the same either way).
   m["pipeline"] = {{"threaded", producer_options.threaded},
                    {"render_ahead_frames", producer_options.max_ahead},
+                   {"draw_threads", draw_threads},
                    {"frames_rendered", produced.rendered},
                    {"frames_from_cache", produced.cached},
                    {"catch_up_renders", produced.catch_up},
@@ -580,7 +583,8 @@ RunOutcome runScenario(const RunRequest& req) {
   producer_options.labels = req.log_frames;
   // Made (and used) only in the thread that renders: VTK/OSMesa contexts are not shared between threads.
   auto producer = std::make_unique<FrameProducer>(
-      [&] { return cameraRendererFor(scenario, estuary.get(), sim); }, cache.get(), producer_options);
+      [&] { return cameraRendererFor(scenario, estuary.get(), sim, req.pipeline ? req.draw_threads : 0); }, cache.get(),
+      producer_options);
 
   std::vector<std::unique_ptr<Odometry>> estimators;
   std::vector<Odometry*> fed;
@@ -607,7 +611,7 @@ RunOutcome runScenario(const RunRequest& req) {
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
 
   const OutageWindow outage = outageWindowOf(scenario);
-  nlohmann::json m = runFigures(scenario, rec, outage, wall_s, producer_options, produced);
+  nlohmann::json m = runFigures(scenario, rec, outage, wall_s, producer_options, req.pipeline ? req.draw_threads : 0, produced);
   if (cache) m["frame_cache"] = frameCacheReport(*cache);
   const std::vector<hil::EstimatorFeed> feeds = dispatcher.takeFeeds();
   std::vector<eval::Trajectory> trajectories;

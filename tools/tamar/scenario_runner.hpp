@@ -30,6 +30,7 @@ struct RunRequest {
   bool log_frames = false;                   ///< write rendered frames into the EuRoC log
   bool pipeline = true;                      ///< render ahead in a thread of its own (false: the serial order)
   std::size_t render_ahead = 8;              ///< frames the renderer may be ahead of the estimators
+  int draw_threads = 2;                      ///< pipelined: threads drawing frames at once, each with its own scene (0..16)
   std::filesystem::path frame_cache;         ///< a frame cache folder (empty: none), docs/user-guide.md
   void validate() const;                     ///< throws std::invalid_argument naming the field
 };

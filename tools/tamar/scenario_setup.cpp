@@ -117,15 +117,20 @@ scenes::Estuary estuaryFor(const sim::Scenario& scenario) {
 }
 
 std::unique_ptr<scenes::EstuaryRenderer> cameraRendererFor(const sim::Scenario& scenario, const scenes::Estuary& estuary,
-                                                           const sim::Simulator& sim) {
-  auto r = std::make_unique<scenes::EstuaryRenderer>(estuary, sim.intrinsics(), scenes::surfaceOf(sim.waves()));
+                                                           const sim::Simulator& sim, int draw_threads) {
+  auto r = std::make_unique<scenes::EstuaryRenderer>(estuary, sim.intrinsics(), scenes::surfaceOf(sim.waves()),
+                                                     draw_threads);
   r->setSensor(scenario.camera.sensor, scenario.camera.exposure_s, scenario.seed);
   return r;
 }
 
 CameraFrame renderCameraFrame(scenes::EstuaryRenderer& renderer, const sim::CameraEvent& event, double* render_ms,
                               cv::Mat* labels) {
-  const scenes::RenderedFrame img = renderer.render(event.T_world_cam, nsToSeconds(event.t_ns));
+  return cameraFrameOf(renderer.render(event.T_world_cam, nsToSeconds(event.t_ns)), event, render_ms, labels);
+}
+
+CameraFrame cameraFrameOf(const scenes::RenderedFrame& img, const sim::CameraEvent& event, double* render_ms,
+                          cv::Mat* labels) {
   if (render_ms) *render_ms = img.timing.total_ms;
   if (labels) *labels = img.labels;
   CameraFrame f;

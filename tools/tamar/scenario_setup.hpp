@@ -54,11 +54,15 @@ scenes::Estuary estuaryFor(const sim::Scenario& scenario);
 /// `render_ms`, when given, receives the renderer's own timing; `labels` the pixel classes.
 CameraFrame renderCameraFrame(scenes::EstuaryRenderer& renderer, const sim::CameraEvent& event,
                               double* render_ms = nullptr, cv::Mat* labels = nullptr);
+/// The same for a frame the renderer has already rendered (EstuaryRenderer::take()).
+CameraFrame cameraFrameOf(const scenes::RenderedFrame& img, const sim::CameraEvent& event, double* render_ms = nullptr,
+                          cv::Mat* labels = nullptr);
 
 /// The renderer of a scenario's camera: its estuary, intrinsics, the wave surface, and the
-/// Flea3 sensor of its `camera: sensor:` section (seeded by the scenario's seed).
+/// Flea3 sensor of its `camera: sensor:` section (seeded by the scenario's seed). `draw_threads`
+/// as EstuaryRenderer's (0: draws in the calling thread).
 std::unique_ptr<scenes::EstuaryRenderer> cameraRendererFor(const sim::Scenario& scenario, const scenes::Estuary& estuary,
-                                                           const sim::Simulator& sim);
+                                                           const sim::Simulator& sim, int draw_threads = 0);
 
 /// What the live bench needs to estimate like `tamar run` does for this scenario.
 struct ScenarioCalibration {

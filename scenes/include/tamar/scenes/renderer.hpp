@@ -9,6 +9,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <cstddef>
 #include <functional>
 #include <memory>
 #include <opencv2/core.hpp>
@@ -61,7 +62,15 @@ class EstuaryRenderer {
   /// Builds the VTK scene (textures, actors) once. `estuary` must outlive the renderer only for
   /// the duration of this call (it is copied into GPU buffers). Throws std::runtime_error when no
   /// off-screen context can be made, std::invalid_argument for an invalid camera.
-  EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& camera, SurfaceSampler surface = {});
+  ///
+  /// `draw_threads` 0: render() and submit() draw in the calling thread, into the one scene
+  /// built here. `draw_threads` N >= 1: N threads each build a copy of the scene (N x the
+  /// memory) and draw the submitted frames in parallel (frame n on whichever is free: drawing
+  /// carries nothing from one frame to the next), while one more thread finishes them in order;
+  /// the frames are bit-identical to those of draw_threads 0. No GL is then used in the caller's
+  /// thread. `surface` must then be safe to call from several threads at once (WaveField is).
+  EstuaryRenderer(const Estuary& estuary, const PinholeRadtan& camera, SurfaceSampler surface = {},
+                  int draw_threads = 0);
   ~EstuaryRenderer();
   EstuaryRenderer(const EstuaryRenderer&) = delete;
   EstuaryRenderer& operator=(const EstuaryRenderer&) = delete;
@@ -73,6 +82,20 @@ class EstuaryRenderer {
   /// As above with the camera's motion over the exposure given (T_start_end, exposureMotion).
   RenderedFrame render(const Eigen::Isometry3d& T_world_cam, double t_s, const Eigen::Isometry3d& T_start_end);
 
+  /// Pipelined rendering: submit() draws the view now, in the calling thread (the one that owns
+  /// the GL context), and leaves the rest of the frame (distortion warp, depth, labels, the
+  /// sensor) to the renderer's worker thread, where it overlaps the drawing of the next frame.
+  /// take() returns the frames in the order submitted, each bit-identical to what render()
+  /// would have given for the same sequence of calls. At most draw_threads + 2 frames wait to be
+  /// drawn or finished: one more submit() waits until one is done (taken frames do not count;
+  /// frames done but not taken do not wait). render() throws std::logic_error while frames are
+  /// in flight; take() throws it when none are, and rethrows what a worker threw (after which
+  /// the renderer takes no more frames). A pose that is not finite throws at submit().
+  void submit(const Eigen::Isometry3d& T_world_cam, double t_s);
+  RenderedFrame take();
+  /// Frames submitted and not yet taken.
+  std::size_t inFlight() const;
+
   /// Puts the Flea3's sensor behind the lens (none by default: ideal images, as tests need).
   void setSensor(const sim::CameraSensorOptions& options, double exposure_s, std::uint64_t seed);
 
@@ -82,18 +105,29 @@ class EstuaryRenderer {
   std::size_t sceneTriangles() const { return scene_triangles_; }
 
  private:
-  RenderedFrame renderIdeal(const Eigen::Isometry3d& T_world_cam, double t_s);
-  void updateWater(const Eigen::Isometry3d& T_world_cam, double t_s);
-  void postProcess(const cv::Mat& rgba, const cv::Mat& zraw, RenderedFrame& out) const;
   struct Impl;
-  std::unique_ptr<Impl> impl_;
+  struct Drawn;     // a frame drawn and read back, waiting for its warp and sensor
+  struct Pipeline;  // the worker thread and its queues
+  static Drawn draw(Impl& I, const Eigen::Isometry3d& T_world_cam, double t_s, bool own_buffers);
+  RenderedFrame finish(Drawn& drawn);
+  Eigen::Isometry3d motionTo(const Eigen::Isometry3d& T_world_cam, double t_s);
+  void submitWithMotion(const Eigen::Isometry3d& T_world_cam, double t_s, const Eigen::Isometry3d& T_start_end);
+  void startPipeline(const Estuary* estuary, SurfaceSampler surface, int draw_threads);
+  void drawLoop(Pipeline& P, Impl& scene);
+  void finishLoop(Pipeline& P);
+  static void updateWater(Impl& I, const Eigen::Isometry3d& T_world_cam, double t_s);
+  void postProcess(const cv::Mat& rgba, const cv::Mat& zraw, RenderedFrame& out) const;
+  std::unique_ptr<Impl> impl_;  ///< the scene, draw_threads 0; else each draw thread owns one
+  const Impl* base_ = nullptr;  ///< a scene to read the canvas and warp maps from (any thread)
   PinholeRadtan camera_;
+  int draw_threads_ = 0;
   std::size_t scene_triangles_ = 0;
   std::unique_ptr<CameraSensor> sensor_;
   double exposure_s_ = 0.0;
   bool has_last_ = false;
   Eigen::Isometry3d last_T_world_cam_ = Eigen::Isometry3d::Identity();
   double last_t_s_ = 0.0;
+  std::unique_ptr<Pipeline> pipeline_;  // declared last: its thread stops before the rest goes
 };
 
 /// A top-down orthographic map of the scene with the route drawn, for trajectory plots.
