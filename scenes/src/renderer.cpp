@@ -14,6 +14,7 @@
 #include <vtkImageData.h>
 #include <vtkLight.h>
 #include <vtkMatrix4x4.h>
+#include <vtkOpenGLFramebufferObject.h>
 #include <vtkOpenGLRenderWindow.h>
 #include <vtkOpenGLState.h>
 #include <vtkPlane.h>
@@ -309,7 +310,28 @@ void padMirrorEdges(std::uint8_t* rgba, int w, int h) {
     }
 }
 
+/// Colour (RGBA8) and window depth (float) of the region (0, 0) .. (w, h) of what VTK drew, GL
+/// rows (bottom-up), read from VTK's own render framebuffer (configureWindow: nothing is blitted).
+/// Either output may be null.
+void readDrawn(vtkGenericOpenGLRenderWindow* window, int w, int h, std::uint8_t* rgba, float* depth) {
+  vtkOpenGLState* state = window->GetState();
+  state->PushReadFramebufferBinding();
+  window->GetRenderFramebuffer()->Bind(GL_READ_FRAMEBUFFER);
+  window->GetRenderFramebuffer()->ActivateReadBuffer(0);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  if (rgba) glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
+  if (depth) glReadPixels(0, 0, w, h, GL_DEPTH_COMPONENT, GL_FLOAT, depth);
+  state->PopReadFramebufferBinding();
+}
+
 void configureWindow(vtkGenericOpenGLRenderWindow* window, int w, int h) {
+  // VTK draws into a framebuffer of its own and would then blit it, colour and depth, into a
+  // display framebuffer and that into OSMesa's buffer: two full-canvas copies per pass, which
+  // llvmpipe makes on the CPU. readDrawn() reads the pixels where VTK drew them instead, the same
+  // pixels (images, labels and depth bit-identical; bench_render: ~8 ms less CPU a frame,
+  // docs/rendering.md "Pipelined rendering").
+  window->SwapBuffersOff();
+  window->SetFrameBlitModeToNoBlit();
   window->SetSize(w, h);
   window->SetMultiSamples(0);
   window->SetReadyForRendering(true);
@@ -347,6 +369,7 @@ struct EstuaryRenderer::Impl {
   int sectors = 0;
   vtkSmartPointer<vtkSkybox> skybox;
   std::vector<float> depth_raw;
+  cv::Mat rgba_raw;  ///< the canvas read back (render(): finished in this thread, no copy)
   vtkSmartPointer<vtkLight> light;
 
   // Reflection (mirror pass about the mean water plane z = 0).
@@ -1007,12 +1030,8 @@ std::size_t EstuaryRenderer::Impl::drawMirrorPass(const Eigen::Isometry3d& T_wor
   glFinish();
   glFrontFace(GL_CCW);
   // Its depth: how far beyond the water each reflected object lies (updateWater).
-  window->GetZbufferData(0, 0, rw - 1, rh - 1, refl_depth.data());
-  const std::uint8_t* src = ctx->rgba().data();
   auto* dst = static_cast<std::uint8_t*>(refl_image->GetScalarPointer());
-  for (int r = 0; r < rh; ++r)
-    std::copy_n(src + static_cast<std::size_t>(r) * cw * 4, static_cast<std::size_t>(rw) * 4,
-                dst + static_cast<std::size_t>(r) * rw * 4);
+  readDrawn(window, rw, rh, dst, refl_depth.data());
   padMirrorEdges(dst, rw, rh);
   refl_image->Modified();
   vtkNew<vtkMatrix4x4> identity;
@@ -1072,11 +1091,12 @@ EstuaryRenderer::Drawn EstuaryRenderer::draw(Impl& I, const Eigen::Isometry3d& T
   t0 = Stopwatch();
   if (own_buffers) {
     drawn.zraw.create(I.ch, I.cw, CV_32F);
-    I.window->GetZbufferData(0, 0, I.cw - 1, I.ch - 1, drawn.zraw.ptr<float>());
-    drawn.rgba = cv::Mat(I.ch, I.cw, CV_8UC4, const_cast<std::uint8_t*>(I.ctx->rgba().data())).clone();
+    drawn.rgba.create(I.ch, I.cw, CV_8UC4);
+    readDrawn(I.window, I.cw, I.ch, drawn.rgba.ptr<std::uint8_t>(), drawn.zraw.ptr<float>());
   } else {
-    I.window->GetZbufferData(0, 0, I.cw - 1, I.ch - 1, I.depth_raw.data());
-    drawn.rgba = cv::Mat(I.ch, I.cw, CV_8UC4, const_cast<std::uint8_t*>(I.ctx->rgba().data()));
+    I.rgba_raw.create(I.ch, I.cw, CV_8UC4);
+    readDrawn(I.window, I.cw, I.ch, I.rgba_raw.ptr<std::uint8_t>(), I.depth_raw.data());
+    drawn.rgba = I.rgba_raw;
     drawn.zraw = cv::Mat(I.ch, I.cw, CV_32F, I.depth_raw.data());
   }
   out.timing.readback_ms = t0.wall();
@@ -1291,7 +1311,8 @@ MapImage renderMap(const Estuary& estuary, int width_px, double margin_m) {
   cam->SetClippingRange(100.0, 3500.0);
   window->Render();
   glFinish();
-  cv::Mat rgba(height_px, width_px, CV_8UC4, const_cast<std::uint8_t*>(ctx.rgba().data()));
+  cv::Mat rgba(height_px, width_px, CV_8UC4);
+  readDrawn(window, width_px, height_px, rgba.ptr<std::uint8_t>(), nullptr);
   cv::Mat flipped;
   cv::flip(rgba, flipped, 0);
   cv::cvtColor(flipped, out.bgr, cv::COLOR_RGBA2BGR);
