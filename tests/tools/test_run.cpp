@@ -123,8 +123,18 @@ TEST(ScenarioRun, PipelinedRunIsIdenticalToTheSerialOrder) {
   EXPECT_FALSE(ms["pipeline"]["threaded"].get<bool>());
   EXPECT_TRUE(mp["pipeline"]["threaded"].get<bool>());
   EXPECT_EQ(mp["pipeline"]["frames_rendered"], mp["frames"]);
+  EXPECT_EQ(ms["pipeline"]["draw_threads"].get<int>(), 0);
+  EXPECT_EQ(mp["pipeline"]["draw_threads"].get<int>(), 2);  // the default: two scenes drawing at once
+  // One draw thread (the renderer's worker draws, another finishes): the same again.
+  const auto one = tempDir("piped1");
+  const auto r1 = tamar::test::runTamar(std::string("run ") + kShort + " --draw-threads 1 --out " + one.string());
+  ASSERT_EQ(r1.exit_code, 0) << r1.output;
+  expectSameRunFolder(serial, one);
+  const auto m1 = nlohmann::json::parse(tamar::test::readFile((one / "metrics.json").string()));
+  EXPECT_EQ(m1["pipeline"]["draw_threads"].get<int>(), 1);
   fs::remove_all(serial);
   fs::remove_all(piped);
+  fs::remove_all(one);
 }
 
 // --frame-cache: a second run reads every frame back and is identical; truncated and corrupt
@@ -206,6 +216,9 @@ TEST(ScenarioRun, BadInputGivesClearErrors) {
   r = tamar::test::runTamar("run halton_quay --estimators paper,orbslam --out " + d.string());
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("orbslam"), std::string::npos) << r.output;
+  r = tamar::test::runTamar("run halton_quay --draw-threads 17 --out " + d.string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("--draw-threads"), std::string::npos) << r.output;
   fs::remove_all(d);
 }
 
