@@ -403,8 +403,17 @@ struct EstuaryRenderer::Impl {
 };
 
 /// The whole scene of one renderer: canvas, warp maps, OSMesa context, VTK actors, water, sky.
+/// Held while a scene is built or destroyed: VTK's object creation and teardown (factories,
+/// reference counting with garbage collection, OSMesa context creation) are not promised to be
+/// safe from several threads at once; drawing with separate scenes is what runs in parallel.
+static std::mutex& sceneLifecycleMutex() {
+  static std::mutex m;
+  return m;
+}
+
 std::unique_ptr<EstuaryRenderer::Impl> EstuaryRenderer::Impl::make(const Estuary& estuary, const PinholeRadtan& camera,
                                                                    SurfaceSampler surface) {
+  const std::lock_guard lock(sceneLifecycleMutex());
   auto impl = std::make_unique<Impl>();
   Impl& I = *impl;
   I.options = estuary.options;
@@ -667,7 +676,11 @@ void EstuaryRenderer::Impl::setProjection(const SceneOptions& o) {
   depth_raw.resize(static_cast<std::size_t>(cw) * static_cast<std::size_t>(ch));
 }
 
-EstuaryRenderer::~EstuaryRenderer() = default;
+EstuaryRenderer::~EstuaryRenderer() {
+  pipeline_.reset();  // first: its threads finish, and each destroys its own scene
+  const std::lock_guard lock(sceneLifecycleMutex());
+  impl_.reset();
+}
 
 cv::Size EstuaryRenderer::canvasSize() const { return {base_->cw, base_->ch}; }
 
@@ -877,6 +890,7 @@ void EstuaryRenderer::startPipeline(const Estuary* estuary, SurfaceSampler surfa
         std::lock_guard lock(P.mutex);
         mine = std::move(P.scenes[static_cast<std::size_t>(k)]);
       }
+      const std::lock_guard lock(sceneLifecycleMutex());
       mine.reset();
     });
   }
