@@ -98,7 +98,7 @@ struct StudyArgs {
   bool keep_runs = false;
   std::filesystem::path frame_cache;
   bool no_pipeline = false;
-  int draw_threads = RunRequest{}.draw_threads;
+  int draw_threads = -1;  ///< -1: RunRequest's default in one process, 0 with several ranks
 };
 
 void addStudyOptions(CLI::App& sub, StudyArgs& a) {
@@ -114,9 +114,10 @@ void addStudyOptions(CLI::App& sub, StudyArgs& a) {
                  "Frame cache folder (shared by the ranks): a study varying only estimator options renders once")
       ->check(nonEmpty());
   sub.add_flag("--no-pipeline", a.no_pipeline, "Render in the estimators' thread (the same output, slower)");
-  sub.add_option("--draw-threads", a.draw_threads, "Threads drawing frames at once per run (each a copy of the scene)")
-      ->check(CLI::Range(0, 16))
-      ->capture_default_str();
+  sub.add_option("--draw-threads", a.draw_threads,
+                 "Threads drawing frames at once per run, each a copy of the scene (default: 2 in one process, 0 with "
+                 "several MPI ranks)")
+      ->check(CLI::Range(0, 16));
 }
 
 /// Run i's request: the study's overrides, then its --vary draws (from its seed; kept in `drawn`
@@ -341,7 +342,8 @@ int writeStudy(const StudyArgs& a, const std::vector<Vary>& varies, const std::v
   return 0;
 }
 
-int runStudy(const StudyArgs& a) {
+int runStudy(const StudyArgs& args) {
+  StudyArgs a = args;
   std::vector<Vary> varies;
   for (const auto& v : a.varies) varies.push_back(parseVary(v));
   if (!a.frame_cache.empty()) {
@@ -358,6 +360,10 @@ int runStudy(const StudyArgs& a) {
   // 2 cores busy; K ranks would then fight over the cores. With several ranks each renders on
   // one thread (same pixels: the output is identical), unless the user set it.
   if (world.size() > 1) ::setenv("LP_NUM_THREADS", "1", /*overwrite=*/0);
+  // Likewise one run's pipelined renderer (docs/user-guide.md "Speed") fills 2 cores by itself:
+  // with several ranks each draws in its render thread, one scene a rank (measured on 2 cores:
+  // 135.6 s against 138.3 s with two draw threads, and a scene's memory less per rank).
+  if (a.draw_threads < 0) a.draw_threads = world.size() > 1 ? 0 : RunRequest{}.draw_threads;
   const auto wall0 = std::chrono::steady_clock::now();
   std::vector<StudyRun> mine;
   for (int i : runsForRank(a.runs, world.rank(), world.size())) mine.push_back(runStudyRun(a, varies, i, world.rank()));
