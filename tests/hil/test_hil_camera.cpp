@@ -37,12 +37,14 @@ TEST(HilCamera, FakeCameraDeliversOurFramesPixelExactWithTheirTimestamps) {
     feeder.push(CameraFrame{1'000'000'000LL + i * 66'666'667LL, 0, 0.0, sent.back()});
   }
   // Buffers filled before the feeder was attached (default pattern) come first: skip those by
-  // matching the first of our timestamps.
+  // matching the first of our timestamps. (Their stamps are the fake camera's clock, which is
+  // the wall clock in Debian's Aravis: a test that skipped only stamps below ours failed under
+  // the sanitizers, where such a buffer arrived first.)
   CameraFrame f;
   int matched = 0;
   for (int attempt = 0; attempt < 40 && matched < kFrames; ++attempt) {
     ASSERT_EQ(cam.next(f, 3000), ReadStatus::kOk);
-    if (f.t_ns < 1'000'000'000LL) continue;
+    if (matched == 0 && f.t_ns != 1'000'000'000LL) continue;
     ASSERT_EQ(f.t_ns, 1'000'000'000LL + matched * 66'666'667LL);
     ASSERT_EQ(f.image.type(), CV_8UC1);
     ASSERT_EQ(f.image.size(), sent[matched].size());
