@@ -402,7 +402,6 @@ struct EstuaryRenderer::Impl {
   Eigen::Vector3f waterColour(const Eigen::Vector3d& view, const Eigen::Vector3d& n, Eigen::Vector3d refl) const;
 };
 
-/// The whole scene of one renderer: canvas, warp maps, OSMesa context, VTK actors, water, sky.
 /// Held while a scene is built or destroyed: VTK's object creation and teardown (factories,
 /// reference counting with garbage collection, OSMesa context creation) are not promised to be
 /// safe from several threads at once; drawing with separate scenes is what runs in parallel.
@@ -411,6 +410,7 @@ static std::mutex& sceneLifecycleMutex() {
   return m;
 }
 
+/// The whole scene of one renderer: canvas, warp maps, OSMesa context, VTK actors, water, sky.
 std::unique_ptr<EstuaryRenderer::Impl> EstuaryRenderer::Impl::make(const Estuary& estuary, const PinholeRadtan& camera,
                                                                    SurfaceSampler surface) {
   const std::lock_guard lock(sceneLifecycleMutex());

@@ -50,7 +50,7 @@ struct FramePose {
 
 /// --poses: the sample of a TUM camera trajectory nearest t_s (a run's truth.tum holds one a frame,
 /// at the frame's mid-exposure time). Its exposure motion is taken from the sample before it, as
-/// `tamar run`'s renderer takes it from the frame before (EstuaryRenderer::renderNext); the first
+/// `tamar run`'s renderer takes it from the frame before (EstuaryRenderer::render(T, t)); the first
 /// sample takes it from the one after.
 FramePose poseFromFile(const std::string& file, double t_s, double exposure_s) {
   const eval::Trajectory traj = eval::readTum(file);

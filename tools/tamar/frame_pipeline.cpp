@@ -76,9 +76,10 @@ void FrameProducer::renderLoop() {
   auto collect = [&] {
     InFlight f = std::move(flight.front());
     flight.pop_front();
+    const scenes::RenderedFrame img = renderer_->take();
+    if (f.catch_up) return;  // rendered only to bring the renderer's state up to a miss
     ProducedFrame out;
-    out.frame = cameraFrameOf(renderer_->take(), f.job.event, &out.render_ms, options_.labels ? &out.labels : nullptr);
-    if (f.catch_up) return;
+    out.frame = cameraFrameOf(img, f.job.event, &out.render_ms, options_.labels ? &out.labels : nullptr);
     const sim::CameraEvent& e = f.job.event;
     if (cache_) cache_->put(f.job.index, CachedFrame{FrameView{e.t_ns, e.frame_id, e.exposure_s, e.T_world_cam}, out.frame.image, out.labels});
     std::lock_guard lock(mutex_);
