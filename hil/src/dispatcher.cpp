@@ -49,7 +49,9 @@ void EventDispatcher::frame(const CameraFrame& f, TimeNs arrival_ns) {
   for (auto& e : feeds_) {
     const auto t0 = std::chrono::steady_clock::now();
     PoseEstimate pose = e.odometry->addFrame(f);
-    e.frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    // Its own time, and that of work another estimator did for it (shared tracks): its cost alone.
+    e.frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() +
+                         e.odometry->reusedWorkMs());
     ++e.status_counts[std::string(toString(pose.status))];
     e.poses.push_back(std::move(pose));
   }

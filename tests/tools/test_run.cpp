@@ -110,10 +110,12 @@ void expectSameRunFolder(const fs::path& a, const fs::path& b) {
 }
 
 // The pipelined run (the renderer a frame or more ahead, in its own thread) gives exactly what
-// the serial order gives: every trajectory, the log, and the metrics apart from timing.
+// the serial order gives: every trajectory, the log, and the metrics apart from timing. The serial
+// run also tracks apart (--no-shared-tracks): tracking once for tamar and the peers changes nothing.
 TEST(ScenarioRun, PipelinedRunIsIdenticalToTheSerialOrder) {
   const auto serial = tempDir("serial"), piped = tempDir("piped");
-  const auto rs = tamar::test::runTamar(std::string("run ") + kShort + " --no-pipeline --out " + serial.string());
+  const auto rs =
+      tamar::test::runTamar(std::string("run ") + kShort + " --no-pipeline --no-shared-tracks --out " + serial.string());
   ASSERT_EQ(rs.exit_code, 0) << rs.output;
   const auto rp = tamar::test::runTamar(std::string("run ") + kShort + " --out " + piped.string());
   ASSERT_EQ(rp.exit_code, 0) << rp.output;
@@ -125,6 +127,8 @@ TEST(ScenarioRun, PipelinedRunIsIdenticalToTheSerialOrder) {
   EXPECT_EQ(mp["pipeline"]["frames_rendered"], mp["frames"]);
   EXPECT_EQ(ms["pipeline"]["draw_threads"].get<int>(), 0);
   EXPECT_EQ(mp["pipeline"]["draw_threads"].get<int>(), 2);  // the default: two scenes drawing at once
+  EXPECT_EQ(ms["pipeline"]["shared_tracks"], nlohmann::json::array());
+  EXPECT_EQ(mp["pipeline"]["shared_tracks"], nlohmann::json::parse(R"([["tamar", "essential5pt", "opengv2pt"]])"));
   // One draw thread (the renderer's worker draws, another finishes): the same again.
   const auto one = tempDir("piped1");
   const auto r1 = tamar::test::runTamar(std::string("run ") + kShort + " --draw-threads 1 --out " + one.string());

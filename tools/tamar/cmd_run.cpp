@@ -65,6 +65,7 @@ Command runCommand() {
   auto seed = std::make_shared<std::int64_t>(-1);
   auto no_plots = std::make_shared<bool>(false);
   auto no_pipeline = std::make_shared<bool>(false);
+  auto no_shared_tracks = std::make_shared<bool>(false);
   Command c;
   c.add = [=](CLI::App& app) {
     auto* sub = app.add_subcommand("run", "Run a scenario: simulate, render, estimate, evaluate, report");
@@ -83,6 +84,8 @@ Command runCommand() {
         ->check(nonEmpty());
     sub->add_flag("--no-pipeline", *no_pipeline,
                   "Render in the estimators' thread, one frame at a time (the same output, slower)");
+    sub->add_flag("--no-shared-tracks", *no_shared_tracks,
+                  "Each estimator tracks features for itself, even where its tracks are another's (the same output, slower)");
     sub->add_option("--draw-threads", req->draw_threads,
                     "Pipelined: threads drawing frames at once, each with its own copy of the scene (memory); the same output")
         ->check(CLI::Range(0, 16))
@@ -94,6 +97,7 @@ Command runCommand() {
     if (*seed >= 0) req->seed = static_cast<std::uint64_t>(*seed);
     req->plots = !*no_plots;
     req->pipeline = !*no_pipeline;
+    req->share_tracks = !*no_shared_tracks;
     req->progress = true;
     if (req->out_dir.empty()) req->out_root = "runs";
     const auto outcome = runScenario(*req);

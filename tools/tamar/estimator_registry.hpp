@@ -15,14 +15,35 @@
 
 #include "estimator_config.hpp"
 #include "tamar/estimator/odometry.hpp"
+#include "tamar/peers/frame_tracks.hpp"
 
 namespace tamar::tools {
+
+/// Track once, estimate many (issue 15): the estimators of one run whose tracks would be the same
+/// (an equal peers::FrameTracksKey: camera, tracker options, water mask, front end) get one
+/// FrameTracks. Their outputs are bit-identical to tracking apart; only the time is saved.
+class TrackSharing {
+ public:
+  /// The FrameTracks for `key`, made on first use; `estimator` is recorded in its group.
+  std::shared_ptr<peers::FrameTracks> tracksFor(const peers::FrameTracksKey& key, const std::string& estimator);
+  /// The groups of two or more estimators that share one FrameTracks, in order of creation.
+  std::vector<std::vector<std::string>> sharedGroups() const;
+
+ private:
+  struct Group {
+    peers::FrameTracksKey key;
+    std::shared_ptr<peers::FrameTracks> tracks;
+    std::vector<std::string> estimators;
+  };
+  std::vector<Group> groups_;
+};
 
 struct EstimatorEntry {
   std::string name;             ///< as on the command line, in metrics.json and as NAME.tum
   std::string description;      ///< one line, for --help and docs
   std::string options_section;  ///< the `estimator:` key its options are read from
-  std::function<std::unique_ptr<Odometry>(const EstimatorConfig&)> make;
+  /// `sharing`: tracks shared with the run's other estimators, or nullptr (each tracks alone).
+  std::function<std::unique_ptr<Odometry>(const EstimatorConfig&, TrackSharing* sharing)> make;
   bool runs_by_default = true;  ///< in `tamar run` / `montecarlo` without --estimators
   bool baseline = false;        ///< drawn dashed, listed last, the reference of vision_gain
 };
@@ -43,8 +64,10 @@ std::vector<std::string> knownEstimators();
 std::string knownEstimatorList(const std::string& separator = ", ");
 
 /// A fresh estimator by name with the run's options; throws std::invalid_argument naming the
-/// known ones when `name` is unknown.
-std::unique_ptr<Odometry> makeEstimator(const std::string& name, const EstimatorConfig& config);
+/// known ones when `name` is unknown. With `sharing`, it tracks with the run's other estimators
+/// whose tracks are the same.
+std::unique_ptr<Odometry> makeEstimator(const std::string& name, const EstimatorConfig& config,
+                                        TrackSharing* sharing = nullptr);
 
 /// Throws std::invalid_argument ("`what`: unknown estimator 'x' (known: ...)") unless registered.
 void requireKnownEstimator(const std::string& name, const std::string& what);

@@ -586,10 +586,11 @@ RunOutcome runScenario(const RunRequest& req) {
       [&] { return cameraRendererFor(scenario, estuary.get(), sim, req.pipeline ? req.draw_threads : 0); }, cache.get(),
       producer_options);
 
+  TrackSharing sharing;
   std::vector<std::unique_ptr<Odometry>> estimators;
   std::vector<Odometry*> fed;
   for (const auto& name : req.estimators) {
-    estimators.push_back(makeEstimator(name, estimator_config));
+    estimators.push_back(makeEstimator(name, estimator_config, req.share_tracks ? &sharing : nullptr));
     fed.push_back(estimators.back().get());
   }
   // The run folder: the trajectories, metrics and report ...
@@ -612,6 +613,7 @@ RunOutcome runScenario(const RunRequest& req) {
 
   const OutageWindow outage = outageWindowOf(scenario);
   nlohmann::json m = runFigures(scenario, rec, outage, wall_s, producer_options, req.pipeline ? req.draw_threads : 0, produced);
+  m["pipeline"]["shared_tracks"] = sharing.sharedGroups();  // each group tracked once
   if (cache) m["frame_cache"] = frameCacheReport(*cache);
   const std::vector<hil::EstimatorFeed> feeds = dispatcher.takeFeeds();
   std::vector<eval::Trajectory> trajectories;

@@ -32,6 +32,7 @@ struct RunRequest {
   std::size_t render_ahead = 8;              ///< frames the renderer may be ahead of the estimators
   int draw_threads = 2;                      ///< pipelined: threads drawing frames at once, each with its own scene (0..16)
   std::filesystem::path frame_cache;         ///< a frame cache folder (empty: none), docs/user-guide.md
+  bool share_tracks = true;                  ///< estimators with the same tracks track once (the same output)
   void validate() const;                     ///< throws std::invalid_argument naming the field
 };
 

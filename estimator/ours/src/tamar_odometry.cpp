@@ -27,9 +27,11 @@ peers::KeyframeVoOptions withFocal(peers::KeyframeVoOptions o, double f) {
 }
 }  // namespace
 
-TamarOdometry::TamarOdometry(TamarOptions options)
+TamarOdometry::TamarOdometry(TamarOptions options, std::shared_ptr<peers::FrameTracks> shared_tracks)
     : options_((options.validate(), std::move(options))), front_end_(options_.front_end),
-      frame_tracks_(options_.camera, options_.tracker, options_.water_mask_below_horizon_deg),
+      frame_tracks_(shared_tracks ? std::move(shared_tracks)
+                                  : std::make_shared<peers::FrameTracks>(options_.camera, options_.tracker,
+                                                                         options_.water_mask_below_horizon_deg)),
       vo_(peers::PeerMethod::kOpengv2pt, withFocal(options_.vo, options_.camera.fx_px)) {
   vo_.setPriorRevision([this](TimeNs t) { return gps_segment_open_ ? gps_track_.at(t) : std::nullopt; });
 }
@@ -72,9 +74,11 @@ std::optional<Eigen::Vector3d> TamarOdometry::GpsTrack::at(TimeNs t_ns) const {
 
 PoseEstimate TamarOdometry::addFrame(const CameraFrame& frame) {
   const std::vector<Track>* tracks = nullptr;
+  reused_ms_ = 0.0;
   if (frame.t_ns > prev_t_ns_) {
     const auto R_wc_gyro = front_end_.ready() ? front_end_.cameraOrientationAt(frame.t_ns) : std::nullopt;
-    tracks = frame_tracks_.track(frame, R_wc_gyro);
+    tracks = frame_tracks_->track(frame, R_wc_gyro);
+    if (frame_tracks_->lastWasReused()) reused_ms_ = frame_tracks_->lastTrackingMs();
   }
   if (!tracks) return output_.lost(frame.t_ns);  // invalid, of another size, or out of order
   return addTracks(frame.t_ns, *tracks);

@@ -1,6 +1,8 @@
 #include "tamar/peers/frame_tracks.hpp"
 
+#include <chrono>
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 #include "tamar/estimator/water_mask.hpp"
 
@@ -9,7 +11,27 @@ namespace tamar::peers {
 FrameTracks::FrameTracks(const PinholeRadtan& camera, const TrackerOptions& tracker, double water_mask_below_horizon_deg)
     : camera_(camera), water_mask_below_horizon_deg_(water_mask_below_horizon_deg), tracker_(camera, tracker) {}
 
+namespace {
+bool sameAttitude(const std::optional<Eigen::Matrix3d>& a, const std::optional<Eigen::Matrix3d>& b) {
+  return a.has_value() == b.has_value() && (!a || *a == *b);
+}
+}  // namespace
+
 const std::vector<Track>* FrameTracks::track(const CameraFrame& frame, const std::optional<Eigen::Matrix3d>& R_wc_gyro) {
+  if (have_last_ && frame.t_ns == last_t_ns_ && frame.image.data == last_image_data_) {
+    if (!sameAttitude(R_wc_gyro, last_R_world_cam_gyro_))
+      throw std::logic_error("FrameTracks: one frame asked for with two attitudes (estimators that share tracks must "
+                             "share their front-end options)");
+    last_reused_ = true;
+    return last_tracks_;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  last_reused_ = false;
+  have_last_ = true;
+  last_t_ns_ = frame.t_ns;
+  last_image_data_ = frame.image.data;
+  last_R_world_cam_gyro_ = R_wc_gyro;
+  last_tracks_ = nullptr;
   if (!frame.valid() || frame.image.cols != camera_.width_px || frame.image.rows != camera_.height_px) return nullptr;
   cv::Mat grey = frame.image;
   if (grey.channels() == 3) cv::cvtColor(frame.image, grey, cv::COLOR_BGR2GRAY);
@@ -18,9 +40,10 @@ const std::vector<Track>* FrameTracks::track(const CameraFrame& frame, const std
   cv::Mat mask;
   if (R_wc_gyro && water_mask_below_horizon_deg_ > 0.0)
     mask = belowHorizonMask(camera_, *R_wc_gyro, water_mask_below_horizon_deg_);
-  const auto& tracks = tracker_.track(grey, R_cur_prev, mask);
+  last_tracks_ = &tracker_.track(grey, R_cur_prev, mask);
   if (R_wc_gyro) prev_R_world_cam_gyro_ = R_wc_gyro;
-  return &tracks;
+  last_tracking_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return last_tracks_;
 }
 
 }  // namespace tamar::peers

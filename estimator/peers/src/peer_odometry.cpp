@@ -31,9 +31,12 @@ KeyframeVoOptions withFocal(KeyframeVoOptions o, double f) {
 }
 }  // namespace
 
-PeerOdometry::PeerOdometry(PeerMethod method, PeerOptions options)
+PeerOdometry::PeerOdometry(PeerMethod method, PeerOptions options, std::shared_ptr<FrameTracks> shared_tracks)
     : method_(method), options_((options.validate(), std::move(options))), front_end_(options_.front_end),
-      frame_tracks_(options_.camera, options_.tracker, options_.water_mask_below_horizon_deg), vo_(method, withFocal(options_.vo, options_.camera.fx_px)) {}
+      frame_tracks_(shared_tracks ? std::move(shared_tracks)
+                                  : std::make_shared<FrameTracks>(options_.camera, options_.tracker,
+                                                                  options_.water_mask_below_horizon_deg)),
+      vo_(method, withFocal(options_.vo, options_.camera.fx_px)) {}
 
 std::string PeerOdometry::name() const { return method_ == PeerMethod::kEssential5pt ? "essential5pt" : "opengv2pt"; }
 
@@ -43,9 +46,11 @@ void PeerOdometry::addGps(const GpsFix& fix, const Eigen::Vector3d& p) { front_e
 
 PoseEstimate PeerOdometry::addFrame(const CameraFrame& frame) {
   const std::vector<Track>* tracks = nullptr;
+  reused_ms_ = 0.0;
   if (frame.t_ns > prev_t_ns_) {
     const auto R_wc_gyro = front_end_.ready() ? front_end_.cameraOrientationAt(frame.t_ns) : std::nullopt;
-    tracks = frame_tracks_.track(frame, R_wc_gyro);
+    tracks = frame_tracks_->track(frame, R_wc_gyro);
+    if (frame_tracks_->lastWasReused()) reused_ms_ = frame_tracks_->lastTrackingMs();
   }
   if (!tracks) return output_.lost(frame.t_ns);  // invalid, of another size, or out of order
   return addTracks(frame.t_ns, *tracks);

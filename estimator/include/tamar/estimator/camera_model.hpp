@@ -32,6 +32,7 @@ struct PinholeRadtan {
   Eigen::Vector3d unproject(const Eigen::Vector2d& pixel) const;
 
   bool inImage(const Eigen::Vector2d& pixel, double border_px = 0.0) const;
+  bool operator==(const PinholeRadtan&) const = default;
 };
 
 /// The paper's Flea3 at 800x600: a plausible calibration (focal about 62 deg horizontal FOV).

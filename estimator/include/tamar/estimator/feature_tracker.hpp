@@ -36,6 +36,7 @@ struct TrackerOptions {
   bool detect_half_resolution = true;
 
   void validate() const;  ///< throws std::invalid_argument naming the field
+  bool operator==(const TrackerOptions&) const = default;
 };
 
 /// One live track after the current frame.

@@ -54,6 +54,7 @@ struct FrontEndOptions {
   double static_accel_std_mps2 = 0.05;
 
   void validate() const;  ///< throws std::invalid_argument naming the field ("FrontEndOptions.x")
+  bool operator==(const FrontEndOptions&) const = default;
 };
 
 /// Counters of what the front end refused or did (nothing is dropped silently).

@@ -27,6 +27,11 @@ class Odometry {
 
   /// One camera frame; returns the pose of the camera at the frame's time.
   virtual PoseEstimate addFrame(const CameraFrame& frame) = 0;
+
+  /// Wall time (ms) of work another estimator did for this one's last frame: the tracks they
+  /// share (peers::FrameTracks). The wiring adds it to this estimator's own time, so that each
+  /// estimator's ms per frame is what it costs alone.
+  virtual double reusedWorkMs() const { return 0.0; }
 };
 
 }  // namespace tamar

@@ -23,6 +23,7 @@ struct OrientationOptions {
   double max_gap_s = 0.5;           ///< gap between samples beyond which integration restarts the clock (counted)
 
   void validate() const;  ///< throws std::invalid_argument naming the field
+  bool operator==(const OrientationOptions&) const = default;
 };
 
 class OrientationIntegrator {

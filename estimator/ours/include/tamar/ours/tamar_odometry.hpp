@@ -20,6 +20,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -53,6 +54,10 @@ struct TamarOptions {
   int registration_min_keyframes = 4;       ///< GPS keyframes before the yaw fit
   double registration_min_extent_m = 5.0;   ///< and the span they must have
   void validate() const;  ///< throws std::invalid_argument naming the field
+  /// What decides the tracks (the wiring shares a FrameTracks between equal keys).
+  peers::FrameTracksKey frameTracksKey() const {
+    return {camera, tracker, water_mask_below_horizon_deg, front_end};
+  }
 };
 
 /// What the images gave, over the outage's keyframes (metrics.json `information`).
@@ -75,7 +80,9 @@ struct TamarStats {
 
 class TamarOdometry : public Odometry {
  public:
-  explicit TamarOdometry(TamarOptions options = {});
+  /// `shared_tracks`: tracks shared with other estimators (peers/frame_tracks.hpp; the caller
+  /// makes sure their FrameTracksKey is this one's), or nullptr for its own.
+  explicit TamarOdometry(TamarOptions options = {}, std::shared_ptr<peers::FrameTracks> shared_tracks = nullptr);
   TamarOdometry(const TamarOdometry&) = delete;  // the map revises its priors through this object
   TamarOdometry& operator=(const TamarOdometry&) = delete;
 
@@ -83,6 +90,7 @@ class TamarOdometry : public Odometry {
   void addImu(const ImuSample& sample) override;
   void addGps(const GpsFix& fix, const Eigen::Vector3d& p_gps_in_world_m) override;
   PoseEstimate addFrame(const CameraFrame& frame) override;
+  double reusedWorkMs() const override { return reused_ms_; }
   /// The pipeline after the tracker (what addFrame calls): tests feed synthetic tracks here.
   PoseEstimate addTracks(TimeNs t_ns, const std::vector<Track>& tracks);
 
@@ -95,7 +103,8 @@ class TamarOdometry : public Odometry {
 
   TamarOptions options_;
   FrontEnd front_end_;
-  peers::FrameTracks frame_tracks_;
+  std::shared_ptr<peers::FrameTracks> frame_tracks_;
+  double reused_ms_ = 0.0;
   peers::KeyframeVo vo_;
   TimeNs prev_t_ns_ = -1;
   peers::AnchoredOutput output_;

@@ -1,6 +1,13 @@
 // The image front of the map estimators (the peers and tamar): a frame of the camera's size, made
 // grey, tracked by our FeatureTracker with the gyro's rotation since the last frame as the
 // prediction and our water mask (VoOptions::water_mask_below_horizon_deg): the same tracks as ours.
+//
+// One FrameTracks can serve several estimators (issue 15: track once, estimate many). The wiring
+// hands one instance to estimators whose camera, tracker options, water mask and front-end options
+// are equal (FrameTracksKey), so that their front ends give the same attitudes; the first call for
+// a frame tracks, the others get the same tracks. A second call for the same frame with another
+// attitude is a wiring error and throws std::logic_error (never a silent mix of two estimators'
+// inputs). Calls come from one thread.
 #pragma once
 
 #include <Eigen/Core>
@@ -9,9 +16,19 @@
 
 #include "tamar/estimator/camera_model.hpp"
 #include "tamar/estimator/feature_tracker.hpp"
+#include "tamar/estimator/front_end.hpp"
 #include "tamar/estimator/messages.hpp"
 
 namespace tamar::peers {
+
+/// Everything that decides a FrameTracks' tracks, given the same streams: equal keys, equal tracks.
+struct FrameTracksKey {
+  PinholeRadtan camera;
+  TrackerOptions tracker;
+  double water_mask_below_horizon_deg = 0.0;
+  FrontEndOptions front_end;  ///< gives the attitude that predicts the tracks and places the mask
+  bool operator==(const FrameTracksKey&) const = default;
+};
 
 class FrameTracks {
  public:
@@ -19,13 +36,29 @@ class FrameTracks {
 
   /// The tracks of `frame`, or nullptr when the frame is invalid or not the camera's size (the
   /// caller reports it lost). `R_world_cam_gyro`: the front end's attitude at the frame, if any.
+  /// Called again for the frame it last tracked (the same time and image buffer) with the same
+  /// attitude, it returns those tracks without tracking again; with another attitude it throws
+  /// std::logic_error.
   const std::vector<Track>* track(const CameraFrame& frame, const std::optional<Eigen::Matrix3d>& R_world_cam_gyro);
+
+  /// Whether the last track() call reused the tracks of an earlier call for the same frame.
+  bool lastWasReused() const { return last_reused_; }
+  /// Wall time the tracking of the last tracked frame took (ms): what a reusing caller was spared.
+  double lastTrackingMs() const { return last_tracking_ms_; }
 
  private:
   PinholeRadtan camera_;
   double water_mask_below_horizon_deg_;
   FeatureTracker tracker_;
   std::optional<Eigen::Matrix3d> prev_R_world_cam_gyro_;
+  // The last call, for reuse.
+  bool have_last_ = false;
+  TimeNs last_t_ns_ = 0;
+  const unsigned char* last_image_data_ = nullptr;  ///< the same frame: same time, same pixels
+  std::optional<Eigen::Matrix3d> last_R_world_cam_gyro_;
+  const std::vector<Track>* last_tracks_ = nullptr;
+  bool last_reused_ = false;
+  double last_tracking_ms_ = 0.0;
 };
 
 }  // namespace tamar::peers

@@ -13,6 +13,7 @@
 #include <Eigen/Geometry>
 #include <deque>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -51,6 +52,10 @@ struct PeerOptions {
   double registration_min_extent_m = 5.0;  ///< GPS anchors must span this much
   double water_mask_below_horizon_deg = 1.5;  ///< as VoOptions: the same mask as ours
   void validate() const;               ///< throws std::invalid_argument naming the field
+  /// What decides the tracks (the wiring shares a FrameTracks between equal keys).
+  FrameTracksKey frameTracksKey() const {
+    return {camera, tracker, water_mask_below_horizon_deg, front_end};
+  }
 };
 
 /// What a peer's map did over a run (for metrics.json).
@@ -66,12 +71,17 @@ struct PeerStats {
 
 class PeerOdometry : public Odometry {
  public:
-  PeerOdometry(PeerMethod method, PeerOptions options = {});
+  /// `shared_tracks`: tracks shared with other estimators (frame_tracks.hpp; the caller makes
+  /// sure their FrameTracksKey is this one's), or nullptr for its own.
+  PeerOdometry(PeerMethod method, PeerOptions options = {}, std::shared_ptr<FrameTracks> shared_tracks = nullptr);
+  PeerOdometry(const PeerOdometry&) = delete;  // a copy would share the tracker's state
+  PeerOdometry& operator=(const PeerOdometry&) = delete;
 
   std::string name() const override;
   void addImu(const ImuSample& sample) override;
   void addGps(const GpsFix& fix, const Eigen::Vector3d& p_gps_in_world_m) override;
   PoseEstimate addFrame(const CameraFrame& frame) override;
+  double reusedWorkMs() const override { return reused_ms_; }
   /// The pipeline after the tracker (what addFrame calls): tests feed synthetic tracks here.
   PoseEstimate addTracks(TimeNs t_ns, const std::vector<Track>& tracks);
 
@@ -85,7 +95,8 @@ class PeerOdometry : public Odometry {
   PeerMethod method_;
   PeerOptions options_;
   FrontEnd front_end_;
-  FrameTracks frame_tracks_;
+  std::shared_ptr<FrameTracks> frame_tracks_;
+  double reused_ms_ = 0.0;
   KeyframeVo vo_;
   TimeNs prev_t_ns_ = -1;
   AnchoredOutput output_;
