@@ -141,7 +141,7 @@ TEST(RunFolder, DefaultFolderReportDatasetAndReplay) {
   // The report speaks of what the paper metric hides.
   const std::string html = tamar::test::readFile((dir / "report.html").string());
   for (const char* s : {"affine_scale", "paper_floor", "frames gps_anchored", "health", "healthy", "withheld",
-                        "gps_received.tum"})
+                        "gps_received.tum", "tamar, essential5pt, opengv2pt tracked each frame once"})
     EXPECT_NE(html.find(s), std::string::npos) << s;
   const auto m = nlohmann::json::parse(tamar::test::readFile((dir / "metrics.json").string()));
   for (const auto& [name, e] : m["estimators"].items()) {

@@ -114,6 +114,19 @@ std::vector<std::string> allStatuses(const json& ests, const std::vector<std::st
   return out;
 }
 
+/// " (a, b, c tracked each frame once ...)" for metrics.json pipeline.shared_tracks, or "".
+std::string sharedTracksNote(const json& m) {
+  const json& groups = jsonAt(m, {"pipeline", "shared_tracks"});
+  if (!groups.is_array() || groups.empty()) return "";
+  std::string s = " (";
+  for (const auto& g : groups) {
+    std::string names;
+    for (const auto& n : g) names += (names.empty() ? "" : ", ") + (n.is_string() ? n.get<std::string>() : n.dump());
+    s += (s.size() > 2 ? "; " : "") + names;
+  }
+  return s + " tracked each frame once and shared the tracks; each one's time includes that tracking)";
+}
+
 void mainTable(std::ostringstream& h, const json& m, const std::vector<std::string>& names) {
   const auto& ests = m["estimators"];
   const auto statuses = allStatuses(ests, names);
@@ -174,7 +187,7 @@ void mainTable(std::ostringstream& h, const json& m, const std::vector<std::stri
        << (gain ? " <b>vision_gain</b>: dead reckoning's error divided by this estimator's (above 1: the images "
                   "helped)."
                 : "")
-       << " ms/frame: the estimator alone, wall clock, on this machine.</p>\n";
+       << " ms/frame: the estimator alone, wall clock, on this machine" << sharedTracksNote(m) << ".</p>\n";
 }
 
 void healthSection(std::ostringstream& h, const json& ests, const std::vector<std::string>& names) {
