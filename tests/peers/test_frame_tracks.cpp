@@ -66,10 +66,15 @@ TEST(FrameTracks, TheSameFrameWithAnotherAttitudeIsAWiringError) {
 TEST(FrameTracks, AnInvalidFrameIsRefusedForEveryCaller) {
   const auto seq = sequence();
   FrameTracks shared(seq.camera, TrackerOptions{}, 1.5);
-  CameraFrame wrong = seq.frames[0];
+  ASSERT_NE(shared.track(seq.frames[0], seq.R_world_cam[0]), nullptr);
+  CameraFrame wrong = seq.frames[1];
   wrong.image = cv::Mat(100, 100, CV_8UC1, cv::Scalar(0));
-  EXPECT_EQ(shared.track(wrong, seq.R_world_cam[0]), nullptr);
-  EXPECT_EQ(shared.track(wrong, seq.R_world_cam[0]), nullptr);
+  EXPECT_EQ(shared.track(wrong, seq.R_world_cam[1]), nullptr);
+  EXPECT_EQ(shared.track(wrong, seq.R_world_cam[1]), nullptr);
+  EXPECT_TRUE(shared.lastWasReused());
+  EXPECT_EQ(shared.lastTrackingMs(), 0.0);  // nothing was tracked: nothing to count for the second caller
+  // The stream goes on.
+  EXPECT_NE(shared.track(seq.frames[2], seq.R_world_cam[2]), nullptr);
 }
 
 TEST(FrameTracksKey, DiffersWhereTheTracksWould) {

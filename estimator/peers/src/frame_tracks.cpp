@@ -32,6 +32,7 @@ const std::vector<Track>* FrameTracks::track(const CameraFrame& frame, const std
   last_image_data_ = frame.image.data;
   last_R_world_cam_gyro_ = R_wc_gyro;
   last_tracks_ = nullptr;
+  last_tracking_ms_ = 0.0;
   if (!frame.valid() || frame.image.cols != camera_.width_px || frame.image.rows != camera_.height_px) return nullptr;
   cv::Mat grey = frame.image;
   if (grey.channels() == 3) cv::cvtColor(frame.image, grey, cv::COLOR_BGR2GRAY);
