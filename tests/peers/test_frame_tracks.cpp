@@ -26,22 +26,22 @@ TEST(FrameTracks, ASecondCallForTheFrameReusesItsTracksAndTheyAreThoseOfTracking
   std::size_t compared = 0;
   for (std::size_t f = 0; f < seq.frames.size(); ++f) {
     const std::optional<Eigen::Matrix3d> R = seq.R_world_cam[f];
-    const std::vector<Track>* first = shared.track(seq.frames[f], R);
-    ASSERT_NE(first, nullptr);
-    EXPECT_FALSE(shared.lastWasReused());
-    const double first_ms = shared.lastTrackingMs();
-    EXPECT_GT(first_ms, 0.0);
-    const std::vector<Track>* second = shared.track(seq.frames[f], R);
-    EXPECT_EQ(second, first) << "frame " << f;
-    EXPECT_TRUE(shared.lastWasReused());
-    EXPECT_EQ(shared.lastTrackingMs(), first_ms);  // what the second caller was spared
+    const FrameTracks::Tracked first = shared.track(seq.frames[f], R);
+    ASSERT_NE(first.tracks, nullptr);
+    EXPECT_FALSE(first.reused);
+    EXPECT_GT(first.tracking_ms, 0.0);
+    EXPECT_EQ(first.sparedMs(), 0.0);
+    const FrameTracks::Tracked second = shared.track(seq.frames[f], R);
+    EXPECT_EQ(second.tracks, first.tracks) << "frame " << f;
+    EXPECT_TRUE(second.reused);
+    EXPECT_EQ(second.sparedMs(), first.tracking_ms);  // what the second caller was spared
 
-    const std::vector<Track>* own = alone.track(seq.frames[f], R);
+    const std::vector<Track>* own = alone.track(seq.frames[f], R).tracks;
     ASSERT_NE(own, nullptr);
-    ASSERT_EQ(own->size(), first->size()) << "frame " << f;
+    ASSERT_EQ(own->size(), first.tracks->size()) << "frame " << f;
     for (std::size_t i = 0; i < own->size(); ++i) {
-      EXPECT_EQ((*own)[i].id, (*first)[i].id);
-      EXPECT_EQ((*own)[i].px_cur, (*first)[i].px_cur);
+      EXPECT_EQ((*own)[i].id, (*first.tracks)[i].id);
+      EXPECT_EQ((*own)[i].px_cur, (*first.tracks)[i].px_cur);
       ++compared;
     }
   }
@@ -51,7 +51,7 @@ TEST(FrameTracks, ASecondCallForTheFrameReusesItsTracksAndTheyAreThoseOfTracking
 TEST(FrameTracks, TheSameFrameWithAnotherAttitudeIsAWiringError) {
   const auto seq = sequence();
   FrameTracks shared(seq.camera, TrackerOptions{}, 1.5);
-  ASSERT_NE(shared.track(seq.frames[0], seq.R_world_cam[0]), nullptr);
+  ASSERT_NE(shared.track(seq.frames[0], seq.R_world_cam[0]).tracks, nullptr);
   const Eigen::Matrix3d other = seq.R_world_cam[0] * so3Exp(Eigen::Vector3d(0.0, 1e-6, 0.0));
   EXPECT_THROW(shared.track(seq.frames[0], other), std::logic_error);
   EXPECT_THROW(shared.track(seq.frames[0], std::nullopt), std::logic_error);
@@ -59,22 +59,24 @@ TEST(FrameTracks, TheSameFrameWithAnotherAttitudeIsAWiringError) {
   CameraFrame again = seq.frames[1];
   again.t_ns = seq.frames[0].t_ns;
   again.image = seq.frames[1].image.clone();
-  EXPECT_NE(shared.track(again, seq.R_world_cam[1]), nullptr);
-  EXPECT_FALSE(shared.lastWasReused());
+  const FrameTracks::Tracked tracked = shared.track(again, seq.R_world_cam[1]);
+  EXPECT_NE(tracked.tracks, nullptr);
+  EXPECT_FALSE(tracked.reused);
 }
 
 TEST(FrameTracks, AnInvalidFrameIsRefusedForEveryCaller) {
   const auto seq = sequence();
   FrameTracks shared(seq.camera, TrackerOptions{}, 1.5);
-  ASSERT_NE(shared.track(seq.frames[0], seq.R_world_cam[0]), nullptr);
+  ASSERT_NE(shared.track(seq.frames[0], seq.R_world_cam[0]).tracks, nullptr);
   CameraFrame wrong = seq.frames[1];
   wrong.image = cv::Mat(100, 100, CV_8UC1, cv::Scalar(0));
-  EXPECT_EQ(shared.track(wrong, seq.R_world_cam[1]), nullptr);
-  EXPECT_EQ(shared.track(wrong, seq.R_world_cam[1]), nullptr);
-  EXPECT_TRUE(shared.lastWasReused());
-  EXPECT_EQ(shared.lastTrackingMs(), 0.0);  // nothing was tracked: nothing to count for the second caller
+  EXPECT_EQ(shared.track(wrong, seq.R_world_cam[1]).tracks, nullptr);
+  const FrameTracks::Tracked again = shared.track(wrong, seq.R_world_cam[1]);
+  EXPECT_EQ(again.tracks, nullptr);
+  EXPECT_TRUE(again.reused);
+  EXPECT_EQ(again.sparedMs(), 0.0);  // nothing was tracked: nothing to count for the second caller
   // The stream goes on.
-  EXPECT_NE(shared.track(seq.frames[2], seq.R_world_cam[2]), nullptr);
+  EXPECT_NE(shared.track(seq.frames[2], seq.R_world_cam[2]).tracks, nullptr);
 }
 
 TEST(FrameTracksKey, DiffersWhereTheTracksWould) {

@@ -118,13 +118,13 @@ std::vector<std::string> allStatuses(const json& ests, const std::vector<std::st
 std::string sharedTracksNote(const json& m) {
   const json& groups = jsonAt(m, {"pipeline", "shared_tracks"});
   if (!groups.is_array() || groups.empty()) return "";
-  std::string s = " (";
+  std::string listed;
   for (const auto& g : groups) {
-    std::string names;
-    for (const auto& n : g) names += (names.empty() ? "" : ", ") + (n.is_string() ? n.get<std::string>() : n.dump());
-    s += (s.size() > 2 ? "; " : "") + names;
+    if (!listed.empty()) listed += "; ";
+    for (std::size_t i = 0; i < g.size(); ++i)
+      listed += (i ? ", " : "") + (g[i].is_string() ? g[i].get<std::string>() : g[i].dump());
   }
-  return s + " tracked each frame once and shared the tracks; each one's time includes that tracking)";
+  return " (" + listed + " tracked each frame once and shared the tracks; each one's time includes that tracking)";
 }
 
 void mainTable(std::ostringstream& h, const json& m, const std::vector<std::string>& names) {

@@ -77,8 +77,9 @@ PoseEstimate TamarOdometry::addFrame(const CameraFrame& frame) {
   reused_ms_ = 0.0;
   if (frame.t_ns > prev_t_ns_) {
     const auto R_wc_gyro = front_end_.ready() ? front_end_.cameraOrientationAt(frame.t_ns) : std::nullopt;
-    tracks = frame_tracks_->track(frame, R_wc_gyro);
-    if (frame_tracks_->lastWasReused()) reused_ms_ = frame_tracks_->lastTrackingMs();
+    const auto tracked = frame_tracks_->track(frame, R_wc_gyro);
+    tracks = tracked.tracks;
+    reused_ms_ = tracked.sparedMs();
   }
   if (!tracks) return output_.lost(frame.t_ns);  // invalid, of another size, or out of order
   return addTracks(frame.t_ns, *tracks);

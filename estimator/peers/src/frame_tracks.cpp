@@ -17,23 +17,22 @@ bool sameAttitude(const std::optional<Eigen::Matrix3d>& a, const std::optional<E
 }
 }  // namespace
 
-const std::vector<Track>* FrameTracks::track(const CameraFrame& frame, const std::optional<Eigen::Matrix3d>& R_wc_gyro) {
+FrameTracks::Tracked FrameTracks::track(const CameraFrame& frame, const std::optional<Eigen::Matrix3d>& R_wc_gyro) {
   if (have_last_ && frame.t_ns == last_t_ns_ && frame.image.data == last_image_data_) {
     if (!sameAttitude(R_wc_gyro, last_R_world_cam_gyro_))
       throw std::logic_error("FrameTracks: one frame asked for with two attitudes (estimators that share tracks must "
                              "share their front-end options)");
-    last_reused_ = true;
-    return last_tracks_;
+    Tracked again = last_;
+    again.reused = true;
+    return again;
   }
   const auto t0 = std::chrono::steady_clock::now();
-  last_reused_ = false;
   have_last_ = true;
   last_t_ns_ = frame.t_ns;
   last_image_data_ = frame.image.data;
   last_R_world_cam_gyro_ = R_wc_gyro;
-  last_tracks_ = nullptr;
-  last_tracking_ms_ = 0.0;
-  if (!frame.valid() || frame.image.cols != camera_.width_px || frame.image.rows != camera_.height_px) return nullptr;
+  last_ = Tracked{};
+  if (!frame.valid() || frame.image.cols != camera_.width_px || frame.image.rows != camera_.height_px) return last_;
   cv::Mat grey = frame.image;
   if (grey.channels() == 3) cv::cvtColor(frame.image, grey, cv::COLOR_BGR2GRAY);
   std::optional<Eigen::Matrix3d> R_cur_prev;
@@ -41,10 +40,10 @@ const std::vector<Track>* FrameTracks::track(const CameraFrame& frame, const std
   cv::Mat mask;
   if (R_wc_gyro && water_mask_below_horizon_deg_ > 0.0)
     mask = belowHorizonMask(camera_, *R_wc_gyro, water_mask_below_horizon_deg_);
-  last_tracks_ = &tracker_.track(grey, R_cur_prev, mask);
+  last_.tracks = &tracker_.track(grey, R_cur_prev, mask);
   if (R_wc_gyro) prev_R_world_cam_gyro_ = R_wc_gyro;
-  last_tracking_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  return last_tracks_;
+  last_.tracking_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return last_;
 }
 
 }  // namespace tamar::peers

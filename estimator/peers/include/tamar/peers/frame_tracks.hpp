@@ -34,17 +34,20 @@ class FrameTracks {
  public:
   FrameTracks(const PinholeRadtan& camera, const TrackerOptions& tracker, double water_mask_below_horizon_deg);
 
-  /// The tracks of `frame`, or nullptr when the frame is invalid or not the camera's size (the
-  /// caller reports it lost). `R_world_cam_gyro`: the front end's attitude at the frame, if any.
-  /// Called again for the frame it last tracked (the same time and image buffer) with the same
-  /// attitude, it returns those tracks without tracking again; with another attitude it throws
-  /// std::logic_error.
-  const std::vector<Track>* track(const CameraFrame& frame, const std::optional<Eigen::Matrix3d>& R_world_cam_gyro);
+  /// What track() gave for a frame.
+  struct Tracked {
+    const std::vector<Track>* tracks = nullptr;  ///< nullptr: the frame is invalid or not the camera's size
+    bool reused = false;        ///< the tracks of an earlier call for this very frame
+    double tracking_ms = 0.0;   ///< wall time the tracking of this frame took (0 when refused)
+    /// What this call was spared by another's tracking (ms): its share of the cost alone.
+    double sparedMs() const { return reused ? tracking_ms : 0.0; }
+  };
 
-  /// Whether the last track() call reused the tracks of an earlier call for the same frame.
-  bool lastWasReused() const { return last_reused_; }
-  /// Wall time the tracking of the last tracked frame took (ms): what a reusing caller was spared.
-  double lastTrackingMs() const { return last_tracking_ms_; }
+  /// The tracks of `frame` (the caller reports it lost when refused). `R_world_cam_gyro`: the front
+  /// end's attitude at the frame, if any. Called again for the frame it last tracked (the same time
+  /// and image buffer) with the same attitude, it returns those tracks without tracking again; with
+  /// another attitude it throws std::logic_error.
+  Tracked track(const CameraFrame& frame, const std::optional<Eigen::Matrix3d>& R_world_cam_gyro);
 
  private:
   PinholeRadtan camera_;
@@ -56,9 +59,7 @@ class FrameTracks {
   TimeNs last_t_ns_ = 0;
   const unsigned char* last_image_data_ = nullptr;  ///< the same frame: same time, same pixels
   std::optional<Eigen::Matrix3d> last_R_world_cam_gyro_;
-  const std::vector<Track>* last_tracks_ = nullptr;
-  bool last_reused_ = false;
-  double last_tracking_ms_ = 0.0;
+  Tracked last_;  ///< its `reused` is false: what the tracking call gave
 };
 
 }  // namespace tamar::peers
