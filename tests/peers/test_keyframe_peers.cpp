@@ -22,8 +22,10 @@ struct PeerRun {
   std::vector<KeyframeRecord> keyframes;
 };
 
-PeerRun runPeer(PeerMethod method, const synthetic::BankSequence& seq, PeerScale scale = PeerScale::kMap) {
+PeerRun runPeer(PeerMethod method, const synthetic::BankSequence& seq, PeerScale scale = PeerScale::kMap,
+                const KeyframeVoOptions& vo = {}, KeyframeVo::WindowProblem* last_window = nullptr) {
   PeerOptions o;
+  o.vo = vo;
   o.camera = seq.camera;
   o.front_end.orientation.R_cam_imu = seq.R_cam_imu;
   o.scale = scale;
@@ -41,6 +43,7 @@ PeerRun runPeer(PeerMethod method, const synthetic::BankSequence& seq, PeerScale
   }
   run.stats = peer.stats();
   run.keyframes = peer.vo().keyframes();
+  if (last_window) *last_window = peer.vo().lastWindow();
   return run;
 }
 
@@ -75,11 +78,12 @@ struct PassageFigures {
   std::size_t frames = 0;
 };
 
-PassageFigures measurePassage(PeerMethod method, std::uint64_t seed) {
+PassageFigures measurePassage(PeerMethod method, std::uint64_t seed, const KeyframeVoOptions& vo = {},
+                              KeyframeVo::WindowProblem* last_window = nullptr) {
   const auto opt = passage(seed);
   const auto seq = synthetic::makeBankSequence(opt);
   PassageFigures fig;
-  fig.run = runPeer(method, seq);
+  fig.run = runPeer(method, seq, PeerScale::kMap, vo, last_window);
   fig.frames = seq.frame_t_ns.size();
   const auto& kfs = fig.run.keyframes;
   // Keyframe-to-keyframe direction in the first keyframe's camera frame, against the truth's.
@@ -131,6 +135,33 @@ TEST(KeyframePeersOpengv2pt, KeyframeDirectionsAndScaleHoldWithoutGps) {
   const int bad = fig.run.stats.vo_statuses.count("degraded") ? fig.run.stats.vo_statuses.at("degraded") : 0;
   EXPECT_LT(bad, static_cast<int>(fig.frames) / 20);
   EXPECT_GT(fig.run.stats.map_points_created, 500u);
+}
+
+// Covisible keyframes (ORB-SLAM's local BA): keyframes that left the window are held in the
+// adjustment with their observations of the window's points. They must be there, be held, see
+// those points, and the map must keep its direction and scale as without them.
+TEST(KeyframePeersOpengv2pt, CovisibleKeyframesAreHeldInTheAdjustment) {
+  KeyframeVoOptions vo;
+  vo.covisible_keyframes = 8;
+  KeyframeVo::WindowProblem w;
+  const PassageFigures fig = measurePassage(PeerMethod::kOpengv2pt, 21, vo, &w);
+  ASSERT_GE(fig.run.keyframes.size(), 20u);
+  const int extra = static_cast<int>(w.cameras.size()) - vo.window_keyframes;
+  EXPECT_GT(extra, 0) << "no retired keyframe sees the last window's points";
+  EXPECT_LE(extra, vo.covisible_keyframes);
+  for (int k = 0; k < std::max(extra, 0); ++k) {
+    EXPECT_TRUE(w.cameras[static_cast<std::size_t>(k)].fixed) << "covisible camera " << k;
+    EXPECT_TRUE(std::any_of(w.observations.begin(), w.observations.end(), [&](const BaObservation& o) { return o.camera == k; }))
+        << "covisible camera " << k << " has no observation";
+    if (k > 0) {
+      EXPECT_LT(w.cameras[static_cast<std::size_t>(k - 1)].t_s, w.cameras[static_cast<std::size_t>(k)].t_s);
+    }
+  }
+  EXPECT_LT(fig.direction_p90_deg, 2.0);
+  EXPECT_LT(fig.drift_per_100m, 0.01);
+  EXPECT_EQ(fig.run.stats.map_losses, 0);
+  vo.covisible_keyframes = -1;
+  EXPECT_THROW(vo.validate(), std::invalid_argument);
 }
 
 // Vision-only rotation: essential5pt misses the targets (2 deg, 1 % per 100 m) and is

@@ -54,8 +54,10 @@ TEST(EstimatorConfig, NestedKeysReachTheirFields) {
 TEST(EstimatorConfig, TamarKeysReachTheirFields) {
   const EstimatorConfig c = load(
       "tamar: {position_prior_sigma_m: 0.3, gyro_noise_rad_per_sqrt_s: 1e-6, gyro_bias_sigma_radps: 2e-4, "
-      "vo: {window_keyframes: 10, bundle_adjustment: {fixed_keyframes: 3}}}");
+      "registration_window_s: 8, vo: {window_keyframes: 10, covisible_keyframes: 5, bundle_adjustment: {fixed_keyframes: 3}}}");
   EXPECT_DOUBLE_EQ(c.tamar.vo.position_prior_sigma_m, 0.3);
+  EXPECT_DOUBLE_EQ(c.tamar.registration_window_s, 8.0);
+  EXPECT_EQ(c.tamar.vo.covisible_keyframes, 5);
   EXPECT_DOUBLE_EQ(c.tamar.vo.bundle_adjustment.gyro_noise_rad_per_sqrt_s, 1e-6);
   EXPECT_DOUBLE_EQ(c.tamar.vo.bundle_adjustment.gyro_bias_sigma_radps, 2e-4);
   EXPECT_EQ(c.tamar.vo.window_keyframes, 10);
@@ -65,6 +67,8 @@ TEST(EstimatorConfig, TamarKeysReachTheirFields) {
   EXPECT_EQ(d.tamar.vo.bundle_adjustment.fixed_keyframes, 4);
   EXPECT_EQ(d.tamar.vo.bundle_adjustment.gyro_noise_rad_per_sqrt_s, 0.0);
   EXPECT_NE(errorOf("tamar: {gyro_bias_sigma_radps: 0}").find("gyro_bias_sigma_radps"), std::string::npos);
+  EXPECT_NE(errorOf("tamar: {registration_window_s: 0}").find("registration_window_s"), std::string::npos);
+  EXPECT_NE(errorOf("tamar: {vo: {covisible_keyframes: -1}}").find("covisible_keyframes"), std::string::npos);
 }
 
 TEST(EstimatorConfig, UnknownKeysAndWrongTypesNameTheDottedKey) {

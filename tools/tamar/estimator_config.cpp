@@ -88,6 +88,7 @@ void applyKeyframeVo(Reader& parent, const char* key, peers::KeyframeVoOptions& 
   s.get("keyframe_max_frames", o.keyframe_max_frames);
   s.get("keyframe_min_map_inliers", o.keyframe_min_map_inliers);
   s.get("window_keyframes", o.window_keyframes);
+  s.get("covisible_keyframes", o.covisible_keyframes);
   s.get("init_max_frames", o.init_max_frames);
   s.get("min_init_points", o.min_init_points);
   s.get("lost_after_frames", o.lost_after_frames);
@@ -153,6 +154,7 @@ void applyTamar(Reader& parent, const char* key, ours::TamarOptions& o) {
   s.get("accel_sigma_mps2", o.vo.bundle_adjustment.accel_sigma_mps2);
   s.get("gyro_noise_rad_per_sqrt_s", o.vo.bundle_adjustment.gyro_noise_rad_per_sqrt_s);
   s.get("gyro_bias_sigma_radps", o.vo.bundle_adjustment.gyro_bias_sigma_radps);
+  s.get("registration_window_s", o.registration_window_s);
   applyTracker(s, "tracker", o.tracker);
   applyKeyframeVo(s, "vo", o.vo);
   s.finish();

@@ -15,6 +15,7 @@ void TamarOptions::validate() const {
   vo.validate();
   if (!(vo.position_prior_sigma_m > 0.0))
     throw std::invalid_argument("tamar.vo.position_prior_sigma_m must be > 0 (tamar's map is metric from the GPS track)");
+  if (!(registration_window_s > 0.0)) throw std::invalid_argument("tamar.registration_window_s must be > 0");
   if (registration_min_keyframes < 3) throw std::invalid_argument("tamar.registration_min_keyframes must be >= 3");
   if (!(registration_min_extent_m >= 0.0)) throw std::invalid_argument("tamar.registration_min_extent_m must be >= 0");
   if (!(water_mask_below_horizon_deg >= 0.0)) throw std::invalid_argument("tamar.water_mask_below_horizon_deg must be >= 0");
@@ -139,6 +140,7 @@ void TamarOdometry::refitRegistration() {
   const auto& records = vo_.keyframes();
   for (const auto& a : anchors_) {
     if (records[a.record].epoch != vo_.epoch()) continue;
+    if (nsToSeconds(anchors_.back().t_ns - a.t_ns) > options_.registration_window_s) continue;
     const auto p = gps_track_.at(a.t_ns);  // revised as fixes come
     if (!p) continue;
     map.push_back(records[a.record].pose.p_cam_in_map);

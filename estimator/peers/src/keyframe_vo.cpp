@@ -26,6 +26,7 @@ void KeyframeVoOptions::validate() const {
   if (keyframe_max_frames < 2) bad("keyframe_max_frames", "must be >= 2");
   if (keyframe_min_map_inliers < 0) bad("keyframe_min_map_inliers", "must be >= 0");
   if (window_keyframes < 3) bad("window_keyframes", "must be >= 3");
+  if (covisible_keyframes < 0) bad("covisible_keyframes", "must be >= 0 (0: off)");
   if (init_max_frames < keyframe_max_frames) bad("init_max_frames", "must be >= keyframe_max_frames");
   if (min_init_points < 8) bad("min_init_points", "must be >= 8");
   if (lost_after_frames < 1) bad("lost_after_frames", "must be >= 1");
@@ -120,6 +121,7 @@ MapPose KeyframeVo::predict(TimeNs t_ns, const std::optional<Eigen::Matrix3d>& R
 
 void KeyframeVo::startMap(const Frame& f, const MapPose& pose) {
   window_.clear();
+  retired_.clear();
   points_.clear();
   initialised_ = false;
   frames_since_keyframe_ = 0;
@@ -283,7 +285,11 @@ std::size_t KeyframeVo::pushKeyframe(const Frame& f, const MapPose& pose) {
   kf.record = records_.size();
   records_.push_back({f.t_ns, pose, epoch_});
   window_.push_back(std::move(kf));
-  while (static_cast<int>(window_.size()) > options_.window_keyframes) window_.pop_front();
+  while (static_cast<int>(window_.size()) > options_.window_keyframes) {
+    if (options_.covisible_keyframes > 0) retired_.push_back(std::move(window_.front()));
+    window_.pop_front();
+  }
+  while (static_cast<int>(retired_.size()) > options_.covisible_keyframes) retired_.pop_front();
   frames_since_keyframe_ = 0;
   return window_.size() - 1;
 }
@@ -343,34 +349,6 @@ void KeyframeVo::triangulateNew(const Keyframe& kf, const std::vector<std::uint6
 }
 
 void KeyframeVo::adjustWindow() {
-  std::vector<BaCamera> cams(window_.size());
-  int fixed = std::min<int>(options_.bundle_adjustment.fixed_keyframes, static_cast<int>(window_.size()));
-  // tamar: keyframes with position priors (the GPS track) hold the gauge themselves; the held
-  // oldest keyframes are needed only once fewer than two priors are left in the window.
-  if (options_.position_prior_sigma_m > 0.0 &&
-      std::count_if(window_.begin(), window_.end(), [](const Keyframe& k) { return k.p_prior.has_value(); }) >= 2)
-    fixed = 0;
-  for (std::size_t k = 0; k < window_.size(); ++k) {
-    cams[k].pose = window_[k].pose;
-    cams[k].fixed = static_cast<int>(k) < fixed;
-    cams[k].fixed_rotation = method_ == PeerMethod::kOpengv2pt;
-    if (gyroEstimated()) cams[k].R_map_cam_gyro = window_[k].R_gyro_raw;
-    cams[k].t_s = nsToSeconds(window_[k].t_ns);
-    if (window_[k].p_prior && revise_prior_)
-      if (const auto revised = revise_prior_(window_[k].t_ns)) window_[k].p_prior = revised;
-    if (window_[k].p_prior) {
-      cams[k].p_prior = R_map_world_ * *window_[k].p_prior + t_map_world_;
-      cams[k].p_prior_sigma_m = options_.position_prior_sigma_m;
-    }
-  }
-  if (fixed == 1 && window_.size() > 1) {
-    // The scale gauge: the largest coordinate of the next keyframe's offset from the last held one.
-    const Eigen::Vector3d d = window_[static_cast<std::size_t>(fixed)].pose.p_cam_in_map -
-                              window_[static_cast<std::size_t>(fixed - 1)].pose.p_cam_in_map;
-    Eigen::Index i = 0;
-    d.cwiseAbs().maxCoeff(&i);
-    cams[static_cast<std::size_t>(fixed)].fixed_coordinate = static_cast<int>(i);
-  }
   // Points seen by at least two window keyframes (one view does not constrain a point).
   std::vector<std::uint64_t> ids;
   for (const auto& [id, p] : points_) {
@@ -379,20 +357,63 @@ void KeyframeVo::adjustWindow() {
     if (seen >= 2) ids.push_back(id);
   }
   std::sort(ids.begin(), ids.end());
+  // Cameras, oldest first: the retired keyframes that see any of those points (held), then the window.
+  std::vector<const Keyframe*> covisible;
+  for (const auto& kf : retired_)
+    if (std::any_of(ids.begin(), ids.end(), [&](std::uint64_t id) { return kf.obs.count(id) > 0; }))
+      covisible.push_back(&kf);
+  const std::size_t w0 = covisible.size();  // the first window keyframe's camera index
+  std::vector<BaCamera> cams(w0 + window_.size());
+  for (std::size_t k = 0; k < w0; ++k) {
+    cams[k].pose = covisible[k]->pose;
+    cams[k].fixed = true;
+    cams[k].t_s = nsToSeconds(covisible[k]->t_ns);
+  }
+  int fixed = std::min<int>(options_.bundle_adjustment.fixed_keyframes, static_cast<int>(window_.size()));
+  // tamar: keyframes with position priors (the GPS track) hold the gauge themselves; the held
+  // oldest keyframes are needed only once fewer than two priors are left in the window.
+  if (options_.position_prior_sigma_m > 0.0 &&
+      std::count_if(window_.begin(), window_.end(), [](const Keyframe& k) { return k.p_prior.has_value(); }) >= 2)
+    fixed = 0;
+  for (std::size_t k = 0; k < window_.size(); ++k) {
+    BaCamera& cam = cams[w0 + k];
+    cam.pose = window_[k].pose;
+    cam.fixed = static_cast<int>(k) < fixed;
+    cam.fixed_rotation = method_ == PeerMethod::kOpengv2pt;
+    if (gyroEstimated()) cam.R_map_cam_gyro = window_[k].R_gyro_raw;
+    cam.t_s = nsToSeconds(window_[k].t_ns);
+    if (window_[k].p_prior && revise_prior_)
+      if (const auto revised = revise_prior_(window_[k].t_ns)) window_[k].p_prior = revised;
+    if (window_[k].p_prior) {
+      cam.p_prior = R_map_world_ * *window_[k].p_prior + t_map_world_;
+      cam.p_prior_sigma_m = options_.position_prior_sigma_m;
+    }
+  }
+  if (fixed == 1 && window_.size() > 1) {
+    // The scale gauge: the largest coordinate of the next keyframe's offset from the last held one.
+    const Eigen::Vector3d d = window_[static_cast<std::size_t>(fixed)].pose.p_cam_in_map -
+                              window_[static_cast<std::size_t>(fixed - 1)].pose.p_cam_in_map;
+    Eigen::Index i = 0;
+    d.cwiseAbs().maxCoeff(&i);
+    cams[w0 + static_cast<std::size_t>(fixed)].fixed_coordinate = static_cast<int>(i);
+  }
   std::vector<Eigen::Vector3d> pts;
   std::vector<BaObservation> obs;
   pts.reserve(ids.size());
+  auto observe = [&](const Obs& seen, std::size_t camera, std::size_t j) {
+    if (const auto it = seen.find(ids[j]); it != seen.end())
+      obs.push_back({static_cast<int>(camera), static_cast<int>(j), it->second});
+  };
   for (std::size_t j = 0; j < ids.size(); ++j) {
     pts.push_back(points_.at(ids[j]));
-    for (std::size_t k = 0; k < window_.size(); ++k)
-      if (const auto it = window_[k].obs.find(ids[j]); it != window_[k].obs.end())
-        obs.push_back({static_cast<int>(k), static_cast<int>(j), it->second});
+    for (std::size_t k = 0; k < w0; ++k) observe(covisible[k]->obs, k, j);
+    for (std::size_t k = 0; k < window_.size(); ++k) observe(window_[k].obs, w0 + k, j);
   }
   bundleAdjust(cams, pts, obs, options_.bundle_adjustment, gyroEstimated() ? &gyro_bias_ : nullptr);
   for (std::size_t k = 0; k < window_.size(); ++k) {
-    window_[k].pose = cams[k].pose;
-    if (gyroEstimated() && window_[k].R_gyro) window_[k].R_gyro = cams[k].pose.R_map_cam;  // the adjusted attitude
-    records_[window_[k].record].pose = cams[k].pose;
+    window_[k].pose = cams[w0 + k].pose;
+    if (gyroEstimated() && window_[k].R_gyro) window_[k].R_gyro = cams[w0 + k].pose.R_map_cam;  // the adjusted attitude
+    records_[window_[k].record].pose = cams[w0 + k].pose;
   }
   for (std::size_t j = 0; j < ids.size(); ++j) points_[ids[j]] = pts[j];
   last_window_ = {std::move(cams), std::move(pts), std::move(obs)};

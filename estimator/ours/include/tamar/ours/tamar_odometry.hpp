@@ -52,6 +52,7 @@ struct TamarOptions {
   }();
   double water_mask_below_horizon_deg = 1.5;  ///< as VoOptions: the same mask as ours
   int registration_min_keyframes = 4;       ///< GPS keyframes before the yaw fit
+  double registration_window_s = 60.0;      ///< GPS keyframes of the last this many seconds fit the yaw (as the peers)
   double registration_min_extent_m = 5.0;   ///< and the span they must have
   void validate() const;  ///< throws std::invalid_argument naming the field
   /// What decides the tracks (the wiring shares a FrameTracks between equal keys).

@@ -45,6 +45,10 @@ struct KeyframeVoOptions {
   /// runs, opengv2pt on 5 of 7, both better on the mean; ORB-SLAM's local BA likewise holds the older keyframes that see
   /// the window's points, which ties the scale over a longer baseline).
   int window_keyframes = 12;
+  /// Keyframes that left the window, up to this many, are held in the adjustment with their
+  /// observations of the window's points: ORB-SLAM's fixed covisible keyframes, which tie the
+  /// window's scale to the older, longer baselines its points were seen over. 0 = off.
+  int covisible_keyframes = 0;
   int init_max_frames = 60;            ///< a bootstrap that finds no two-view motion restarts after this
   int min_init_points = 30;            ///< points the two first keyframes must triangulate
   int lost_after_frames = 10;          ///< consecutive frames without a pose: the map is lost
@@ -164,6 +168,7 @@ class KeyframeVo {
   PeerMethod method_;
   KeyframeVoOptions options_;
   std::deque<Keyframe> window_;  ///< the last keyframes (bootstrap: the first one alone)
+  std::deque<Keyframe> retired_;  ///< the last covisible_keyframes that left the window (oldest first)
   std::unordered_map<std::uint64_t, Eigen::Vector3d> points_;  ///< track id -> point in the map
   std::vector<KeyframeRecord> records_;
   bool initialised_ = false;   ///< the current map has two keyframes and points
