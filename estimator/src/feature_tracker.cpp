@@ -25,6 +25,7 @@ void TrackerOptions::validate() const {
   if (!(klt_epsilon > 0.0)) bad("klt_epsilon", "must be > 0");
   if (!(fb_max_error_px > 0.0)) bad("fb_max_error_px", "must be > 0");
   if (!(border_px >= 0.0)) bad("border_px", "must be >= 0");
+  if (klt_reference_frames < 0) bad("klt_reference_frames", "must be >= 0 (0: off)");
 }
 
 FeatureTracker::FeatureTracker(PinholeRadtan camera, TrackerOptions options) : camera_(camera), options_(options) {
@@ -35,6 +36,8 @@ FeatureTracker::FeatureTracker(PinholeRadtan camera, TrackerOptions options) : c
 void FeatureTracker::reset() {
   prev_image_.release();
   prev_pyramid_.clear();
+  ref_pyramid_.clear();
+  ref_frame_ = -1;
   tracks_.clear();
   frame_index_ = -1;
 }
@@ -66,10 +69,13 @@ const std::vector<Track>& FeatureTracker::track(const cv::Mat& image, const std:
 
   if (!tracks_.empty() && !prev_pyramid_.empty()) {
     followTracks(pyramid, R_cur_prev, mask);
+    if (options_.klt_reference_frames > 0) refineFromReference(pyramid);
   } else {
     tracks_.clear();
   }
   detect(image, mask, pyramid);
+  if (options_.klt_reference_frames > 0 && (ref_frame_ < 0 || frame_index_ - ref_frame_ >= options_.klt_reference_frames))
+    renewReference(image);
   prev_image_ = image;
   std::swap(prev_pyramid_, spare_pyramid_);
   return tracks_;
@@ -138,6 +144,50 @@ void FeatureTracker::followTracks(const std::vector<cv::Mat>& pyramid, const std
   }
   tracks_ = std::move(kept);
   stats_.tracked = static_cast<int>(tracks_.size());
+}
+
+void FeatureTracker::refineFromReference(const std::vector<cv::Mat>& pyramid) {
+  std::vector<std::size_t> idx;
+  std::vector<cv::Point2f> p_ref, p_cur;
+  for (std::size_t i = 0; i < tracks_.size(); ++i) {
+    const Track& t = tracks_[i];
+    if (ref_frame_ < 0 || t.ref_frame != ref_frame_) continue;
+    idx.push_back(i);
+    p_ref.emplace_back(static_cast<float>(t.px_ref.x()), static_cast<float>(t.px_ref.y()));
+    p_cur.emplace_back(static_cast<float>(t.px_cur.x()), static_cast<float>(t.px_cur.y()));
+  }
+  if (idx.empty()) return;
+  const cv::Size win(options_.klt_window_px, options_.klt_window_px);
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, options_.klt_max_iterations,
+                              options_.klt_epsilon);
+  std::vector<cv::Point2f> p_new = p_cur;  // seeded with the frame-to-frame answer
+  std::vector<uchar> st;
+  cv::calcOpticalFlowPyrLK(ref_pyramid_, pyramid, p_ref, p_new, st, cv::noArray(), win, options_.klt_pyramid_levels,
+                           crit, cv::OPTFLOW_USE_INITIAL_FLOW);
+  const double max2 = options_.fb_max_error_px * options_.fb_max_error_px;
+  for (std::size_t j = 0; j < idx.size(); ++j) {
+    const Eigen::Vector2d q(p_new[j].x, p_new[j].y);
+    if (!st[j] || (q - tracks_[idx[j]].px_cur).squaredNorm() > max2 || !camera_.inImage(q, options_.border_px)) {
+      ++stats_.ref_disagreed;
+      continue;
+    }
+    Track& t = tracks_[idx[j]];
+    t.px_cur = q;
+    t.m_cur = camera_.unproject(q);
+    ++stats_.refined;
+  }
+}
+
+void FeatureTracker::renewReference(const cv::Mat& image) {
+  // Built again from the image (the same pyramid): KLT needs the padded borders that
+  // buildOpticalFlowPyramid gives its levels, and the frame pyramids' buffers are reused.
+  cv::buildOpticalFlowPyramid(image, ref_pyramid_, cv::Size(options_.klt_window_px, options_.klt_window_px),
+                              options_.klt_pyramid_levels);
+  ref_frame_ = frame_index_;
+  for (auto& t : tracks_) {
+    t.ref_frame = ref_frame_;
+    t.px_ref = t.px_cur;
+  }
 }
 
 void FeatureTracker::detect(const cv::Mat& image, const cv::Mat& user_mask, const std::vector<cv::Mat>& pyramid) {

@@ -49,6 +49,61 @@ TEST(Tracker, TracksAgreeWithTheTrueEpipolarGeometry) {
   EXPECT_LT(p95, 0.5);
 }
 
+// Long tracks, with and without refinement from a reference view every 10 frames: the refined
+// tracks must be taken from the reference (most of them), and stay on the true epipolar geometry
+// from their home view at least as well as frame-to-frame KLT alone.
+struct LongTrackFigures {
+  double p50_deg = 0.0, p95_deg = 0.0;
+  int refined = 0, disagreed = 0;
+  std::size_t observations = 0;
+};
+LongTrackFigures longTracks(int reference_frames) {
+  const auto seq = shortSequence(3.0);
+  TrackerOptions o;
+  o.max_track_frames = 400;
+  o.klt_reference_frames = reference_frames;
+  FeatureTracker tracker(seq.camera, o);
+  LongTrackFigures fig;
+  std::vector<double> angles;
+  for (std::size_t f = 0; f < seq.frames.size(); ++f) {
+    std::optional<Eigen::Matrix3d> R_cur_prev;
+    if (f > 0) R_cur_prev = seq.R_world_cam[f].transpose() * seq.R_world_cam[f - 1];
+    const auto& tracks = tracker.track(seq.frames[f].image, R_cur_prev);
+    fig.refined += tracker.stats().refined;
+    fig.disagreed += tracker.stats().ref_disagreed;
+    for (const auto& t : tracks) {
+      if (t.age < 15) continue;  // old enough to have drifted
+      const auto h = static_cast<std::size_t>(t.home_frame);
+      const Eigen::Matrix3d R_hc = seq.R_world_cam[h].transpose() * seq.R_world_cam[f];
+      const Eigen::Vector3d b = seq.R_world_cam[h].transpose() * (seq.p_cam_in_world[f] - seq.p_cam_in_world[h]);
+      angles.push_back(std::acos(std::clamp(epipolarPlaneCosine(t.m_home, R_hc, t.m_cur, b), -1.0, 1.0)) * 180.0 / M_PI);
+    }
+  }
+  std::sort(angles.begin(), angles.end());
+  fig.observations = angles.size();
+  if (!angles.empty()) {
+    fig.p50_deg = angles[angles.size() / 2];
+    fig.p95_deg = angles[angles.size() * 95 / 100];
+  }
+  std::printf("reference every %d frames: %zu old-track observations, epipolar median %.4f deg, p95 %.4f deg, "
+              "refined %d, disagreed %d\n",
+              reference_frames, fig.observations, fig.p50_deg, fig.p95_deg, fig.refined, fig.disagreed);
+  return fig;
+}
+
+TEST(Tracker, ReferenceViewRefinesLongTracksWithoutLeavingTheGeometry) {
+  const LongTrackFigures off = longTracks(0), ref = longTracks(10);
+  EXPECT_EQ(off.refined + off.disagreed, 0);
+  ASSERT_GT(ref.observations, 1000u);
+  EXPECT_GT(ref.refined, 10 * ref.disagreed) << "the reference view's answers are mostly taken";
+  EXPECT_LT(ref.p50_deg, 0.1);
+  EXPECT_LT(ref.p95_deg, 0.5);
+  EXPECT_LE(ref.p95_deg, 1.2 * off.p95_deg) << "refinement must not move tracks off their geometry";
+  TrackerOptions bad;
+  bad.klt_reference_frames = -1;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
 TEST(Tracker, MaskKeepsFeaturesOffMaskedRegions) {
   const auto seq = shortSequence(0.5);
   cv::Mat mask(seq.camera.height_px, seq.camera.width_px, CV_8UC1, cv::Scalar(255));

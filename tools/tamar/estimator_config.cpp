@@ -23,6 +23,7 @@ void applyTracker(Reader& parent, const char* key, TrackerOptions& o) {
   s.get("klt_max_iterations", o.klt_max_iterations);
   s.get("klt_epsilon", o.klt_epsilon);
   s.get("fb_max_error_px", o.fb_max_error_px);
+  s.get("klt_reference_frames", o.klt_reference_frames);
   s.get("border_px", o.border_px);
   s.get("use_gyro_prediction", o.use_gyro_prediction);
   s.get("detect_half_resolution", o.detect_half_resolution);

@@ -34,6 +34,10 @@ struct TrackerOptions {
   /// on the full 800x600 image costs several KLT calls; the track follows whatever point it
   /// starts from, so sub-pixel corner placement is not needed.
   bool detect_half_resolution = true;
+  /// 0: off. N > 0: frame-to-frame KLT accumulates a drift, so every N frames the image is kept
+  /// as a reference view with each live track's position in it, and each following frame's
+  /// result is refined by KLT from that reference (kept where within fb_max_error_px of it).
+  int klt_reference_frames = 0;
 
   void validate() const;  ///< throws std::invalid_argument naming the field
   bool operator==(const TrackerOptions&) const = default;
@@ -48,6 +52,8 @@ struct Track {
   Eigen::Vector2d px_cur = Eigen::Vector2d::Zero();
   Eigen::Vector3d m_home = Eigen::Vector3d::UnitZ();  ///< undistorted normalised projection
   Eigen::Vector3d m_cur = Eigen::Vector3d::UnitZ();
+  std::int64_t ref_frame = -1;  ///< klt_reference_frames: the reference view holding px_ref (-1: none)
+  Eigen::Vector2d px_ref = Eigen::Vector2d::Zero();
 };
 
 struct TrackerStats {
@@ -55,6 +61,8 @@ struct TrackerStats {
   int lost_klt = 0;       ///< KLT status 0, out of image or masked
   int lost_fb = 0;        ///< failed the forward-backward check
   int retired = 0;        ///< reached max_track_frames
+  int refined = 0;        ///< klt_reference_frames: moved to the reference view's answer
+  int ref_disagreed = 0;  ///< klt_reference_frames: the reference's answer was too far, not taken
   int detected = 0;       ///< new corners this frame
 };
 
@@ -80,12 +88,18 @@ class FeatureTracker {
   void followTracks(const std::vector<cv::Mat>& pyramid, const std::optional<Eigen::Matrix3d>& R_cur_prev,
                     const cv::Mat& mask);
   void detect(const cv::Mat& image, const cv::Mat& mask, const std::vector<cv::Mat>& pyramid);
+  /// klt_reference_frames: the kept tracks refined by KLT from the reference view.
+  void refineFromReference(const std::vector<cv::Mat>& pyramid);
+  /// klt_reference_frames: every N frames, this frame becomes the reference view.
+  void renewReference(const cv::Mat& image);
 
   PinholeRadtan camera_;
   TrackerOptions options_;
   cv::Mat prev_image_;
   std::vector<cv::Mat> prev_pyramid_;
   std::vector<cv::Mat> spare_pyramid_;  ///< buffers for the next frame's pyramid
+  std::vector<cv::Mat> ref_pyramid_;    ///< klt_reference_frames: the reference view (own copy)
+  std::int64_t ref_frame_ = -1;
   std::vector<Track> tracks_;
   TrackerStats stats_;
   std::int64_t frame_index_ = -1;

@@ -41,6 +41,7 @@ struct TamarOptions {
   TrackerOptions tracker = [] {    ///< ours, with tracks that live until lost (a map needs them)
     TrackerOptions t;
     t.max_track_frames = 400;
+    t.klt_reference_frames = 20;  // bounds long tracks' drift (docs/tamar.md, 20-run study)
     return t;
   }();
   peers::KeyframeVoOptions vo = [] {  ///< the peers' pipeline, with tamar's additions switched on
