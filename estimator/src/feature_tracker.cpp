@@ -105,6 +105,8 @@ void FeatureTracker::followTracks(const std::vector<cv::Mat>& pyramid, const std
   std::vector<uchar> st_f, st_b;
   cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid, p0, p1, st_f, cv::noArray(), win, options_.klt_pyramid_levels,
                            crit, cv::OPTFLOW_USE_INITIAL_FLOW);
+  // Per track: 0 lost, 1 kept, 2 to be checked by the backward pass (the forward survivors).
+  std::vector<char> keep(tracks_.size(), 0);
   std::vector<std::size_t> fwd;
   fwd.reserve(tracks_.size());
   std::vector<cv::Point2f> q1, pb;
@@ -119,6 +121,11 @@ void FeatureTracker::followTracks(const std::vector<cv::Mat>& pyramid, const std
       ++stats_.lost_klt;
       continue;
     }
+    if (referenceChecks(tracks_[i])) {  // checked against the reference view instead
+      keep[i] = 1;
+      continue;
+    }
+    keep[i] = 2;
     fwd.push_back(i);
     q1.push_back(p1[i]);
     pb.push_back(p0[i]);
@@ -126,16 +133,17 @@ void FeatureTracker::followTracks(const std::vector<cv::Mat>& pyramid, const std
   if (!q1.empty())
     cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, q1, pb, st_b, cv::noArray(), win, options_.klt_pyramid_levels,
                              crit, cv::OPTFLOW_USE_INITIAL_FLOW);
-  std::vector<Track> kept;
-  kept.reserve(fwd.size());
   const double fb2 = options_.fb_max_error_px * options_.fb_max_error_px;
   for (std::size_t j = 0; j < fwd.size(); ++j) {
     const std::size_t i = fwd[j];
     const double dx = pb[j].x - p0[i].x, dy = pb[j].y - p0[i].y;
-    if (!st_b[j] || dx * dx + dy * dy > fb2) {
-      ++stats_.lost_fb;
-      continue;
-    }
+    keep[i] = st_b[j] && dx * dx + dy * dy <= fb2 ? 1 : 0;
+    stats_.lost_fb += keep[i] ? 0 : 1;
+  }
+  std::vector<Track> kept;
+  kept.reserve(tracks_.size());
+  for (std::size_t i = 0; i < tracks_.size(); ++i) {
+    if (keep[i] != 1) continue;
     Track t = tracks_[i];
     t.px_cur = Eigen::Vector2d(p1[i].x, p1[i].y);
     t.m_cur = camera_.unproject(t.px_cur);
@@ -169,6 +177,7 @@ void FeatureTracker::refineFromReference(const std::vector<cv::Mat>& pyramid) {
     const Eigen::Vector2d q(p_new[j].x, p_new[j].y);
     if (!st[j] || (q - tracks_[idx[j]].px_cur).squaredNorm() > max2 || !camera_.inImage(q, options_.border_px)) {
       ++stats_.ref_disagreed;
+      if (options_.reference_replaces_fb) tracks_[idx[j]].ref_frame = -2;  // dropped below
       continue;
     }
     Track& t = tracks_[idx[j]];
@@ -176,6 +185,17 @@ void FeatureTracker::refineFromReference(const std::vector<cv::Mat>& pyramid) {
     t.m_cur = camera_.unproject(q);
     ++stats_.refined;
   }
+  if (options_.reference_replaces_fb) {
+    const auto before = tracks_.size();
+    std::erase_if(tracks_, [](const Track& t) { return t.ref_frame == -2; });
+    stats_.lost_fb += static_cast<int>(before - tracks_.size());
+    stats_.tracked = static_cast<int>(tracks_.size());
+  }
+}
+
+bool FeatureTracker::referenceChecks(const Track& t) const {
+  return options_.reference_replaces_fb && options_.klt_reference_frames > 0 && ref_frame_ >= 0 &&
+         t.ref_frame == ref_frame_;
 }
 
 void FeatureTracker::renewReference(const cv::Mat& image) {

@@ -57,11 +57,12 @@ struct LongTrackFigures {
   int refined = 0, disagreed = 0;
   std::size_t observations = 0;
 };
-LongTrackFigures longTracks(int reference_frames) {
+LongTrackFigures longTracks(int reference_frames, bool reference_replaces_fb = false) {
   const auto seq = shortSequence(3.0);
   TrackerOptions o;
   o.max_track_frames = 400;
   o.klt_reference_frames = reference_frames;
+  o.reference_replaces_fb = reference_replaces_fb;
   FeatureTracker tracker(seq.camera, o);
   LongTrackFigures fig;
   std::vector<double> angles;
@@ -85,9 +86,9 @@ LongTrackFigures longTracks(int reference_frames) {
     fig.p50_deg = angles[angles.size() / 2];
     fig.p95_deg = angles[angles.size() * 95 / 100];
   }
-  std::printf("reference every %d frames: %zu old-track observations, epipolar median %.4f deg, p95 %.4f deg, "
+  std::printf("reference every %d frames%s: %zu old-track observations, epipolar median %.4f deg, p95 %.4f deg, "
               "refined %d, disagreed %d\n",
-              reference_frames, fig.observations, fig.p50_deg, fig.p95_deg, fig.refined, fig.disagreed);
+              reference_frames, reference_replaces_fb ? " (in place of the backward check)" : "", fig.observations, fig.p50_deg, fig.p95_deg, fig.refined, fig.disagreed);
   return fig;
 }
 
@@ -99,6 +100,11 @@ TEST(Tracker, ReferenceViewRefinesLongTracksWithoutLeavingTheGeometry) {
   EXPECT_LT(ref.p50_deg, 0.1);
   EXPECT_LT(ref.p95_deg, 0.5);
   EXPECT_LE(ref.p95_deg, 1.2 * off.p95_deg) << "refinement must not move tracks off their geometry";
+  // The reference view as the outlier check of the tracks it holds (the backward pass for the others).
+  const LongTrackFigures alone = longTracks(10, true);
+  ASSERT_GT(alone.observations, 1000u);
+  EXPECT_LT(alone.p95_deg, 0.5);
+  EXPECT_LE(alone.p95_deg, 1.2 * off.p95_deg);
   TrackerOptions bad;
   bad.klt_reference_frames = -1;
   EXPECT_THROW(bad.validate(), std::invalid_argument);

@@ -204,6 +204,21 @@ TEST(KeyframePeersOpengv2pt, FollowSpeedChangeInOutageWhereFrozenSogDoesNot) {
   EXPECT_LT(sog.estimated / sog.truth, 0.92) << "sog: " << sog.estimated << " m of " << sog.truth;
 }
 
+// A camera that sees nothing for a second in the outage: the map is lost and a new one starts,
+// whose unit is carried from the old map's speed (the median of its last keyframe steps). The
+// distance over the whole outage must still be right.
+TEST(KeyframePeersOpengv2pt, ANewMapAfterALossCarriesTheScale) {
+  auto opt = passage(23);
+  auto seq = synthetic::makeBankSequence(opt);
+  for (std::size_t k = frameAt(seq, secondsToNs(32.0)); k < frameAt(seq, secondsToNs(33.0)); ++k) seq.tracks[k].clear();
+  const PeerRun run = runPeer(PeerMethod::kOpengv2pt, seq);
+  const auto d = outageDistance(seq, run, opt.outage_start_s);
+  std::printf("a second without tracks: %d map losses, outage distance %.1f of %.1f m\n", run.stats.map_losses,
+              d.estimated, d.truth);
+  EXPECT_GE(run.stats.map_losses, 1);
+  EXPECT_NEAR(d.estimated / d.truth, 1.0, 0.05) << d.estimated << " m of " << d.truth;
+}
+
 TEST(KeyframePeersOptions, RejectBadValues) {
   PeerOptions o;
   o.vo.window_keyframes = 2;

@@ -80,4 +80,24 @@ TEST(Cli, RenderAtThePoseOfATumFile) {
   std::filesystem::remove_all(dir);
 }
 
+// Seeds take the whole 64-bit range (montecarlo's run seeds do), exactly; anything else is an
+// error, never another seed: CLI11's own conversion clamped 11492210018108075151 to 2^63 - 1.
+TEST(Cli, SeedsAreExactOrRefused) {
+  const auto dir = std::filesystem::temp_directory_path() / ("tamar_cli_seed_" + std::to_string(::getpid()));
+  const auto r = runTamarSplit("render halton_quay --time 0 --seed 11492210018108075151 --out " + dir.string(), 120);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto stats = nlohmann::json::parse(tamar::test::readFile((dir / "stats.json").string()));
+  EXPECT_EQ(stats["seed"].get<std::uint64_t>(), 11492210018108075151ULL);
+  std::filesystem::remove_all(dir);
+  for (const std::string bad : {"18446744073709551616", "-1", "010", "0x10", "12abc"}) {
+    const auto e = runTamarSplit("run halton_quay --seed " + bad + " --out " + dir.string(), 30);
+    EXPECT_NE(e.exit_code, 0) << bad;
+    EXPECT_NE(e.err.find("seed"), std::string::npos) << bad << ": " << e.err;
+    EXPECT_FALSE(std::filesystem::exists(dir)) << bad;
+  }
+  const auto mc = runTamarSplit("montecarlo halton_quay --runs 1 --seed-base -1 --out " + dir.string(), 30);
+  EXPECT_NE(mc.exit_code, 0);
+  EXPECT_NE(mc.err.find("seed"), std::string::npos) << mc.err;
+}
+
 }  // namespace

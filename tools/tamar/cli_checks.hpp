@@ -5,7 +5,9 @@
 #include <CLI/CLI.hpp>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 
 namespace tamar::tools {
@@ -47,6 +49,30 @@ inline CLI::Validator probability() {
 inline CLI::Validator nonEmpty() {
   return CLI::Validator([](std::string& s) { return s.empty() ? std::string("must not be empty") : std::string(); },
                         "NONEMPTY");
+}
+
+/// A seed: a decimal integer in [0, 2^64), without leading zeros (`tamar montecarlo`'s run seeds
+/// use the whole range). CLI11's own integer conversion (2.1) clamps a number out of range to the
+/// largest one without a word (a run of another seed), wraps `-1` for unsigned options, and reads
+/// `010` as octal; so seeds are taken as text, checked here, and converted by seedFrom().
+inline std::string seedCheck(const std::string& text) {
+  std::uint64_t v = 0;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || r.ec == std::errc::invalid_argument || (r.ec == std::errc() && r.ptr != text.data() + text.size()))
+    return "'" + text + "' is not a seed (a decimal integer >= 0)";
+  if (r.ec == std::errc::result_out_of_range) return "'" + text + "' is larger than a seed can be (2^64 - 1)";
+  if (text.size() > 1 && text[0] == '0') return "'" + text + "': a seed has no leading zeros";
+  return {};
+}
+inline CLI::Validator seedNumber() {
+  return CLI::Validator([](std::string& s) { return seedCheck(s); }, "SEED");
+}
+/// The seed of a checked option's text; nullopt when the option was not given (empty).
+inline std::optional<std::uint64_t> seedFrom(const std::string& text) {
+  if (text.empty()) return std::nullopt;
+  std::uint64_t v = 0;
+  std::from_chars(text.data(), text.data() + text.size(), v);
+  return v;
 }
 
 }  // namespace tamar::tools

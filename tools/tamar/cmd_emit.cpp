@@ -44,7 +44,7 @@ struct EmitArgs {
   bool pty = false, gpsd = false;
   double rate_hz = 250.0, start_delay_s = -1.0, linger_s = 1.0;
   hil::Siimu02FaultOptions faults;
-  std::int64_t seed = -1;  ///< imu: fault seed (default 1); sim: scenario seed
+  std::string seed;  ///< checked text (seedFrom); imu: fault seed (default 1); sim: scenario seed
   std::vector<std::string> overrides;
   std::string camera_address = "127.0.0.1";
   std::size_t ring_frames = hil::RenderAheadOptions{}.ring_frames;
@@ -53,8 +53,7 @@ struct EmitArgs {
 };
 
 std::optional<std::uint64_t> scenarioSeed(const EmitArgs& a) {
-  if (a.seed < 0) return std::nullopt;
-  return static_cast<std::uint64_t>(a.seed);
+  return seedFrom(a.seed);
 }
 
 /// `sim:SCENARIO` (a built-in name or a YAML file): the simulator's own SiIMU02 messages (their
@@ -298,7 +297,7 @@ int runEmitAll(const EmitArgs& a) {
 int runEmit(EmitArgs a) {
   a.faults.validate();
   if (a.sensor == "all") return runEmitAll(a);
-  if (a.seed >= 0 && hil::parseSourceSpec(a.from, a.sensor).kind != "sim") a.faults.seed = static_cast<std::uint64_t>(a.seed);
+  if (const auto s = seedFrom(a.seed); s && hil::parseSourceSpec(a.from, a.sensor).kind != "sim") a.faults.seed = *s;
   if (a.start_delay_s < 0) a.start_delay_s = 1.0;
   std::vector<hil::PacedChunk> chunks;
   if (hil::parseSourceSpec(a.from, a.sensor).kind == "sim") {
@@ -402,7 +401,7 @@ Command emitCommand() {
     sub->add_option("--drop", a->faults.drop_probability, "imu: probability of a dropped message")->check(probability());
     sub->add_option("--split", a->faults.split_probability, "imu: probability of a split write")->check(probability());
     sub->add_option("--seed", a->seed, "sim: the scenario's seed; otherwise the fault seed (default 1)")
-        ->check(CLI::NonNegativeNumber);
+        ->check(seedNumber());
     return sub;
   };
   c.run = [a]() { return runEmit(*a); };

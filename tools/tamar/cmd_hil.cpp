@@ -41,13 +41,12 @@ struct HilArgs {
   double duration_s = 0, camera_rate_hz = 15.0, sim_start_delay_s = 1.0, gps_latency_ms = -1.0;
   int idle_ms = 5000;
   bool quiet = false;
-  std::int64_t seed = -1;
+  std::string seed;  ///< checked text (seedFrom); empty: the scenario's
   std::vector<std::string> overrides;
 };
 
 std::optional<std::uint64_t> seedOf(const HilArgs& a) {
-  if (a.seed < 0) return std::nullopt;
-  return static_cast<std::uint64_t>(a.seed);
+  return seedFrom(a.seed);
 }
 
 /// The one scenario every sim: source of the session names ("" when none).
@@ -220,8 +219,7 @@ Command hilCommand() {
     sub->add_option("--calib", a->calib,
                     "sim:SCENARIO (the options and world origin tamar run uses; the default with sim: sources) or a "
                     "EuRoC-style folder whose mav0/*/sensor.yaml give intrinsics and extrinsics");
-    sub->add_option("--seed", a->seed, "sim: and --calib sim: the scenario's seed")
-        ->check(CLI::NonNegativeNumber);
+    sub->add_option("--seed", a->seed, "sim: and --calib sim: the scenario's seed")->check(seedNumber());
     sub->add_option("--set", a->overrides, "sim: and --calib sim: override a scenario key: dotted.key=value (repeatable)");
     sub->add_option("--duration", a->duration_s, "Stop after this many seconds (0 = until the sources end or Ctrl-C)")
         ->check(nonNegativeFinite());

@@ -105,7 +105,9 @@ void addStudyOptions(CLI::App& sub, StudyArgs& a) {
   sub.add_option("scenario", a.scenario, "Built-in scenario name or YAML file")->capture_default_str();
   sub.add_option("--runs", a.runs, "Number of runs")->check(CLI::Range(1, 100000))->capture_default_str();
   sub.add_option("--out", a.out, "Study folder")->required()->check(nonEmpty());
-  sub.add_option("--seed-base", a.seed_base, "Base seed; run i uses runSeed(base, i)")->capture_default_str();
+  sub.add_option("--seed-base", a.seed_base, "Base seed; run i uses runSeed(base, i)")
+      ->check(seedNumber())  // before CLI11's own conversion, which would clamp, wrap or read octal
+      ->capture_default_str();
   sub.add_option("--set", a.sets, "Override a scenario key for every run: dotted.key=value");
   sub.add_option("--vary", a.varies, "Draw a key uniformly per run: dotted.key=lo:hi (from the run's seed)");
   sub.add_option("--estimators", a.estimators, "Comma-separated estimators")->capture_default_str();

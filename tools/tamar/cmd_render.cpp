@@ -34,7 +34,7 @@ struct RenderRequest {
   std::string scenario = sim::kDefaultScenario;
   double time_s = std::numeric_limits<double>::quiet_NaN();
   std::int64_t frame = -1;
-  std::int64_t seed = -1;  ///< -1: the scenario's seed
+  std::string seed;  ///< checked text (seedFrom); empty: the scenario's seed
   std::string out_dir;
   bool map = false;
   std::string poses_file;  ///< a TUM camera trajectory (a run's truth.tum): the pose at the time from it
@@ -227,7 +227,7 @@ void writeMap(const std::filesystem::path& dir, const scenes::Estuary& estuary) 
 int runRender(const RenderRequest& req) {
   if (req.out_dir.empty()) throw std::invalid_argument("render: --out DIR is required");
   const sim::Scenario scenario = loadScenarioFor(
-      req.scenario, req.overrides, req.seed >= 0 ? std::optional<std::uint64_t>(static_cast<std::uint64_t>(req.seed)) : std::nullopt);
+      req.scenario, req.overrides, seedFrom(req.seed));
   const std::uint64_t seed = scenario.seed;
   const double t_s = renderTime(req, scenario);
   const double speed_mps = scenario.route.speed_kn * 1852.0 / 3600.0;
@@ -287,7 +287,7 @@ Command renderCommand() {
     t->excludes(n);
     n->excludes(t);
     sub->add_option("--seed", req->seed, "Seed of the estuary and waves (default: the scenario's)")
-        ->check(CLI::NonNegativeNumber);
+        ->check(seedNumber());
     sub->add_option("--out", req->out_dir, "Output folder")->required()->check(nonEmpty());
     sub->add_flag("--map", req->map, "Also write the top-down map (map.png, map.json)");
     sub->add_option("--poses", req->poses_file,

@@ -62,7 +62,7 @@ void printRunSummary(const nlohmann::json& m) {
 Command runCommand() {
   auto req = std::make_shared<RunRequest>();
   auto estimators = std::make_shared<std::string>(defaultEstimatorList());
-  auto seed = std::make_shared<std::int64_t>(-1);
+  auto seed = std::make_shared<std::string>();  // checked text: seedFrom()
   auto no_plots = std::make_shared<bool>(false);
   auto no_pipeline = std::make_shared<bool>(false);
   auto no_shared_tracks = std::make_shared<bool>(false);
@@ -72,8 +72,7 @@ Command runCommand() {
     sub->add_option("scenario", req->scenario, "Built-in scenario name or YAML file")->capture_default_str();
     sub->add_option("--out", req->out_dir, "Run folder to write (default: runs/<scenario>-s<seed>-<n>/)")
         ->check(nonEmpty());
-    sub->add_option("--seed", *seed, "Seed (replaces the scenario's)")
-        ->check(CLI::NonNegativeNumber);
+    sub->add_option("--seed", *seed, "Seed (replaces the scenario's)")->check(seedNumber());
     sub->add_option("--estimators", *estimators, "Comma-separated: " + knownEstimatorList())
         ->capture_default_str();
     sub->add_option("--set", req->overrides, "Override a scenario key: dotted.key=value (repeatable)");
@@ -94,7 +93,7 @@ Command runCommand() {
   };
   c.run = [=]() {
     req->estimators = splitEstimatorList(*estimators);
-    if (*seed >= 0) req->seed = static_cast<std::uint64_t>(*seed);
+    if (const auto s = seedFrom(*seed)) req->seed = *s;
     req->plots = !*no_plots;
     req->pipeline = !*no_pipeline;
     req->share_tracks = !*no_shared_tracks;

@@ -24,6 +24,7 @@ void applyTracker(Reader& parent, const char* key, TrackerOptions& o) {
   s.get("klt_epsilon", o.klt_epsilon);
   s.get("fb_max_error_px", o.fb_max_error_px);
   s.get("klt_reference_frames", o.klt_reference_frames);
+  s.get("reference_replaces_fb", o.reference_replaces_fb);
   s.get("border_px", o.border_px);
   s.get("use_gyro_prediction", o.use_gyro_prediction);
   s.get("detect_half_resolution", o.detect_half_resolution);

@@ -193,7 +193,10 @@ VoResult KeyframeVo::bootstrap(const Frame& f) {
   // old map's own speed (the scale is carried); 1 with neither.
   const double dt = nsToSeconds(f.t_ns - kf0.t_ns);
   double baseline = 1.0;
-  if (have_velocity_) baseline = velocity_map_.norm() * dt;
+  // The old map's speed: the median of its last keyframe steps, not the last step alone (the
+  // steps just before a loss are often the degraded ones: bohetherick seeds 7000 and 7008 took
+  // 6-9x the speed from it).
+  if (have_velocity_) baseline = median(std::vector<double>(keyframe_speeds_.begin(), keyframe_speeds_.end())) * dt;
   else if (kf0.p_prior && f.p_prior && (*f.p_prior - *kf0.p_prior).norm() > 1e-3) baseline = (*f.p_prior - *kf0.p_prior).norm();
   else if (kf0.p_hint && f.p_hint && (*f.p_hint - *kf0.p_hint).norm() > 1e-3) baseline = (*f.p_hint - *kf0.p_hint).norm();
   if (!(baseline > 1e-9)) baseline = 1.0;
@@ -221,6 +224,7 @@ VoResult KeyframeVo::bootstrap(const Frame& f) {
   initialised_ = ever_initialised_ = true;
   velocity_map_ = (window_.back().pose.p_cam_in_map - window_.front().pose.p_cam_in_map) / dt;
   have_velocity_ = true;
+  rememberSpeed();
   r.status = TrackingStatus::kTracking;
   r.pose = window_.back().pose;
   r.keyframe = true;
@@ -317,7 +321,13 @@ void KeyframeVo::addKeyframe(const Frame& f, const MapPose& pose) {
   if (dt > 0.0) {
     velocity_map_ = (window_.back().pose.p_cam_in_map - p_prev) / dt;
     have_velocity_ = true;
+    rememberSpeed();
   }
+}
+
+void KeyframeVo::rememberSpeed() {
+  keyframe_speeds_.push_back(velocity_map_.norm());
+  while (keyframe_speeds_.size() > kSpeedSteps) keyframe_speeds_.pop_front();
 }
 
 void KeyframeVo::triangulateNew(const Keyframe& kf, const std::vector<std::uint64_t>& rejected) {

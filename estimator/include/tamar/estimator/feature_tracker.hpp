@@ -38,6 +38,10 @@ struct TrackerOptions {
   /// as a reference view with each live track's position in it, and each following frame's
   /// result is refined by KLT from that reference (kept where within fb_max_error_px of it).
   int klt_reference_frames = 0;
+  /// With klt_reference_frames: a track the reference view holds is checked by it alone (a
+  /// disagreement of more than fb_max_error_px drops it), and the backward pass runs only on the
+  /// others, which saves most of that pass.
+  bool reference_replaces_fb = false;
 
   void validate() const;  ///< throws std::invalid_argument naming the field
   bool operator==(const TrackerOptions&) const = default;
@@ -92,6 +96,8 @@ class FeatureTracker {
   void refineFromReference(const std::vector<cv::Mat>& pyramid);
   /// klt_reference_frames: every N frames, this frame becomes the reference view.
   void renewReference(const cv::Mat& image);
+  /// reference_replaces_fb: this track is checked by the reference view, not the backward pass.
+  bool referenceChecks(const Track& t) const;
 
   PinholeRadtan camera_;
   TrackerOptions options_;

@@ -181,6 +181,11 @@ class KeyframeVo {
   TimeNs last_t_ns_ = -1;
   Eigen::Vector3d velocity_map_ = Eigen::Vector3d::Zero();  ///< map units per second, from keyframes
   bool have_velocity_ = false;
+  /// The speeds (map units/s) of the last kSpeedSteps keyframe steps: a lost map's successor takes
+  /// its unit from their median.
+  static constexpr std::size_t kSpeedSteps = 10;
+  std::deque<double> keyframe_speeds_;
+  void rememberSpeed();
   WindowProblem last_window_;
   std::function<std::optional<Eigen::Vector3d>(TimeNs)> revise_prior_;
   Eigen::Matrix3d R_map_world_ = Eigen::Matrix3d::Identity();

@@ -38,7 +38,8 @@ struct PeerOptions {
   TrackerOptions tracker = [] {     ///< ours, with tracks that live until lost (a map needs them)
     TrackerOptions t;
     t.max_track_frames = 400;
-    t.klt_reference_frames = 20;  // bounds long tracks' drift (docs/tamar.md, 20-run study)
+    t.klt_reference_frames = 20;     // bounds long tracks' drift, and checks the tracks it holds
+    t.reference_replaces_fb = true;  // (docs/tamar.md: 20 + 10 runs on two routes)
     return t;
   }();
   KeyframeVoOptions vo;
