@@ -173,11 +173,12 @@ void FeatureTracker::refineFromReference(const std::vector<cv::Mat>& pyramid) {
   cv::calcOpticalFlowPyrLK(ref_pyramid_, pyramid, p_ref, p_new, st, cv::noArray(), win, options_.klt_pyramid_levels,
                            crit, cv::OPTFLOW_USE_INITIAL_FLOW);
   const double max2 = options_.fb_max_error_px * options_.fb_max_error_px;
+  std::vector<char> disagreed(tracks_.size(), 0);
   for (std::size_t j = 0; j < idx.size(); ++j) {
     const Eigen::Vector2d q(p_new[j].x, p_new[j].y);
     if (!st[j] || (q - tracks_[idx[j]].px_cur).squaredNorm() > max2 || !camera_.inImage(q, options_.border_px)) {
       ++stats_.ref_disagreed;
-      if (options_.reference_replaces_fb) tracks_[idx[j]].ref_frame = -2;  // dropped below
+      disagreed[idx[j]] = 1;
       continue;
     }
     Track& t = tracks_[idx[j]];
@@ -185,12 +186,14 @@ void FeatureTracker::refineFromReference(const std::vector<cv::Mat>& pyramid) {
     t.m_cur = camera_.unproject(q);
     ++stats_.refined;
   }
-  if (options_.reference_replaces_fb) {
-    const auto before = tracks_.size();
-    std::erase_if(tracks_, [](const Track& t) { return t.ref_frame == -2; });
-    stats_.lost_fb += static_cast<int>(before - tracks_.size());
-    stats_.tracked = static_cast<int>(tracks_.size());
-  }
+  if (!options_.reference_replaces_fb) return;  // a disagreement keeps the frame-to-frame answer
+  std::vector<Track> kept;
+  kept.reserve(tracks_.size());
+  for (std::size_t i = 0; i < tracks_.size(); ++i)
+    if (!disagreed[i]) kept.push_back(tracks_[i]);
+  stats_.lost_fb += static_cast<int>(tracks_.size() - kept.size());
+  tracks_ = std::move(kept);
+  stats_.tracked = static_cast<int>(tracks_.size());
 }
 
 bool FeatureTracker::referenceChecks(const Track& t) const {
