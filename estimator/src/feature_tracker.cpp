@@ -155,11 +155,12 @@ void FeatureTracker::followTracks(const std::vector<cv::Mat>& pyramid, const std
 }
 
 void FeatureTracker::refineFromReference(const std::vector<cv::Mat>& pyramid) {
+  if (ref_frame_ < 0) return;
   std::vector<std::size_t> idx;
   std::vector<cv::Point2f> p_ref, p_cur;
   for (std::size_t i = 0; i < tracks_.size(); ++i) {
     const Track& t = tracks_[i];
-    if (ref_frame_ < 0 || t.ref_frame != ref_frame_) continue;
+    if (t.ref_frame != ref_frame_) continue;
     idx.push_back(i);
     p_ref.emplace_back(static_cast<float>(t.px_ref.x()), static_cast<float>(t.px_ref.y()));
     p_cur.emplace_back(static_cast<float>(t.px_cur.x()), static_cast<float>(t.px_cur.y()));

@@ -206,7 +206,9 @@ TEST(KeyframePeersOpengv2pt, FollowSpeedChangeInOutageWhereFrozenSogDoesNot) {
 
 // A camera that sees nothing for a second in the outage: the map is lost and a new one starts,
 // whose unit is carried from the old map's speed (the median of its last keyframe steps). The
-// distance over the whole outage must still be right.
+// distance over the whole outage must still be right. This guards the carry; on this clean
+// passage the last step alone carries it too (106.3 m of 108.0, against 107.4 with the median):
+// the median matters where the steps before a loss were degraded (bohetherick, docs/tamar.md).
 TEST(KeyframePeersOpengv2pt, ANewMapAfterALossCarriesTheScale) {
   auto opt = passage(23);
   auto seq = synthetic::makeBankSequence(opt);

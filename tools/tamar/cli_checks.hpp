@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 namespace tamar::tools {
@@ -67,9 +68,11 @@ inline std::string seedCheck(const std::string& text) {
 inline CLI::Validator seedNumber() {
   return CLI::Validator([](std::string& s) { return seedCheck(s); }, "SEED");
 }
-/// The seed of a checked option's text; nullopt when the option was not given (empty).
+/// The seed of an option's text; nullopt when the option was not given (empty). Text that
+/// seedCheck refuses throws std::invalid_argument (seedNumber() refuses it earlier, with the option's name).
 inline std::optional<std::uint64_t> seedFrom(const std::string& text) {
   if (text.empty()) return std::nullopt;
+  if (const auto why = seedCheck(text); !why.empty()) throw std::invalid_argument(why);
   std::uint64_t v = 0;
   std::from_chars(text.data(), text.data() + text.size(), v);
   return v;
