@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <limits>
 #include <random>
 
 #include "tamar/peers/bundle_adjustment.hpp"
@@ -170,6 +171,119 @@ TEST(PeerBundleAdjustment, HeldRotationsStayAndBadIndicesAreRefused) {
   auto bad = w.obs;
   bad.push_back({99, 0, Eigen::Vector3d::UnitZ()});
   EXPECT_THROW(bundleAdjust(cams, pts, bad, o), std::invalid_argument);
+}
+
+// The far point's residual: zero at the truth for a near point (rho = 1/depth) and for a point at
+// infinity (rho = 0), and its autodiff Jacobians against central differences.
+TEST(PeerBundleAdjustment, HostedPointCostIsZeroAtTheTruthAndItsJacobiansMatch) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto rot = [](const Eigen::Vector3d& v) { return Eigen::AngleAxisd(v.norm(), v.normalized()).toRotationMatrix(); };
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::Vector3d aa_h(0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng)), aa_c(0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng));
+    const Eigen::Vector3d p_h(2.0 * u(rng), 0.5 * u(rng), 0.2 * u(rng)), p_c = p_h + Eigen::Vector3d(3.0, 0.2 * u(rng), 0.1 * u(rng));
+    const Eigen::Matrix3d R_h = rot(aa_h), R_c = rot(aa_c);
+    // A point in front of both: along the host's bearing at 40-2000 m, or at infinity.
+    const Eigen::Vector3d dir_c(0.2 * u(rng), 0.1 * u(rng), 1.0);
+    const double depth = trial % 4 == 0 ? std::numeric_limits<double>::infinity() : 40.0 + 1000.0 * (u(rng) + 1.0);
+    const Eigen::Vector3d ray = R_c * dir_c.normalized();  // the direction both see when far
+    const Eigen::Vector3d X = std::isinf(depth) ? Eigen::Vector3d::Zero() : Eigen::Vector3d(p_c + depth * ray);
+    const Eigen::Vector3d in_h = std::isinf(depth) ? Eigen::Vector3d(R_h.transpose() * ray) : Eigen::Vector3d(R_h.transpose() * (X - p_h));
+    const Eigen::Vector3d in_c = std::isinf(depth) ? Eigen::Vector3d(R_c.transpose() * ray) : Eigen::Vector3d(R_c.transpose() * (X - p_c));
+    ASSERT_GT(in_h.z(), 0.0);
+    const Eigen::Vector3d m_h = in_h / in_h.z(), m_c = in_c / in_c.z();
+    const double rho = std::isinf(depth) ? 0.0 : 1.0 / in_h.norm();
+    const auto cost = makeHostedReprojectionCost(m_h, m_c, kFocal);
+    auto eval = [&](const Eigen::VectorXd& d, Eigen::Matrix<double, 2, 13>* J) {
+      const Eigen::Vector3d a = aa_h + d.segment<3>(0), b = p_h + d.segment<3>(3), c = aa_c + d.segment<3>(6),
+                            e = p_c + d.segment<3>(9);
+      const double r_ = rho + d(12);
+      const double* params[5] = {a.data(), b.data(), c.data(), e.data(), &r_};
+      Eigen::Vector2d r;
+      Eigen::Matrix<double, 2, 3, Eigen::RowMajor> J0, J1, J2, J3;
+      Eigen::Vector2d J4;
+      double* jac[5] = {J0.data(), J1.data(), J2.data(), J3.data(), J4.data()};
+      EXPECT_TRUE(cost->Evaluate(params, r.data(), J ? jac : nullptr));
+      if (J) *J << J0, J1, J2, J3, J4;
+      return Eigen::VectorXd(r);
+    };
+    EXPECT_LT(eval(Eigen::VectorXd::Zero(13), nullptr).norm(), 1e-6) << "trial " << trial << " depth " << depth;
+    Eigen::Matrix<double, 2, 13> J;
+    eval(Eigen::VectorXd::Zero(13), &J);
+    const auto numeric = test::numericJacobian([&](const Eigen::VectorXd& d) { return eval(d, nullptr); }, 13, 1e-7);
+    EXPECT_TRUE(test::jacobiansMatch(J, numeric, 1e-4)) << "trial " << trial;
+  }
+}
+
+// The far points hold the rotations: a window whose near points alone leave a camera's yaw and
+// sideways position trading against each other (a sideways motion past a bank), perturbed in yaw.
+// Points at 2-5 km, hosted at infinity, bring the yaw back where the bank alone does not.
+TEST(PeerBundleAdjustment, FarPointsHoldTheRotationsAndBadOnesAreRefused) {
+  const Window w = makeWindow(13);
+  std::mt19937_64 rng(14);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 0.5 / kFocal);
+  BaHostedPoints far;
+  for (int j = 0; j < 40; ++j) {
+    const Eigen::Vector3d X(4000.0 * u(rng), 600.0 * u(rng), 2000.0 + 1500.0 * (u(rng) + 1.0));
+    BaHostedPoint hp;
+    hp.host = 0;
+    const Eigen::Vector3d x0 = w.truth_cams[0].pose.R_map_cam.transpose() * (X - w.truth_cams[0].pose.p_cam_in_map);
+    hp.m_host = Eigen::Vector3d(x0.x() / x0.z() + noise(rng), x0.y() / x0.z() + noise(rng), 1.0);
+    far.points.push_back(hp);
+    for (int k = 1; k < 6; ++k) {
+      const auto& c = w.truth_cams[static_cast<std::size_t>(k)].pose;
+      const Eigen::Vector3d x = c.R_map_cam.transpose() * (X - c.p_cam_in_map);
+      far.observations.push_back({k, j, Eigen::Vector3d(x.x() / x.z() + noise(rng), x.y() / x.z() + noise(rng), 1.0)});
+    }
+  }
+  auto yawError = [&](const std::vector<BaCamera>& cams) {
+    double worst = 0.0;
+    for (std::size_t k = 0; k < cams.size(); ++k)
+      worst = std::max(worst, Eigen::AngleAxisd(cams[k].pose.R_map_cam.transpose() * w.truth_cams[k].pose.R_map_cam).angle());
+    return worst;
+  };
+  auto perturbed = [&] {
+    auto cams = w.truth_cams;
+    cams[0].fixed = cams[1].fixed = true;
+    for (std::size_t k = 2; k < cams.size(); ++k)  // 0.5 deg of yaw per keyframe, about the camera's y axis
+      cams[k].pose.R_map_cam = cams[k].pose.R_map_cam * Eigen::AngleAxisd(0.0087 * static_cast<double>(k - 1), Eigen::Vector3d::UnitY());
+    return cams;
+  };
+  // A bank of 30 points (of the window's 300): the near points alone hold the yaw loosely.
+  std::vector<BaObservation> bank;
+  for (const auto& ob : w.obs)
+    if (ob.point < 30) bank.push_back(ob);
+  BundleAdjustmentOptions o;
+  o.focal_px = kFocal;
+  o.max_iterations = 50;
+  auto cams = perturbed();
+  auto pts = w.truth_points;
+  bundleAdjust(cams, pts, bank, o);
+  const double without = yawError(cams);
+  cams = perturbed();
+  pts = w.truth_points;
+  auto far_in = far;
+  bundleAdjust(cams, pts, bank, o, nullptr, &far_in);
+  const double with = yawError(cams);
+  std::printf("largest rotation error after the adjustment: %.4f deg with far points, %.4f deg without\n",
+              with * 180.0 / M_PI, without * 180.0 / M_PI);
+  EXPECT_LT(with, 0.5 * without);
+  EXPECT_LT(with * 180.0 / M_PI, 0.05);  // measured 0.030 deg (0.109 without)
+  for (const auto& hp : far_in.points) EXPECT_GE(hp.inverse_depth, 0.0);
+  // Refused: a host or camera out of range, the host observing itself, a negative inverse depth.
+  auto bad = far;
+  bad.observations.push_back({0, 0, Eigen::Vector3d::UnitZ()});
+  EXPECT_THROW(bundleAdjust(cams, pts, w.obs, o, nullptr, &bad), std::invalid_argument);
+  bad = far;
+  bad.points[0].host = 17;
+  EXPECT_THROW(bundleAdjust(cams, pts, w.obs, o, nullptr, &bad), std::invalid_argument);
+  bad = far;
+  bad.points[0].inverse_depth = -1e-3;
+  EXPECT_THROW(bundleAdjust(cams, pts, w.obs, o, nullptr, &bad), std::invalid_argument);
+  bad = far;
+  bad.observations[0].point = 40;
+  EXPECT_THROW(bundleAdjust(cams, pts, w.obs, o, nullptr, &bad), std::invalid_argument);
 }
 
 }  // namespace

@@ -73,6 +73,7 @@ synthetic::BankSequenceOptions passage(std::uint64_t seed) {
 struct PassageFigures {
   double direction_p90_deg = 0.0;
   double drift_per_100m = 0.0;  ///< fraction per 100 m of outage
+  double rotation_drift_deg = 0.0;  ///< the attitude error's change over the outage
   int keyframe_pairs = 0;
   PeerRun run;
   std::size_t frames = 0;
@@ -118,11 +119,18 @@ PassageFigures measurePassage(PeerMethod method, std::uint64_t seed, const Keyfr
   };
   const double drift = mapRatio(opt.outage_start_s, opt.duration_s) / mapRatio(opt.outage_start_s - 10.0, opt.outage_start_s) - 1.0;
   const auto d = outageDistance(seq, fig.run, opt.outage_start_s);
+  {
+    const std::size_t a = frameAt(seq, secondsToNs(opt.outage_start_s + 0.5)), b = seq.frame_t_ns.size() - 1;
+    const Eigen::Matrix3d Ea = fig.run.poses[a].T_world_cam.linear() * seq.T_world_cam[a].linear().transpose();
+    const Eigen::Matrix3d Eb = fig.run.poses[b].T_world_cam.linear() * seq.T_world_cam[b].linear().transpose();
+    fig.rotation_drift_deg = Eigen::AngleAxisd(Eb * Ea.transpose()).angle() * 180.0 / M_PI;
+  }
   fig.drift_per_100m = std::abs(drift) * 100.0 / d.truth;
   std::printf("%s seed %llu: keyframe direction p90 %.2f deg, scale drift %.2f %% per 100 m, outage distance %.1f of %.1f m, "
-              "map losses %d\n",
+              "map losses %d, rotation drift %.2f deg\n",
               method == PeerMethod::kEssential5pt ? "essential5pt" : "opengv2pt", static_cast<unsigned long long>(seed),
-              fig.direction_p90_deg, 100.0 * fig.drift_per_100m, d.estimated, d.truth, fig.run.stats.map_losses);
+              fig.direction_p90_deg, 100.0 * fig.drift_per_100m, d.estimated, d.truth, fig.run.stats.map_losses,
+              fig.rotation_drift_deg);
   return fig;
 }
 
@@ -167,25 +175,30 @@ TEST(KeyframePeersOpengv2pt, CovisibleKeyframesAreHeldInTheAdjustment) {
 // Vision-only rotation: essential5pt misses the targets (2 deg, 1 % per 100 m) and is
 // fragile from one passage to the next, so it is measured over five and judged on the medians;
 // the bounds sit just above what it measures, so that it cannot get worse unnoticed.
-// docs/peers.md says why. Measured (2026-12-23, the map started upright): p90 17.9, 4.0, 177.9,
-// 5.2, 3.7 deg; drift 1.2, 5.5, 173, 9.8, 13.6 % per 100 m (seeds 21-61); medians 5.2 deg and
-// 9.8 %. Before, when its map started in the first camera's frame: medians 3.9 deg and 6.6 %,
-// seed 61 the one that failed; on the rendered routes that map lost every turn (the test above).
+// docs/peers.md says why ("The sideways ambiguity"). Measured (seeds 21-61):
+// - 2026-12-24, a young map adjusted, far points, 30 BA iterations: p90 7.8, 1.7, 178.3, 3.3,
+//   2.0 deg; drift 3.2, 0.5, 24.3, 3.1, 3.8 % per 100 m; attitude drift over the outage 4.1, 0.2,
+//   66.0, 5.3, 2.6 deg; medians 3.3 deg, 3.2 % and 4.1 deg.
+// - 2026-12-23 (every keyframe of a young map held, 10 iterations): p90 17.9, 4.0, 177.9, 5.2,
+//   3.7 deg; drift 1.2, 5.5, 173, 9.8, 13.6 %; medians 5.2 deg and 9.8 % (attitude 7.6 deg).
 TEST(KeyframePeersEssential5pt, KeyframeDirectionsAndScaleOverFivePassages) {
-  std::vector<double> p90, drift;
+  std::vector<double> p90, drift, rotation;
   int failed = 0;
   for (const std::uint64_t seed : {21, 31, 41, 51, 61}) {
     const PassageFigures fig = measurePassage(PeerMethod::kEssential5pt, seed);
     ASSERT_GE(fig.run.keyframes.size(), 20u) << "seed " << seed;
     p90.push_back(fig.direction_p90_deg);
     drift.push_back(fig.drift_per_100m);
+    rotation.push_back(fig.rotation_drift_deg);
     failed += fig.direction_p90_deg > 90.0 ? 1 : 0;
     EXPECT_GT(fig.run.stats.map_points_created, 500u) << "seed " << seed;
   }
   std::sort(p90.begin(), p90.end());
   std::sort(drift.begin(), drift.end());
-  EXPECT_LT(p90[2], 6.0) << "median over five passages of the keyframe direction p90";
-  EXPECT_LT(drift[2], 0.11) << "median over five passages of the scale drift per 100 m";
+  std::sort(rotation.begin(), rotation.end());
+  EXPECT_LT(p90[2], 4.0) << "median over five passages of the keyframe direction p90";
+  EXPECT_LT(drift[2], 0.04) << "median over five passages of the scale drift per 100 m";
+  EXPECT_LT(rotation[2], 5.0) << "median over five passages of the attitude drift over the outage (deg)";
   EXPECT_LE(failed, 1) << "passages whose keyframes point the wrong way";
 }
 
@@ -258,6 +271,39 @@ TEST(KeyframePeersEssential5pt, StartsItsMapOnlyOnceTheFrontEndHasAnAttitude) {
   EXPECT_EQ(kf0.t_ns, seq.frame_t_ns[first_with_attitude]);
   // The first keyframe is never adjusted (held): the map's axes are the world's.
   EXPECT_LT((kf0.pose.R_map_cam - seq.T_world_cam[first_with_attitude].linear()).norm(), 1e-9);
+}
+
+// A young map's two-view start is adjusted. Until the window held more keyframes than
+// fixed_keyframes (4), every keyframe was held, so the essential matrix's yaw error (a yaw moves
+// points along the epipolar lines of a sideways motion, where it cannot see them) stayed in the
+// map for good: 2 deg a keyframe on this passage, 6.1 deg by the fourth. Now only the first is
+// held, and the second holds the scale. Far points (hills at 2-5 km) enter the adjustment of
+// essential5pt, which adjusts rotations, and not that of opengv2pt, which holds the gyro's.
+TEST(KeyframePeersEssential5pt, AYoungMapAdjustsItsTwoViewStart) {
+  const auto seq = synthetic::makeBankSequence(passage(31));
+  KeyframeVo::WindowProblem window;
+  const PeerRun run = runPeer(PeerMethod::kEssential5pt, seq, PeerScale::kMap, {}, &window);
+  const auto& kfs = run.keyframes;
+  ASSERT_GE(kfs.size(), 10u);
+  auto attitudeError = [&](std::size_t i) {  // relative to the first keyframe's (deg)
+    auto err = [&](std::size_t k) {
+      return Eigen::Matrix3d(kfs[k].pose.R_map_cam * seq.T_world_cam[frameAt(seq, kfs[k].t_ns)].linear().transpose());
+    };
+    return Eigen::AngleAxisd(err(i) * err(0).transpose()).angle() * 180.0 / M_PI;
+  };
+  std::printf("attitude error of keyframes 1-4 against the first: %.2f %.2f %.2f %.2f deg\n", attitudeError(1),
+              attitudeError(2), attitudeError(3), attitudeError(4));
+  EXPECT_LT(attitudeError(3), 1.5);
+  EXPECT_GT(window.far.points.size(), 0u);
+  EXPECT_GT(window.far.observations.size(), 0u);
+  KeyframeVo::WindowProblem ogv;
+  runPeer(PeerMethod::kOpengv2pt, seq, PeerScale::kMap, {}, &ogv);
+  EXPECT_EQ(ogv.far.points.size(), 0u);
+  KeyframeVoOptions off;
+  off.far_points = false;
+  KeyframeVo::WindowProblem none;
+  runPeer(PeerMethod::kEssential5pt, seq, PeerScale::kMap, off, &none);
+  EXPECT_EQ(none.far.points.size(), 0u);
 }
 
 TEST(KeyframePeersDeterminism, SameInputSameTrajectory) {

@@ -54,10 +54,12 @@ TEST(EstimatorConfig, NestedKeysReachTheirFields) {
 TEST(EstimatorConfig, TamarKeysReachTheirFields) {
   const EstimatorConfig c = load(
       "tamar: {position_prior_sigma_m: 0.3, gyro_noise_rad_per_sqrt_s: 1e-6, gyro_bias_sigma_radps: 2e-4, "
-      "registration_window_s: 8, vo: {window_keyframes: 10, covisible_keyframes: 5, bundle_adjustment: {fixed_keyframes: 3}}}");
+      "registration_window_s: 8, vo: {window_keyframes: 10, covisible_keyframes: 5, far_points: false, bundle_adjustment: {fixed_keyframes: 3}}}");
   EXPECT_DOUBLE_EQ(c.tamar.vo.position_prior_sigma_m, 0.3);
   EXPECT_DOUBLE_EQ(c.tamar.registration_window_s, 8.0);
   EXPECT_EQ(c.tamar.vo.covisible_keyframes, 5);
+  EXPECT_FALSE(c.tamar.vo.far_points);
+  EXPECT_TRUE(load("tamar: {}").tamar.vo.far_points);
   EXPECT_DOUBLE_EQ(c.tamar.vo.bundle_adjustment.gyro_noise_rad_per_sqrt_s, 1e-6);
   EXPECT_DOUBLE_EQ(c.tamar.vo.bundle_adjustment.gyro_bias_sigma_radps, 2e-4);
   EXPECT_EQ(c.tamar.vo.window_keyframes, 10);

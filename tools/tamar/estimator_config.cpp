@@ -91,6 +91,7 @@ void applyKeyframeVo(Reader& parent, const char* key, peers::KeyframeVoOptions& 
   s.get("keyframe_min_map_inliers", o.keyframe_min_map_inliers);
   s.get("window_keyframes", o.window_keyframes);
   s.get("covisible_keyframes", o.covisible_keyframes);
+  s.get("far_points", o.far_points);
   s.get("init_max_frames", o.init_max_frames);
   s.get("min_init_points", o.min_init_points);
   s.get("lost_after_frames", o.lost_after_frames);

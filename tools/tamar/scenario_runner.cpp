@@ -424,7 +424,8 @@ nlohmann::json scoreEstimator(const hil::EstimatorFeed& feed, const eval::Trajec
     // The peers' map: keyframes, points, losses and the similarity scale (docs/peers.md).
     const peers::PeerStats ps = peer->stats();
     e["map"] = {{"keyframes", ps.keyframes},       {"map_points", ps.map_points},
-                {"map_points_created", ps.map_points_created}, {"map_losses", ps.map_losses},
+                {"map_points_created", ps.map_points_created}, {"far_points", ps.far_points},
+                {"map_losses", ps.map_losses},
                 {"registrations", ps.registrations}, {"scale", num(ps.scale)},
                 {"vo_statuses", ps.vo_statuses}};
   }

@@ -10,6 +10,16 @@
 namespace tamar::peers {
 namespace {
 
+// r = f (pi(R_map_cam^T d) - m): the pixel residual of a ray d (map axes) seen by the camera.
+template <typename T>
+void projectionResidual(const T* aa_map_cam, const T* d, const Eigen::Vector2d& m, double focal, T* r) {
+  const T aa_cam_map[3] = {-aa_map_cam[0], -aa_map_cam[1], -aa_map_cam[2]};
+  T x[3];
+  ceres::AngleAxisRotatePoint(aa_cam_map, d, x);
+  r[0] = T(focal) * (x[0] / x[2] - T(m.x()));
+  r[1] = T(focal) * (x[1] / x[2] - T(m.y()));
+}
+
 struct ReprojectionResidual {
   Eigen::Vector2d m;
   double focal;
@@ -17,11 +27,24 @@ struct ReprojectionResidual {
   template <typename T>
   bool operator()(const T* aa_map_cam, const T* p_cam_in_map, const T* X, T* r) const {
     const T d[3] = {X[0] - p_cam_in_map[0], X[1] - p_cam_in_map[1], X[2] - p_cam_in_map[2]};
-    const T aa_cam_map[3] = {-aa_map_cam[0], -aa_map_cam[1], -aa_map_cam[2]};
-    T x[3];
-    ceres::AngleAxisRotatePoint(aa_cam_map, d, x);
-    r[0] = T(focal) * (x[0] / x[2] - T(m.x()));
-    r[1] = T(focal) * (x[1] / x[2] - T(m.y()));
+    projectionResidual(aa_map_cam, d, m, focal, r);
+    return true;
+  }
+};
+
+struct HostedReprojectionResidual {
+  Eigen::Vector3d u_host;  // unit bearing in the host camera
+  Eigen::Vector2d m;
+  double focal;
+
+  template <typename T>
+  bool operator()(const T* aa_host, const T* p_host, const T* aa_map_cam, const T* p_cam_in_map, const T* rho, T* r) const {
+    const T u[3] = {T(u_host.x()), T(u_host.y()), T(u_host.z())};
+    T ray[3];
+    ceres::AngleAxisRotatePoint(aa_host, u, ray);  // R_h u
+    const T d[3] = {ray[0] + rho[0] * (p_host[0] - p_cam_in_map[0]), ray[1] + rho[0] * (p_host[1] - p_cam_in_map[1]),
+                    ray[2] + rho[0] * (p_host[2] - p_cam_in_map[2])};
+    projectionResidual(aa_map_cam, d, m, focal, r);
     return true;
   }
 };
@@ -124,14 +147,35 @@ std::unique_ptr<ceres::CostFunction> makeReprojectionCost(const Eigen::Vector3d&
       new ReprojectionResidual{m.head<2>() / m.z(), focal_px});
 }
 
+std::unique_ptr<ceres::CostFunction> makeHostedReprojectionCost(const Eigen::Vector3d& m_host, const Eigen::Vector3d& m,
+                                                                double focal_px) {
+  return std::make_unique<ceres::AutoDiffCostFunction<HostedReprojectionResidual, 2, 3, 3, 3, 3, 1>>(
+      new HostedReprojectionResidual{m_host.normalized(), m.head<2>() / m.z(), focal_px});
+}
+
+namespace {
+void checkIndices(std::size_t cameras, std::size_t points, const std::vector<BaObservation>& observations,
+                  const BaHostedPoints* hosted) {
+  auto in = [](int i, std::size_t n) { return i >= 0 && i < static_cast<int>(n); };
+  for (const auto& ob : observations)
+    if (!in(ob.camera, cameras) || !in(ob.point, points))
+      throw std::invalid_argument("bundleAdjust: observation index out of range");
+  if (!hosted) return;
+  for (const auto& hp : hosted->points)
+    if (!in(hp.host, cameras) || !(hp.inverse_depth >= 0.0) || !std::isfinite(hp.inverse_depth))
+      throw std::invalid_argument("bundleAdjust: hosted point with a host out of range or a negative inverse depth");
+  for (const auto& ob : hosted->observations)
+    if (!in(ob.camera, cameras) || !in(ob.point, hosted->points.size()) ||
+        ob.camera == hosted->points[static_cast<std::size_t>(ob.point)].host)
+      throw std::invalid_argument("bundleAdjust: hosted observation out of range or by its own host");
+}
+}  // namespace
+
 BaReport bundleAdjust(std::vector<BaCamera>& cameras, std::vector<Eigen::Vector3d>& points,
                       const std::vector<BaObservation>& observations, const BundleAdjustmentOptions& o,
-                      GyroBias* gyro_bias) {
+                      GyroBias* gyro_bias, BaHostedPoints* hosted) {
   o.validate();
-  for (const auto& ob : observations)
-    if (ob.camera < 0 || ob.camera >= static_cast<int>(cameras.size()) || ob.point < 0 ||
-        ob.point >= static_cast<int>(points.size()))
-      throw std::invalid_argument("bundleAdjust: observation index out of range");
+  checkIndices(cameras.size(), points.size(), observations, hosted);
   BaReport report;
   report.initial_rms_px = rmsPx(cameras, points, observations, o.focal_px);
   if (observations.empty()) return report;
@@ -149,6 +193,15 @@ BaReport bundleAdjust(std::vector<BaCamera>& cameras, std::vector<Eigen::Vector3
     problem.AddResidualBlock(makeReprojectionCost(ob.m, o.focal_px).release(), new ceres::HuberLoss(o.huber_px),
                              aa[c].data(), p[c].data(), points[static_cast<std::size_t>(ob.point)].data());
   }
+  if (hosted)
+    for (const auto& ob : hosted->observations) {
+      auto& hp = hosted->points[static_cast<std::size_t>(ob.point)];
+      const auto h = static_cast<std::size_t>(hp.host), c = static_cast<std::size_t>(ob.camera);
+      problem.AddResidualBlock(makeHostedReprojectionCost(hp.m_host, ob.m, o.focal_px).release(),
+                               new ceres::HuberLoss(o.huber_px), aa[h].data(), p[h].data(), aa[c].data(), p[c].data(),
+                               &hp.inverse_depth);
+      problem.SetParameterLowerBound(&hp.inverse_depth, 0, 0.0);
+    }
   // Beyond the peers (tamar): the boat's dynamics and position priors, on cameras the images see.
   for (std::size_t i = 0; i < cameras.size(); ++i) {
     if (!problem.HasParameterBlock(p[i].data())) continue;

@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <stdexcept>
 
@@ -123,6 +124,8 @@ void KeyframeVo::startMap(const Frame& f, const MapPose& pose) {
   window_.clear();
   retired_.clear();
   points_.clear();
+  far_.clear();
+  far_rejected_.clear();
   initialised_ = false;
   frames_since_keyframe_ = 0;
   failures_ = 0;
@@ -380,6 +383,11 @@ void KeyframeVo::adjustWindow() {
     cams[k].t_s = nsToSeconds(covisible[k]->t_ns);
   }
   int fixed = std::min<int>(options_.bundle_adjustment.fixed_keyframes, static_cast<int>(window_.size()));
+  // A young map (no more keyframes than are held): hold only its first keyframe, and the scale by
+  // the second (ORB-SLAM adjusts its two-view start likewise). Holding them all kept the two-view
+  // start's errors for good: essential5pt's first steps came out 2 deg of yaw each on the synthetic
+  // bank (an error along the epipolar lines of a sideways motion, which the essential matrix cannot see).
+  if (fixed >= static_cast<int>(window_.size())) fixed = 1;
   // tamar: keyframes with position priors (the GPS track) hold the gauge themselves; the held
   // oldest keyframes are needed only once fewer than two priors are left in the window.
   if (options_.position_prior_sigma_m > 0.0 &&
@@ -419,14 +427,88 @@ void KeyframeVo::adjustWindow() {
     for (std::size_t k = 0; k < w0; ++k) observe(covisible[k]->obs, k, j);
     for (std::size_t k = 0; k < window_.size(); ++k) observe(window_[k].obs, w0 + k, j);
   }
-  bundleAdjust(cams, pts, obs, options_.bundle_adjustment, gyroEstimated() ? &gyro_bias_ : nullptr);
+  std::vector<std::uint64_t> far_ids;
+  BaHostedPoints far = farPointsUsed() ? collectFarPoints(cams, w0, far_ids) : BaHostedPoints{};
+  bundleAdjust(cams, pts, obs, options_.bundle_adjustment, gyroEstimated() ? &gyro_bias_ : nullptr, &far);
+  keepFarPoints(cams, w0, far, far_ids);
   for (std::size_t k = 0; k < window_.size(); ++k) {
     window_[k].pose = cams[w0 + k].pose;
     if (gyroEstimated() && window_[k].R_gyro) window_[k].R_gyro = cams[w0 + k].pose.R_map_cam;  // the adjusted attitude
     records_[window_[k].record].pose = cams[w0 + k].pose;
   }
   for (std::size_t j = 0; j < ids.size(); ++j) points_[ids[j]] = pts[j];
-  last_window_ = {std::move(cams), std::move(pts), std::move(obs)};
+  last_window_ = {std::move(cams), std::move(pts), std::move(obs), std::move(far)};
+}
+
+BaHostedPoints KeyframeVo::collectFarPoints(const std::vector<BaCamera>& cams, std::size_t w0,
+                                            std::vector<std::uint64_t>& ids) const {
+  // Tracks no map point holds, seen by two or more window keyframes (oldest first: the host is the first).
+  std::map<std::uint64_t, std::vector<std::size_t>> seen;
+  for (std::size_t k = 0; k < window_.size(); ++k)
+    for (const auto& [id, m] : window_[k].obs)
+      if (!points_.count(id) && !far_rejected_.count(id)) seen[id].push_back(k);
+  const double cos_max = std::cos(options_.triangulation.min_parallax_deg / kRadToDeg);
+  BaHostedPoints far;
+  for (const auto& [id, ks] : seen) {
+    if (ks.size() < 2) continue;
+    const Keyframe& host = window_[ks.front()];
+    const Eigen::Vector3d& m_host = host.obs.at(id);
+    const Eigen::Vector3d ray_host = cams[w0 + ks.front()].pose.R_map_cam * m_host.normalized();
+    // Far: every view's ray within the triangulation's parallax of the host's (a nearer track that
+    // was not triangulated is an outlier, not a far point).
+    const bool is_far = std::all_of(ks.begin() + 1, ks.end(), [&](std::size_t k) {
+      return (cams[w0 + k].pose.R_map_cam * window_[k].obs.at(id).normalized()).dot(ray_host) >= cos_max;
+    });
+    if (!is_far) continue;
+    BaHostedPoint hp;
+    hp.host = static_cast<int>(w0 + ks.front());
+    hp.m_host = m_host;
+    if (const auto it = far_.find(id); it != far_.end()) {
+      if (it->second.host_record == host.record) hp.inverse_depth = it->second.inverse_depth;
+      else if (it->second.inverse_depth > 0.0)  // re-hosted (its host left the window): the same point
+        hp.inverse_depth = 1.0 / std::max((it->second.p_in_map - cams[w0 + ks.front()].pose.p_cam_in_map).norm(), 1e-9);
+    }
+    const int j = static_cast<int>(far.points.size());
+    far.points.push_back(hp);
+    for (std::size_t i = 1; i < ks.size(); ++i)
+      far.observations.push_back({static_cast<int>(w0 + ks[i]), j, window_[ks[i]].obs.at(id)});
+    ids.push_back(id);
+  }
+  return far;
+}
+
+void KeyframeVo::keepFarPoints(const std::vector<BaCamera>& cams, std::size_t w0, const BaHostedPoints& far,
+                               const std::vector<std::uint64_t>& ids) {
+  // A far point that reprojects badly after the adjustment is an outlier track: refused while the
+  // window holds it (cull).
+  std::vector<char> bad(far.points.size(), 0);
+  for (const auto& ob : far.observations) {
+    const auto& hp = far.points[static_cast<std::size_t>(ob.point)];
+    const MapPose& h = cams[static_cast<std::size_t>(hp.host)].pose;
+    const MapPose& c = cams[static_cast<std::size_t>(ob.camera)].pose;
+    const Eigen::Vector3d d = h.R_map_cam * hp.m_host.normalized() + hp.inverse_depth * (h.p_cam_in_map - c.p_cam_in_map);
+    const Eigen::Vector3d x = c.R_map_cam.transpose() * d;
+    const double e = x.z() > 1e-12 ? options_.absolute.focal_px * (x.head<2>() / x.z() - ob.m.head<2>() / ob.m.z()).norm()
+                                   : std::numeric_limits<double>::infinity();
+    // Judged only where the adjustment could move a camera: between held keyframes a far point
+    // also carries their two-view rotation error, which is the gauge's, not the track's.
+    const bool free = !cams[static_cast<std::size_t>(hp.host)].fixed || !cams[static_cast<std::size_t>(ob.camera)].fixed;
+    if (free && !(e <= options_.max_reprojection_px)) bad[static_cast<std::size_t>(ob.point)] = 1;
+  }
+  for (std::size_t j = 0; j < ids.size(); ++j) {
+    if (bad[j]) {
+      far_.erase(ids[j]);
+      far_rejected_.insert(ids[j]);
+      continue;
+    }
+    const auto& hp = far.points[j];
+    const MapPose& h = cams[static_cast<std::size_t>(hp.host)].pose;
+    FarPoint fp;
+    fp.host_record = window_[static_cast<std::size_t>(hp.host) - w0].record;
+    fp.inverse_depth = hp.inverse_depth;
+    if (hp.inverse_depth > 0.0) fp.p_in_map = h.p_cam_in_map + h.R_map_cam * hp.m_host.normalized() / hp.inverse_depth;
+    far_[ids[j]] = fp;
+  }
 }
 
 void KeyframeVo::cull(const Frame& f) {
@@ -438,6 +520,13 @@ void KeyframeVo::cull(const Frame& f) {
         bad = !(reprojectionErrorPx(window_[k].pose, it->second, o->second, options_.absolute.focal_px) <=
                 options_.max_reprojection_px);
     it = bad ? points_.erase(it) : std::next(it);
+  }
+  // A far point's warm start lives while its track does; a refused track stays refused while any
+  // window keyframe holds an observation of it.
+  for (auto it = far_.begin(); it != far_.end();) it = f.obs.count(it->first) ? std::next(it) : far_.erase(it);
+  for (auto it = far_rejected_.begin(); it != far_rejected_.end();) {
+    const bool held = std::any_of(window_.begin(), window_.end(), [&](const Keyframe& kf) { return kf.obs.count(*it) > 0; });
+    it = held ? std::next(it) : far_rejected_.erase(it);
   }
 }
 

@@ -145,6 +145,7 @@ PeerStats PeerOdometry::stats() const {
   s.keyframes = vo_.keyframes().size();
   s.map_points = vo_.mapPoints();
   s.map_points_created = vo_.mapPointsCreated();
+  s.far_points = vo_.farPoints();
   s.map_losses = vo_.epoch();
   s.registrations = registrations_;
   s.scale = registration_ ? registration_->scale : 0.0;

@@ -25,7 +25,11 @@ class CostFunction;
 namespace tamar::peers {
 
 struct BundleAdjustmentOptions {
-  int max_iterations = 10;
+  /// Levenberg-Marquardt iterations (Ceres stops earlier once converged). 30, not 10: a sideways
+  /// motion past a bank leaves one weak direction (a yaw growing with the distance, traded for a
+  /// shift of every inverse depth), and 10 iterations stopped short along it (docs/peers.md,
+  /// "The sideways ambiguity").
+  int max_iterations = 30;
   double huber_px = 1.5;      ///< Huber loss scale (pixels)
   double focal_px = 660.0;    ///< residuals in pixels
   int fixed_keyframes = 2;    ///< the oldest ones in the window held (1: the next holds the scale)
@@ -67,6 +71,29 @@ struct BaObservation {
   Eigen::Vector3d m = Eigen::Vector3d::UnitZ();  ///< normalised projection
 };
 
+/// A point hosted by one camera (anchored inverse depth, as OKVIS, DSO and Basalt keep theirs):
+/// the host's observed bearing, fixed, and an inverse depth along it (1 / map units; 0 = at
+/// infinity). Far points (the hills, the skyline) that no keyframe baseline can triangulate then
+/// still hold the window's rotations: their flow is rotation alone. The adjustment keeps
+/// inverse_depth >= 0.
+struct BaHostedPoint {
+  int host = 0;                                       ///< index into the cameras
+  Eigen::Vector3d m_host = Eigen::Vector3d::UnitZ();  ///< normalised projection in the host
+  double inverse_depth = 0.0;
+};
+
+/// An observation of a hosted point by another camera (the host's own is its bearing).
+struct BaHostedObservation {
+  int camera = 0;
+  int point = 0;  ///< index into the hosted points
+  Eigen::Vector3d m = Eigen::Vector3d::UnitZ();
+};
+
+struct BaHostedPoints {
+  std::vector<BaHostedPoint> points;
+  std::vector<BaHostedObservation> observations;
+};
+
 struct BaReport {
   double initial_rms_px = 0.0;  ///< RMS reprojection error before (pixels, no loss)
   double final_rms_px = 0.0;    ///< and after
@@ -87,11 +114,19 @@ std::unique_ptr<ceres::CostFunction> makeAccelerationCost(double t_a, double t_b
 /// 3 residuals over (angle-axis of R_a [3], angle-axis of R_b [3], bias [3]).
 std::unique_ptr<ceres::CostFunction> makeGyroCost(const Eigen::Matrix3d& dR_gyro_a_b, double dt_s, double sigma_rad_per_sqrt_s);
 
+/// The hosted point's residual r = f (pi(R^T (R_h u + rho (p_h - p))) - m) (pixels), u the host's
+/// unit bearing: the point X = p_h + R_h u / rho seen from (R, p), multiplied through by rho so that
+/// rho = 0 is the point at infinity. Autodiff over (angle-axis of R_h [3], p_h [3], angle-axis of
+/// R [3], p [3], rho [1]).
+std::unique_ptr<ceres::CostFunction> makeHostedReprojectionCost(const Eigen::Vector3d& m_host, const Eigen::Vector3d& m,
+                                                                double focal_px);
+
 /// Adjusts `cameras` and `points` in place. Throws std::invalid_argument on indices out of range.
 /// `gyro_bias`: with options.gyro_noise_rad_per_sqrt_s > 0, the bias's prior mean in, its estimate
-/// out (nullptr: the gyro prior is not used).
+/// out (nullptr: the gyro prior is not used). `hosted`: far points, adjusted with the rest (their
+/// inverse depths in place); the report's RMS is over `observations` alone.
 BaReport bundleAdjust(std::vector<BaCamera>& cameras, std::vector<Eigen::Vector3d>& points,
                       const std::vector<BaObservation>& observations, const BundleAdjustmentOptions& options,
-                      GyroBias* gyro_bias = nullptr);
+                      GyroBias* gyro_bias = nullptr, BaHostedPoints* hosted = nullptr);
 
 }  // namespace tamar::peers

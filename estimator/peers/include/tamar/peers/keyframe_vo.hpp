@@ -24,6 +24,7 @@
 #include <functional>
 #include <optional>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "tamar/estimator/feature_tracker.hpp"
@@ -49,6 +50,12 @@ struct KeyframeVoOptions {
   /// observations of the window's points: ORB-SLAM's fixed covisible keyframes, which tie the
   /// window's scale to the older, longer baselines its points were seen over. 0 = off.
   int covisible_keyframes = 0;
+  /// Far points in the adjustment wherever it adjusts rotations (essential5pt; tamar with its gyro
+  /// state): each track seen by two or more window keyframes that is no map point and whose
+  /// de-rotated parallax stays under triangulation.min_parallax_deg enters as a hosted inverse-depth
+  /// point (BaHostedPoint), so the hills and the skyline hold the rotations the bank points alone
+  /// leave free. Frame tracking still uses the map points alone. false = off.
+  bool far_points = true;
   int init_max_frames = 60;            ///< a bootstrap that finds no two-view motion restarts after this
   int min_init_points = 30;            ///< points the two first keyframes must triangulate
   int lost_after_frames = 10;          ///< consecutive frames without a pose: the map is lost
@@ -105,6 +112,7 @@ class KeyframeVo {
     std::vector<BaCamera> cameras;
     std::vector<Eigen::Vector3d> points;
     std::vector<BaObservation> observations;
+    BaHostedPoints far;  ///< the far points (empty where they are not used)
   };
   const WindowProblem& lastWindow() const { return last_window_; }
   const KeyframeVoOptions& options() const { return options_; }
@@ -122,6 +130,8 @@ class KeyframeVo {
   const std::vector<KeyframeRecord>& keyframes() const { return records_; }
   std::size_t mapPoints() const { return points_.size(); }
   std::size_t mapPointsCreated() const { return points_created_; }
+  /// Far points in the last adjustment (KeyframeVoOptions::far_points).
+  std::size_t farPoints() const { return last_window_.far.points.size(); }
   int epoch() const { return epoch_; }
   bool everInitialised() const { return ever_initialised_; }
   PeerMethod method() const { return method_; }
@@ -159,6 +169,13 @@ class KeyframeVo {
   void triangulateNew(const Keyframe& kf, const std::vector<std::uint64_t>& rejected);
   void adjustWindow();
   void cull(const Frame& f);
+  bool farPointsUsed() const {
+    return options_.far_points && (method_ == PeerMethod::kEssential5pt || gyroEstimated());
+  }
+  /// The window's far points over its cameras (the window keyframe k is camera w0 + k), and their ids.
+  BaHostedPoints collectFarPoints(const std::vector<BaCamera>& cams, std::size_t w0, std::vector<std::uint64_t>& ids) const;
+  void keepFarPoints(const std::vector<BaCamera>& cams, std::size_t w0, const BaHostedPoints& far,
+                     const std::vector<std::uint64_t>& ids);
   void startMap(const Frame& f, const MapPose& pose);
   std::size_t pushKeyframe(const Frame& f, const MapPose& pose);
   void setLast(TimeNs t_ns, const MapPose& pose);
@@ -170,6 +187,13 @@ class KeyframeVo {
   std::deque<Keyframe> window_;  ///< the last keyframes (bootstrap: the first one alone)
   std::deque<Keyframe> retired_;  ///< the last covisible_keyframes that left the window (oldest first)
   std::unordered_map<std::uint64_t, Eigen::Vector3d> points_;  ///< track id -> point in the map
+  struct FarPoint {
+    std::size_t host_record = 0;  ///< the keyframe record that hosts it
+    double inverse_depth = 0.0;
+    Eigen::Vector3d p_in_map = Eigen::Vector3d::Zero();  ///< the point, where inverse_depth > 0
+  };
+  std::unordered_map<std::uint64_t, FarPoint> far_;  ///< track id -> far point, as last adjusted
+  std::unordered_set<std::uint64_t> far_rejected_;  ///< track ids whose far point reprojected badly
   std::vector<KeyframeRecord> records_;
   bool initialised_ = false;   ///< the current map has two keyframes and points
   bool ever_initialised_ = false;

@@ -65,6 +65,7 @@ struct PeerStats {
   std::size_t keyframes = 0;
   std::size_t map_points = 0;          ///< in the map now
   std::size_t map_points_created = 0;
+  std::size_t far_points = 0;          ///< in the last adjustment (KeyframeVoOptions::far_points; 0 for opengv2pt)
   int map_losses = 0;
   std::size_t registrations = 0;       ///< similarity fits while GPS was valid
   double scale = 0.0;                  ///< world metres per map unit, last fit
