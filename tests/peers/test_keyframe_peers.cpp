@@ -299,6 +299,23 @@ TEST(KeyframePeersEssential5pt, AYoungMapAdjustsItsTwoViewStart) {
   KeyframeVo::WindowProblem ogv;
   runPeer(PeerMethod::kOpengv2pt, seq, PeerScale::kMap, {}, &ogv);
   EXPECT_EQ(ogv.far.points.size(), 0u);
+  // The gauge of a young window (3 keyframes, 4 held by default): essential5pt holds only the
+  // first and the scale by a coordinate of the second; opengv2pt, whose rotations are the gyro's,
+  // holds them all (one held coordinate let its map after a loss grow 93-fold on a rendered run).
+  auto young = passage(31);
+  young.duration_s = 2.6;
+  const auto short_seq = synthetic::makeBankSequence(young);
+  KeyframeVo::WindowProblem e5_young, ogv_young;
+  runPeer(PeerMethod::kEssential5pt, short_seq, PeerScale::kMap, {}, &e5_young);
+  runPeer(PeerMethod::kOpengv2pt, short_seq, PeerScale::kMap, {}, &ogv_young);
+  ASSERT_GE(e5_young.cameras.size(), 2u);
+  ASSERT_LE(e5_young.cameras.size(), 4u);
+  EXPECT_TRUE(e5_young.cameras[0].fixed);
+  for (std::size_t k = 1; k < e5_young.cameras.size(); ++k) EXPECT_FALSE(e5_young.cameras[k].fixed) << "camera " << k;
+  EXPECT_GE(e5_young.cameras[1].fixed_coordinate, 0);
+  ASSERT_GE(ogv_young.cameras.size(), 2u);
+  ASSERT_LE(ogv_young.cameras.size(), 4u);
+  for (const auto& c : ogv_young.cameras) EXPECT_TRUE(c.fixed);
   KeyframeVoOptions off;
   off.far_points = false;
   KeyframeVo::WindowProblem none;

@@ -383,11 +383,14 @@ void KeyframeVo::adjustWindow() {
     cams[k].t_s = nsToSeconds(covisible[k]->t_ns);
   }
   int fixed = std::min<int>(options_.bundle_adjustment.fixed_keyframes, static_cast<int>(window_.size()));
-  // A young map (no more keyframes than are held): hold only its first keyframe, and the scale by
-  // the second (ORB-SLAM adjusts its two-view start likewise). Holding them all kept the two-view
-  // start's errors for good: essential5pt's first steps came out 2 deg of yaw each on the synthetic
-  // bank (an error along the epipolar lines of a sideways motion, which the essential matrix cannot see).
-  if (fixed >= static_cast<int>(window_.size())) fixed = 1;
+  // A young map (no more keyframes than are held) whose rotations the adjustment moves: hold only
+  // its first keyframe, and the scale by the second (ORB-SLAM adjusts its two-view start likewise).
+  // Holding them all kept the two-view rotation's error for good: essential5pt's first steps came
+  // out 2 deg of yaw each on the synthetic bank (an error along the epipolar lines of a sideways
+  // motion, which the essential matrix cannot see). Not where the rotations are the gyro's: there
+  // is no such error to mend, and one held coordinate is a weak scale gauge (opengv2pt's map after
+  // a loss on bohetherick seed 17524748903548872501 grew 93-fold with it).
+  if (rotationsAdjusted() && fixed >= static_cast<int>(window_.size())) fixed = 1;
   // tamar: keyframes with position priors (the GPS track) hold the gauge themselves; the held
   // oldest keyframes are needed only once fewer than two priors are left in the window.
   if (options_.position_prior_sigma_m > 0.0 &&

@@ -169,9 +169,9 @@ class KeyframeVo {
   void triangulateNew(const Keyframe& kf, const std::vector<std::uint64_t>& rejected);
   void adjustWindow();
   void cull(const Frame& f);
-  bool farPointsUsed() const {
-    return options_.far_points && (method_ == PeerMethod::kEssential5pt || gyroEstimated());
-  }
+  /// The adjustment moves the keyframes' rotations (essential5pt; tamar with its gyro-bias state).
+  bool rotationsAdjusted() const { return method_ == PeerMethod::kEssential5pt || gyroEstimated(); }
+  bool farPointsUsed() const { return options_.far_points && rotationsAdjusted(); }
   /// The window's far points over its cameras (the window keyframe k is camera w0 + k), and their ids.
   BaHostedPoints collectFarPoints(const std::vector<BaCamera>& cams, std::size_t w0, std::vector<std::uint64_t>& ids) const;
   void keepFarPoints(const std::vector<BaCamera>& cams, std::size_t w0, const BaHostedPoints& far,
