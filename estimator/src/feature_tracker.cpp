@@ -26,6 +26,8 @@ void TrackerOptions::validate() const {
   if (!(fb_max_error_px > 0.0)) bad("fb_max_error_px", "must be > 0");
   if (!(border_px >= 0.0)) bad("border_px", "must be >= 0");
   if (klt_reference_frames < 0) bad("klt_reference_frames", "must be >= 0 (0: off)");
+  if (klt_reference_levels < -1 || klt_reference_levels > klt_pyramid_levels)
+    bad("klt_reference_levels", "must be -1 (as klt_pyramid_levels) or in [0, klt_pyramid_levels]");
 }
 
 FeatureTracker::FeatureTracker(PinholeRadtan camera, TrackerOptions options) : camera_(camera), options_(options) {
@@ -171,8 +173,9 @@ void FeatureTracker::refineFromReference(const std::vector<cv::Mat>& pyramid) {
                               options_.klt_epsilon);
   std::vector<cv::Point2f> p_new = p_cur;  // seeded with the frame-to-frame answer
   std::vector<uchar> st;
-  cv::calcOpticalFlowPyrLK(ref_pyramid_, pyramid, p_ref, p_new, st, cv::noArray(), win, options_.klt_pyramid_levels,
-                           crit, cv::OPTFLOW_USE_INITIAL_FLOW);
+  const int levels = options_.klt_reference_levels < 0 ? options_.klt_pyramid_levels : options_.klt_reference_levels;
+  cv::calcOpticalFlowPyrLK(ref_pyramid_, pyramid, p_ref, p_new, st, cv::noArray(), win, levels, crit,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
   const double max2 = options_.fb_max_error_px * options_.fb_max_error_px;
   std::vector<char> disagreed(tracks_.size(), 0);
   for (std::size_t j = 0; j < idx.size(); ++j) {

@@ -57,12 +57,13 @@ struct LongTrackFigures {
   int refined = 0, disagreed = 0;
   std::size_t observations = 0;
 };
-LongTrackFigures longTracks(int reference_frames, bool reference_replaces_fb = false) {
+LongTrackFigures longTracks(int reference_frames, bool reference_replaces_fb = false, int reference_levels = -1) {
   const auto seq = shortSequence(3.0);
   TrackerOptions o;
   o.max_track_frames = 400;
   o.klt_reference_frames = reference_frames;
   o.reference_replaces_fb = reference_replaces_fb;
+  o.klt_reference_levels = reference_levels;
   FeatureTracker tracker(seq.camera, o);
   LongTrackFigures fig;
   std::vector<double> angles;
@@ -86,9 +87,10 @@ LongTrackFigures longTracks(int reference_frames, bool reference_replaces_fb = f
     fig.p50_deg = angles[angles.size() / 2];
     fig.p95_deg = angles[angles.size() * 95 / 100];
   }
-  std::printf("reference every %d frames%s: %zu old-track observations, epipolar median %.4f deg, p95 %.4f deg, "
+  std::printf("reference every %d frames%s, levels %d: %zu old-track observations, epipolar median %.4f deg, p95 %.4f deg, "
               "refined %d, disagreed %d\n",
-              reference_frames, reference_replaces_fb ? " (in place of the backward check)" : "", fig.observations, fig.p50_deg, fig.p95_deg, fig.refined, fig.disagreed);
+              reference_frames, reference_replaces_fb ? " (in place of the backward check)" : "", reference_levels,
+              fig.observations, fig.p50_deg, fig.p95_deg, fig.refined, fig.disagreed);
   return fig;
 }
 
@@ -105,8 +107,20 @@ TEST(Tracker, ReferenceViewRefinesLongTracksWithoutLeavingTheGeometry) {
   ASSERT_GT(alone.observations, 1000u);
   EXPECT_LT(alone.p95_deg, 0.5);
   EXPECT_LE(alone.p95_deg, 1.2 * off.p95_deg);
+  // The reference pass on the finest level alone (seeded by the frame-to-frame answer), for a
+  // quarter of that pass's work: measured p95 0.021 deg against 0.011 with every level (it drops
+  // fewer tracks: 81 disagreements against 109) and 0.164 without the reference view.
+  const LongTrackFigures fine = longTracks(10, true, 0);
+  ASSERT_GT(fine.observations, 1000u);
+  EXPECT_LT(fine.p95_deg, 0.25 * off.p95_deg);
+  EXPECT_GT(fine.refined, 10 * fine.disagreed);
   TrackerOptions bad;
   bad.klt_reference_frames = -1;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad = TrackerOptions{};
+  bad.klt_reference_levels = bad.klt_pyramid_levels + 1;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad.klt_reference_levels = -2;
   EXPECT_THROW(bad.validate(), std::invalid_argument);
 }
 

@@ -25,6 +25,7 @@ void applyTracker(Reader& parent, const char* key, TrackerOptions& o) {
   s.get("fb_max_error_px", o.fb_max_error_px);
   s.get("klt_reference_frames", o.klt_reference_frames);
   s.get("reference_replaces_fb", o.reference_replaces_fb);
+  s.get("klt_reference_levels", o.klt_reference_levels);
   s.get("border_px", o.border_px);
   s.get("use_gyro_prediction", o.use_gyro_prediction);
   s.get("detect_half_resolution", o.detect_half_resolution);

@@ -42,6 +42,10 @@ struct TrackerOptions {
   /// disagreement of more than fb_max_error_px drops it), and the backward pass runs only on the
   /// others, which saves most of that pass.
   bool reference_replaces_fb = false;
+  /// With klt_reference_frames: the pyramid levels the reference pass climbs (-1: as
+  /// klt_pyramid_levels). It starts from the frame-to-frame answer, which is within a pixel or so,
+  /// so the coarse levels, each as dear as the finest (the same window), find nothing to correct.
+  int klt_reference_levels = -1;
 
   void validate() const;  ///< throws std::invalid_argument naming the field
   bool operator==(const TrackerOptions&) const = default;

@@ -40,6 +40,7 @@ struct PeerOptions {
     t.max_track_frames = 400;
     t.klt_reference_frames = 20;     // bounds long tracks' drift, and checks the tracks it holds
     t.reference_replaces_fb = true;  // (docs/tamar.md: 20 + 10 runs on two routes)
+    t.klt_reference_levels = 0;      // seeded within a pixel: the finest level alone (docs/estimator.md §5)
     return t;
   }();
   KeyframeVoOptions vo;
