@@ -56,14 +56,20 @@ inline CLI::Validator nonEmpty() {
 /// use the whole range). CLI11's own integer conversion (2.1) clamps a number out of range to the
 /// largest one without a word (a run of another seed), wraps `-1` for unsigned options, and reads
 /// `010` as octal; so seeds are taken as text, checked here, and converted by seedFrom().
-inline std::string seedCheck(const std::string& text) {
+inline std::optional<std::uint64_t> parseSeed(const std::string& text, std::string& why) {
   std::uint64_t v = 0;
   const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
   if (text.empty() || r.ec == std::errc::invalid_argument || (r.ec == std::errc() && r.ptr != text.data() + text.size()))
-    return "'" + text + "' is not a seed (a decimal integer >= 0)";
-  if (r.ec == std::errc::result_out_of_range) return "'" + text + "' is larger than a seed can be (2^64 - 1)";
-  if (text.size() > 1 && text[0] == '0') return "'" + text + "': a seed has no leading zeros";
-  return {};
+    why = "'" + text + "' is not a seed (a decimal integer >= 0)";
+  else if (r.ec == std::errc::result_out_of_range) why = "'" + text + "' is larger than a seed can be (2^64 - 1)";
+  else if (text.size() > 1 && text[0] == '0') why = "'" + text + "': a seed has no leading zeros";
+  else return v;
+  return std::nullopt;
+}
+inline std::string seedCheck(const std::string& text) {
+  std::string why;
+  parseSeed(text, why);
+  return why;
 }
 inline CLI::Validator seedNumber() {
   return CLI::Validator([](std::string& s) { return seedCheck(s); }, "SEED");
@@ -72,9 +78,9 @@ inline CLI::Validator seedNumber() {
 /// seedCheck refuses throws std::invalid_argument (seedNumber() refuses it earlier, with the option's name).
 inline std::optional<std::uint64_t> seedFrom(const std::string& text) {
   if (text.empty()) return std::nullopt;
-  if (const auto why = seedCheck(text); !why.empty()) throw std::invalid_argument(why);
-  std::uint64_t v = 0;
-  std::from_chars(text.data(), text.data() + text.size(), v);
+  std::string why;
+  const auto v = parseSeed(text, why);
+  if (!v) throw std::invalid_argument(why);
   return v;
 }
 

@@ -52,15 +52,11 @@ struct EmitArgs {
   std::string summary;
 };
 
-std::optional<std::uint64_t> scenarioSeed(const EmitArgs& a) {
-  return seedFrom(a.seed);
-}
-
 /// `sim:SCENARIO` (a built-in name or a YAML file): the simulator's own SiIMU02 messages (their
 /// counts as the unit sends them) or its NMEA sentences at their arrival times. No rendering.
 std::vector<hil::PacedChunk> simChunks(const EmitArgs& a, const std::string& scenario, const std::string& sensor,
                                        double rate_hz) {
-  sim::Simulator simulator(loadScenarioFor(scenario, a.overrides, scenarioSeed(a)));
+  sim::Simulator simulator(loadScenarioFor(scenario, a.overrides, seedFrom(a.seed)));
   std::vector<wire::Siimu02Message> msgs;
   std::vector<hil::PacedChunk> chunks;
   TimeNs t0 = -1;
@@ -242,7 +238,7 @@ int runEmitAll(const EmitArgs& a) {
   auto wallS = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count(); };
   const auto spec = hil::parseSourceSpec(a.from, "all");
   if (spec.kind != "sim") throw std::invalid_argument("tamar emit all: --from must be sim:SCENARIO");
-  const sim::Scenario scenario = loadScenarioFor(spec.arg, a.overrides, scenarioSeed(a));
+  const sim::Scenario scenario = loadScenarioFor(spec.arg, a.overrides, seedFrom(a.seed));
   hil::GigeCameraEmitterOptions co;
   co.interface_address = a.camera_address;
   const hil::RenderAheadOptions ro = renderAheadOptionsOf(a, co);

@@ -45,10 +45,6 @@ struct HilArgs {
   std::vector<std::string> overrides;
 };
 
-std::optional<std::uint64_t> seedOf(const HilArgs& a) {
-  return seedFrom(a.seed);
-}
-
 /// The one scenario every sim: source of the session names ("" when none).
 std::string simScenario(const HilArgs& a) {
   std::string name;
@@ -77,7 +73,7 @@ HilCalibration calibrate(const HilArgs& a, const std::string& sim_name, hil::Rec
   c.source = a.calib;
   if (c.source.empty() && !sim_name.empty()) c.source = "sim:" + sim_name;  // simulated sensors: their own calibration
   if (c.source.rfind("sim:", 0) == 0) {
-    const sim::Scenario sc = loadScenarioFor(c.source.substr(4), a.overrides, seedOf(a));
+    const sim::Scenario sc = loadScenarioFor(c.source.substr(4), a.overrides, seedFrom(a.seed));
     const ScenarioCalibration& cal = c.sim.emplace(calibrationFor(sc));
     c.config = cal.estimators;
     rec.writeCalibration(cal.camera, cal.camera_rate_hz, cal.T_body_cam, cal.T_body_imu, cal.imu_noise);
@@ -104,7 +100,7 @@ struct HilSources {
 /// Simulated sensors: simulate (and render) everything first, then serve from T0 on.
 void openSimSources(const HilArgs& a, const std::string& sim_name, HilSources& s) {
   const bool sim_camera = !a.camera.empty() && hil::parseSourceSpec(a.camera, "camera").kind == "sim";
-  const sim::Scenario sc = loadScenarioFor(sim_name, a.overrides, seedOf(a));
+  const sim::Scenario sc = loadScenarioFor(sim_name, a.overrides, seedFrom(a.seed));
   std::fprintf(stderr, "hil: simulating %s (seed %llu, %.1f s)%s\n", sc.name.c_str(),
                static_cast<unsigned long long>(sc.seed), sc.duration_s, sim_camera ? ", rendering every frame" : "");
   auto sensors = simulateSensors(sc, sim_camera, [](std::size_t done, std::size_t total) {
