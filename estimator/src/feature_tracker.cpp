@@ -28,6 +28,7 @@ void TrackerOptions::validate() const {
   if (klt_reference_frames < 0) bad("klt_reference_frames", "must be >= 0 (0: off)");
   if (klt_reference_levels < -1 || klt_reference_levels > klt_pyramid_levels)
     bad("klt_reference_levels", "must be -1 (as klt_pyramid_levels) or in [0, klt_pyramid_levels]");
+  if (klt_reference_views < 1 || klt_reference_views > 100) bad("klt_reference_views", "must be in [1, 100]");
 }
 
 FeatureTracker::FeatureTracker(PinholeRadtan camera, TrackerOptions options) : camera_(camera), options_(options) {
@@ -38,7 +39,7 @@ FeatureTracker::FeatureTracker(PinholeRadtan camera, TrackerOptions options) : c
 void FeatureTracker::reset() {
   prev_image_.release();
   prev_pyramid_.clear();
-  ref_pyramid_.clear();
+  refs_.clear();
   ref_frame_ = -1;
   tracks_.clear();
   frame_index_ = -1;
@@ -157,38 +158,40 @@ void FeatureTracker::followTracks(const std::vector<cv::Mat>& pyramid, const std
 }
 
 void FeatureTracker::refineFromReference(const std::vector<cv::Mat>& pyramid) {
-  if (ref_frame_ < 0) return;
-  std::vector<std::size_t> idx;
-  std::vector<cv::Point2f> p_ref, p_cur;
-  for (std::size_t i = 0; i < tracks_.size(); ++i) {
-    const Track& t = tracks_[i];
-    if (t.ref_frame != ref_frame_) continue;
-    idx.push_back(i);
-    p_ref.emplace_back(static_cast<float>(t.px_ref.x()), static_cast<float>(t.px_ref.y()));
-    p_cur.emplace_back(static_cast<float>(t.px_cur.x()), static_cast<float>(t.px_cur.y()));
-  }
-  if (idx.empty()) return;
+  if (refs_.empty()) return;
   const cv::Size win(options_.klt_window_px, options_.klt_window_px);
   const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, options_.klt_max_iterations,
                               options_.klt_epsilon);
-  std::vector<cv::Point2f> p_new = p_cur;  // seeded with the frame-to-frame answer
-  std::vector<uchar> st;
   const int levels = options_.klt_reference_levels < 0 ? options_.klt_pyramid_levels : options_.klt_reference_levels;
-  cv::calcOpticalFlowPyrLK(ref_pyramid_, pyramid, p_ref, p_new, st, cv::noArray(), win, levels, crit,
-                           cv::OPTFLOW_USE_INITIAL_FLOW);
   const double max2 = options_.fb_max_error_px * options_.fb_max_error_px;
   std::vector<char> disagreed(tracks_.size(), 0);
-  for (std::size_t j = 0; j < idx.size(); ++j) {
-    const Eigen::Vector2d q(p_new[j].x, p_new[j].y);
-    if (!st[j] || (q - tracks_[idx[j]].px_cur).squaredNorm() > max2 || !camera_.inImage(q, options_.border_px)) {
-      ++stats_.ref_disagreed;
-      disagreed[idx[j]] = 1;
-      continue;
+  // One KLT call per held view, over the tracks it holds (oldest view first).
+  for (const auto& view : refs_) {
+    std::vector<std::size_t> idx;
+    std::vector<cv::Point2f> p_ref, p_new;
+    for (std::size_t i = 0; i < tracks_.size(); ++i) {
+      const Track& t = tracks_[i];
+      if (t.ref_frame != view.frame) continue;
+      idx.push_back(i);
+      p_ref.emplace_back(static_cast<float>(t.px_ref.x()), static_cast<float>(t.px_ref.y()));
+      p_new.emplace_back(static_cast<float>(t.px_cur.x()), static_cast<float>(t.px_cur.y()));  // seeded
     }
-    Track& t = tracks_[idx[j]];
-    t.px_cur = q;
-    t.m_cur = camera_.unproject(q);
-    ++stats_.refined;
+    if (idx.empty()) continue;
+    std::vector<uchar> st;
+    cv::calcOpticalFlowPyrLK(view.pyramid, pyramid, p_ref, p_new, st, cv::noArray(), win, levels, crit,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+    for (std::size_t j = 0; j < idx.size(); ++j) {
+      const Eigen::Vector2d q(p_new[j].x, p_new[j].y);
+      if (!st[j] || (q - tracks_[idx[j]].px_cur).squaredNorm() > max2 || !camera_.inImage(q, options_.border_px)) {
+        ++stats_.ref_disagreed;
+        disagreed[idx[j]] = 1;
+        continue;
+      }
+      Track& t = tracks_[idx[j]];
+      t.px_cur = q;
+      t.m_cur = camera_.unproject(q);
+      ++stats_.refined;
+    }
   }
   if (!options_.reference_replaces_fb) return;  // a disagreement keeps the frame-to-frame answer
   std::vector<Track> kept;
@@ -200,18 +203,34 @@ void FeatureTracker::refineFromReference(const std::vector<cv::Mat>& pyramid) {
   stats_.tracked = static_cast<int>(tracks_.size());
 }
 
+const FeatureTracker::ReferenceView* FeatureTracker::heldView(std::int64_t frame) const {
+  if (frame < 0) return nullptr;
+  for (const auto& view : refs_)
+    if (view.frame == frame) return &view;
+  return nullptr;
+}
+
 bool FeatureTracker::referenceChecks(const Track& t) const {
-  return options_.reference_replaces_fb && options_.klt_reference_frames > 0 && ref_frame_ >= 0 &&
-         t.ref_frame == ref_frame_;
+  return options_.reference_replaces_fb && options_.klt_reference_frames > 0 && heldView(t.ref_frame) != nullptr;
 }
 
 void FeatureTracker::renewReference(const cv::Mat& image) {
-  // Built again from the image (the same pyramid): KLT needs the padded borders that
-  // buildOpticalFlowPyramid gives its levels, and the frame pyramids' buffers are reused.
-  cv::buildOpticalFlowPyramid(image, ref_pyramid_, cv::Size(options_.klt_window_px, options_.klt_window_px),
-                              options_.klt_pyramid_levels);
+  // Built again from the image: KLT needs the padded borders that buildOpticalFlowPyramid gives
+  // its levels, and the frame pyramids' buffers are reused. Only the levels the reference pass
+  // climbs are built. The oldest view's buffers are reused once klt_reference_views are held.
+  ReferenceView view;
+  if (static_cast<int>(refs_.size()) >= options_.klt_reference_views) {
+    view = std::move(refs_.front());
+    refs_.pop_front();
+  }
+  const int levels = options_.klt_reference_levels < 0 ? options_.klt_pyramid_levels : options_.klt_reference_levels;
+  cv::buildOpticalFlowPyramid(image, view.pyramid, cv::Size(options_.klt_window_px, options_.klt_window_px), levels);
+  view.frame = frame_index_;
+  refs_.push_back(std::move(view));
   ref_frame_ = frame_index_;
+  // New tracks, and those whose view was dropped, take this one; the others keep theirs.
   for (auto& t : tracks_) {
+    if (heldView(t.ref_frame)) continue;
     t.ref_frame = ref_frame_;
     t.px_ref = t.px_cur;
   }

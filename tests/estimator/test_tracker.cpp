@@ -55,15 +55,18 @@ TEST(Tracker, TracksAgreeWithTheTrueEpipolarGeometry) {
 struct LongTrackFigures {
   double p50_deg = 0.0, p95_deg = 0.0;
   int refined = 0, disagreed = 0;
+  int max_reference_age = 0;  ///< frames between a track's reference view and the frame it is refined in
   std::size_t observations = 0;
 };
-LongTrackFigures longTracks(int reference_frames, bool reference_replaces_fb = false, int reference_levels = -1) {
+LongTrackFigures longTracks(int reference_frames, bool reference_replaces_fb = false, int reference_levels = -1,
+                            int reference_views = 1) {
   const auto seq = shortSequence(3.0);
   TrackerOptions o;
   o.max_track_frames = 400;
   o.klt_reference_frames = reference_frames;
   o.reference_replaces_fb = reference_replaces_fb;
   o.klt_reference_levels = reference_levels;
+  o.klt_reference_views = reference_views;
   FeatureTracker tracker(seq.camera, o);
   LongTrackFigures fig;
   std::vector<double> angles;
@@ -74,6 +77,7 @@ LongTrackFigures longTracks(int reference_frames, bool reference_replaces_fb = f
     fig.refined += tracker.stats().refined;
     fig.disagreed += tracker.stats().ref_disagreed;
     for (const auto& t : tracks) {
+      if (reference_frames > 0 && t.ref_frame >= 0) fig.max_reference_age = std::max(fig.max_reference_age, static_cast<int>(f) - static_cast<int>(t.ref_frame));
       if (t.age < 15) continue;  // old enough to have drifted
       const auto h = static_cast<std::size_t>(t.home_frame);
       const Eigen::Matrix3d R_hc = seq.R_world_cam[h].transpose() * seq.R_world_cam[f];
@@ -87,10 +91,10 @@ LongTrackFigures longTracks(int reference_frames, bool reference_replaces_fb = f
     fig.p50_deg = angles[angles.size() / 2];
     fig.p95_deg = angles[angles.size() * 95 / 100];
   }
-  std::printf("reference every %d frames%s, levels %d: %zu old-track observations, epipolar median %.4f deg, p95 %.4f deg, "
-              "refined %d, disagreed %d\n",
+  std::printf("reference every %d frames%s, levels %d, %d views held: %zu old-track observations, epipolar median %.4f deg, "
+              "p95 %.4f deg, refined %d, disagreed %d, oldest reference %d frames\n",
               reference_frames, reference_replaces_fb ? " (in place of the backward check)" : "", reference_levels,
-              fig.observations, fig.p50_deg, fig.p95_deg, fig.refined, fig.disagreed);
+              reference_views, fig.observations, fig.p50_deg, fig.p95_deg, fig.refined, fig.disagreed, fig.max_reference_age);
   return fig;
 }
 
@@ -114,6 +118,16 @@ TEST(Tracker, ReferenceViewRefinesLongTracksWithoutLeavingTheGeometry) {
   ASSERT_GT(fine.observations, 1000u);
   EXPECT_LT(fine.p95_deg, 0.25 * off.p95_deg);
   EXPECT_GT(fine.refined, 10 * fine.disagreed);
+  // Three views held: a track is measured against the first view it was given for up to 30
+  // frames, so the frame-to-frame lag is handed on at every third renewal only. Measured p95
+  // 0.0124 deg against 0.0205 with the newest view alone.
+  const LongTrackFigures held = longTracks(10, true, 0, 3);
+  ASSERT_GT(held.observations, 1000u);
+  EXPECT_LT(fine.max_reference_age, 10);
+  EXPECT_GE(held.max_reference_age, 20);
+  EXPECT_LT(held.max_reference_age, 30);
+  EXPECT_LT(held.p95_deg, 0.8 * fine.p95_deg);
+  EXPECT_GT(held.refined, 10 * held.disagreed);
   TrackerOptions bad;
   bad.klt_reference_frames = -1;
   EXPECT_THROW(bad.validate(), std::invalid_argument);
@@ -121,6 +135,9 @@ TEST(Tracker, ReferenceViewRefinesLongTracksWithoutLeavingTheGeometry) {
   bad.klt_reference_levels = bad.klt_pyramid_levels + 1;
   EXPECT_THROW(bad.validate(), std::invalid_argument);
   bad.klt_reference_levels = -2;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad = TrackerOptions{};
+  bad.klt_reference_views = 0;
   EXPECT_THROW(bad.validate(), std::invalid_argument);
 }
 

@@ -176,6 +176,9 @@ TEST(KeyframePeersOpengv2pt, CovisibleKeyframesAreHeldInTheAdjustment) {
 // fragile from one passage to the next, so it is measured over five and judged on the medians;
 // the bounds sit just above what it measures, so that it cannot get worse unnoticed.
 // docs/peers.md says why ("The sideways ambiguity"). Measured (seeds 21-61):
+// - 2026-12-24 (session 13), a thin full window waits for 0.5 deg of parallax: only seed 21
+//   moved (drift 3.2 -> 7.5 %; it loses its young map in the GPS segment with or without the
+//   rule); medians 3.3 deg, 3.8 % and 4.1 deg.
 // - 2026-12-24, a young map adjusted, far points, 30 BA iterations: p90 7.8, 1.7, 178.3, 3.3,
 //   2.0 deg; drift 3.2, 0.5, 24.3, 3.1, 3.8 % per 100 m; attitude drift over the outage 4.1, 0.2,
 //   66.0, 5.3, 2.6 deg; medians 3.3 deg, 3.2 % and 4.1 deg.
@@ -234,12 +237,57 @@ TEST(KeyframePeersOpengv2pt, ANewMapAfterALossCarriesTheScale) {
   EXPECT_NEAR(d.estimated / d.truth, 1.0, 0.05) << d.estimated << " m of " << d.truth;
 }
 
+// A far, thin bank (120-250 m, a third of the points per metre): fewer map points are tracked than
+// keyframe_min_map_inliers. Keyframing on that alone made one every other frame; the window then
+// spans little more than a second of travel, too short to triangulate what enters, and the map's
+// scale runs. With keyframe_weak_parallax_deg the thin map waits for some parallax.
+struct ThinMapRun {
+  int outage_keyframes = 0;
+  double distance_ratio = 0.0;  ///< outage distance, estimated over true
+  int map_losses = 0;
+};
+
+TEST(KeyframePeersOpengv2pt, AThinMapWaitsForParallaxBeforeAKeyframe) {
+  // Measured 2026-12-24 (seeds 71-75), every other frame / with the rule: 360 / 36 outage
+  // keyframes, 40-49 / 102-113 map points, outage distance 29-66 / 105-110 m of 108 m.
+  for (const std::uint64_t seed : {71, 72, 73}) {
+    auto opt = passage(seed);
+    opt.bank_min_m = 120.0;
+    opt.bank_max_m = 250.0;
+    opt.bank_points_per_m = 0.8;
+    const auto seq = synthetic::makeBankSequence(opt);
+    auto measure = [&](double weak_deg) {
+      KeyframeVoOptions vo;
+      vo.keyframe_weak_parallax_deg = weak_deg;
+      const PeerRun run = runPeer(PeerMethod::kOpengv2pt, seq, PeerScale::kMap, vo);
+      const auto d = outageDistance(seq, run, opt.outage_start_s);
+      int in_outage = 0;
+      for (const auto& kf : run.keyframes) in_outage += nsToSeconds(kf.t_ns) >= opt.outage_start_s ? 1 : 0;
+      std::printf("seed %llu, keyframe_weak_parallax_deg %.1f: %d outage keyframes, %zu map points, outage distance %.1f of %.1f m\n",
+                  static_cast<unsigned long long>(seed), weak_deg, in_outage, run.stats.map_points, d.estimated, d.truth);
+      return ThinMapRun{in_outage, d.estimated / d.truth, run.stats.map_losses};
+    };
+    const ThinMapRun every = measure(0.0);
+    const ThinMapRun rule = measure(KeyframeVoOptions{}.keyframe_weak_parallax_deg);
+    const double outage_s = opt.duration_s - opt.outage_start_s;
+    EXPECT_GT(every.outage_keyframes, 1.5 * rule.outage_keyframes) << "seed " << seed << ": the passage no longer thins the map";
+    EXPECT_LE(rule.outage_keyframes, 2.0 * outage_s) << "seed " << seed;
+    EXPECT_NEAR(rule.distance_ratio, 1.0, 0.05) << "seed " << seed << ": outage distance over the truth's";
+    EXPECT_EQ(rule.map_losses, 0) << "seed " << seed;
+  }
+}
+
 TEST(KeyframePeersOptions, RejectBadValues) {
   PeerOptions o;
   o.vo.window_keyframes = 2;
   EXPECT_THROW(o.validate(), std::invalid_argument);
   o = PeerOptions{};
   o.vo.bundle_adjustment.huber_px = 0.0;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+  o = PeerOptions{};
+  o.vo.keyframe_weak_parallax_deg = -0.1;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+  o.vo.keyframe_weak_parallax_deg = std::nan("");
   EXPECT_THROW(o.validate(), std::invalid_argument);
   EXPECT_THROW(peerScaleFromString("gps"), std::invalid_argument);
   EXPECT_EQ(peerScaleFromString("sog"), PeerScale::kSog);

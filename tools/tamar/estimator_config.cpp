@@ -26,6 +26,7 @@ void applyTracker(Reader& parent, const char* key, TrackerOptions& o) {
   s.get("klt_reference_frames", o.klt_reference_frames);
   s.get("reference_replaces_fb", o.reference_replaces_fb);
   s.get("klt_reference_levels", o.klt_reference_levels);
+  s.get("klt_reference_views", o.klt_reference_views);
   s.get("border_px", o.border_px);
   s.get("use_gyro_prediction", o.use_gyro_prediction);
   s.get("detect_half_resolution", o.detect_half_resolution);
@@ -90,6 +91,7 @@ void applyKeyframeVo(Reader& parent, const char* key, peers::KeyframeVoOptions& 
   s.get("keyframe_parallax_deg", o.keyframe_parallax_deg);
   s.get("keyframe_max_frames", o.keyframe_max_frames);
   s.get("keyframe_min_map_inliers", o.keyframe_min_map_inliers);
+  s.get("keyframe_weak_parallax_deg", o.keyframe_weak_parallax_deg);
   s.get("window_keyframes", o.window_keyframes);
   s.get("covisible_keyframes", o.covisible_keyframes);
   s.get("far_points", o.far_points);

@@ -26,6 +26,8 @@ void KeyframeVoOptions::validate() const {
   if (!(keyframe_parallax_deg > 0.0)) bad("keyframe_parallax_deg", "must be > 0");
   if (keyframe_max_frames < 2) bad("keyframe_max_frames", "must be >= 2");
   if (keyframe_min_map_inliers < 0) bad("keyframe_min_map_inliers", "must be >= 0");
+  if (!(keyframe_weak_parallax_deg >= 0.0 && keyframe_weak_parallax_deg <= 90.0))
+    bad("keyframe_weak_parallax_deg", "must be in [0, 90]");
   if (window_keyframes < 3) bad("window_keyframes", "must be >= 3");
   if (covisible_keyframes < 0) bad("covisible_keyframes", "must be >= 0 (0: off)");
   if (init_max_frames < keyframe_max_frames) bad("init_max_frames", "must be >= keyframe_max_frames");
@@ -271,7 +273,9 @@ VoResult KeyframeVo::trackMap(const Frame& f) {
   r.parallax_deg = parallaxDeg(window_.back(), f, r.pose.R_map_cam);
   const bool need = frames_since_keyframe_ >= options_.keyframe_max_frames ||
                     r.parallax_deg >= options_.keyframe_parallax_deg ||
-                    (r.inliers < options_.keyframe_min_map_inliers && frames_since_keyframe_ >= 2);
+                    (r.inliers < options_.keyframe_min_map_inliers && frames_since_keyframe_ >= 2 &&
+                     (r.parallax_deg >= options_.keyframe_weak_parallax_deg ||
+                      static_cast<int>(window_.size()) < options_.window_keyframes));
   if (need) {
     addKeyframe(f, r.pose);
     r.pose = window_.back().pose;

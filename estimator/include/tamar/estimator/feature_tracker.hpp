@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <deque>
 #include <opencv2/core/mat.hpp>
 #include <optional>
 #include <vector>
@@ -46,6 +47,12 @@ struct TrackerOptions {
   /// klt_pyramid_levels). It starts from the frame-to-frame answer, which is within a pixel or so,
   /// so the coarse levels, each as dear as the finest (the same window), find nothing to correct.
   int klt_reference_levels = -1;
+  /// With klt_reference_frames: how many reference views are held (1: the newest only). A track
+  /// stays with the first view it was given for as long as that view is held, so its position is
+  /// measured against one image for up to klt_reference_frames x this many frames and the
+  /// frame-to-frame lag is not handed on at each renewal (only tracks whose view was dropped, and
+  /// new ones, take the new view).
+  int klt_reference_views = 1;
 
   void validate() const;  ///< throws std::invalid_argument naming the field
   bool operator==(const TrackerOptions&) const = default;
@@ -92,6 +99,12 @@ class FeatureTracker {
   void reset();
 
  private:
+  /// klt_reference_frames: a held reference view (own copy of its pyramid).
+  struct ReferenceView {
+    std::int64_t frame = -1;
+    std::vector<cv::Mat> pyramid;
+  };
+
   /// KLT forward (gyro-predicted) and backward: the tracks that survive both, moved to this frame.
   void followTracks(const std::vector<cv::Mat>& pyramid, const std::optional<Eigen::Matrix3d>& R_cur_prev,
                     const cv::Mat& mask);
@@ -100,16 +113,18 @@ class FeatureTracker {
   void refineFromReference(const std::vector<cv::Mat>& pyramid);
   /// klt_reference_frames: every N frames, this frame becomes the reference view.
   void renewReference(const cv::Mat& image);
-  /// reference_replaces_fb: this track is checked by the reference view, not the backward pass.
+  /// reference_replaces_fb: this track is checked by its reference view, not the backward pass.
   bool referenceChecks(const Track& t) const;
+  /// The held view of that frame, or nullptr.
+  const ReferenceView* heldView(std::int64_t frame) const;
 
   PinholeRadtan camera_;
   TrackerOptions options_;
   cv::Mat prev_image_;
   std::vector<cv::Mat> prev_pyramid_;
   std::vector<cv::Mat> spare_pyramid_;  ///< buffers for the next frame's pyramid
-  std::vector<cv::Mat> ref_pyramid_;    ///< klt_reference_frames: the reference view (own copy)
-  std::int64_t ref_frame_ = -1;
+  std::deque<ReferenceView> refs_;  ///< oldest first, at most klt_reference_views
+  std::int64_t ref_frame_ = -1;     ///< the newest reference view's frame (-1: none)
   std::vector<Track> tracks_;
   TrackerStats stats_;
   std::int64_t frame_index_ = -1;

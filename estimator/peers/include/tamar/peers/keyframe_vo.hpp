@@ -40,7 +40,13 @@ enum class PeerMethod { kEssential5pt, kOpengv2pt };
 struct KeyframeVoOptions {
   double keyframe_parallax_deg = 1.5;  ///< median de-rotated parallax since the last keyframe
   int keyframe_max_frames = 20;        ///< or this many frames (1 s at 20 fps)
-  int keyframe_min_map_inliers = 60;   ///< or fewer map points tracked than this
+  int keyframe_min_map_inliers = 60;   ///< or fewer map points tracked than this, once
+  /// the parallax has reached keyframe_weak_parallax_deg (or while the window is not yet full).
+  /// Without it a thin map (far banks) made a keyframe every other frame: a full window then spans
+  /// a second of travel, its new points cannot be triangulated, the map stays thin, and the scale
+  /// runs (docs/peers.md, "Keyframes of a thin map"). A young map keeps every other frame: its
+  /// window loses nothing by it. 0 = every other frame, as before.
+  double keyframe_weak_parallax_deg = 0.5;
   /// Local bundle adjustment window; its oldest bundle_adjustment.fixed_keyframes (4) are held.
   /// 4 of 12 in place of 2 of 8 (measured, docs/tamar.md "The gauge": tamar better on 7 of 8 rendered
   /// runs, opengv2pt on 5 of 7, both better on the mean; ORB-SLAM's local BA likewise holds the older keyframes that see
