@@ -40,7 +40,6 @@ void FeatureTracker::reset() {
   prev_image_.release();
   prev_pyramid_.clear();
   refs_.clear();
-  ref_frame_ = -1;
   tracks_.clear();
   frame_index_ = -1;
 }
@@ -77,7 +76,8 @@ const std::vector<Track>& FeatureTracker::track(const cv::Mat& image, const std:
     tracks_.clear();
   }
   detect(image, mask, pyramid);
-  if (options_.klt_reference_frames > 0 && (ref_frame_ < 0 || frame_index_ - ref_frame_ >= options_.klt_reference_frames))
+  if (options_.klt_reference_frames > 0 &&
+      (refs_.empty() || frame_index_ - refs_.back().frame >= options_.klt_reference_frames))
     renewReference(image);
   prev_image_ = image;
   std::swap(prev_pyramid_, spare_pyramid_);
@@ -227,11 +227,10 @@ void FeatureTracker::renewReference(const cv::Mat& image) {
   cv::buildOpticalFlowPyramid(image, view.pyramid, cv::Size(options_.klt_window_px, options_.klt_window_px), levels);
   view.frame = frame_index_;
   refs_.push_back(std::move(view));
-  ref_frame_ = frame_index_;
   // New tracks, and those whose view was dropped, take this one; the others keep theirs.
   for (auto& t : tracks_) {
     if (heldView(t.ref_frame)) continue;
-    t.ref_frame = ref_frame_;
+    t.ref_frame = frame_index_;
     t.px_ref = t.px_cur;
   }
 }

@@ -34,8 +34,8 @@ TEST(EstimatorConfig, NestedKeysReachTheirFields) {
   const EstimatorConfig c = load(
       "paper: {motion_prior_sigma_m: 0.05, refine: false, tracker: {max_features: 120}, "
       "mlesac: {cutoff_deg: 4, seed: 9}, refiner: {rotation_prior_sigma_rad: 0.001}}\n"
-      "peers: {scale: sog, registration_window_s: 30, tracker: {klt_window_px: 15, klt_reference_levels: 2}, "
-      "vo: {window_keyframes: 6, essential: {distance_thresh_baselines: 500}, bundle_adjustment: {huber_px: 2}}}");
+      "peers: {scale: sog, registration_window_s: 30, tracker: {klt_window_px: 15, klt_reference_levels: 2, klt_reference_views: 5}, "
+      "vo: {window_keyframes: 6, keyframe_weak_parallax_deg: 0.8, essential: {distance_thresh_baselines: 500}, bundle_adjustment: {huber_px: 2}}}");
   EXPECT_DOUBLE_EQ(c.paper.motion_prior_sigma_m, 0.05);
   EXPECT_FALSE(c.paper.refine);
   EXPECT_EQ(c.paper.tracker.max_features, 120);
@@ -49,6 +49,9 @@ TEST(EstimatorConfig, NestedKeysReachTheirFields) {
   EXPECT_DOUBLE_EQ(c.peers.vo.bundle_adjustment.huber_px, 2.0);
   EXPECT_EQ(c.peers.tracker.klt_window_px, 15);
   EXPECT_EQ(c.peers.tracker.klt_reference_levels, 2);
+  EXPECT_EQ(c.peers.tracker.klt_reference_views, 5);
+  EXPECT_DOUBLE_EQ(c.peers.vo.keyframe_weak_parallax_deg, 0.8);
+  EXPECT_EQ(load("peers: {}").peers.tracker.klt_reference_views, 3);
   EXPECT_EQ(load("peers: {}").peers.tracker.klt_reference_levels, 0);  // the map estimators: the finest level
   EXPECT_EQ(c.paper.tracker.klt_window_px, TrackerOptions{}.klt_window_px);  // sections stay apart
 }

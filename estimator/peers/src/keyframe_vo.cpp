@@ -271,11 +271,12 @@ VoResult KeyframeVo::trackMap(const Frame& f) {
   r.inliers = pose->inliers;
   r.status = TrackingStatus::kTracking;
   r.parallax_deg = parallaxDeg(window_.back(), f, r.pose.R_map_cam);
+  // A thin map: a keyframe to triangulate more, once a full window would gain a baseline by it.
+  const bool window_full = static_cast<int>(window_.size()) >= options_.window_keyframes;
+  const bool thin = r.inliers < options_.keyframe_min_map_inliers && frames_since_keyframe_ >= 2 &&
+                    (!window_full || r.parallax_deg >= options_.keyframe_weak_parallax_deg);
   const bool need = frames_since_keyframe_ >= options_.keyframe_max_frames ||
-                    r.parallax_deg >= options_.keyframe_parallax_deg ||
-                    (r.inliers < options_.keyframe_min_map_inliers && frames_since_keyframe_ >= 2 &&
-                     (r.parallax_deg >= options_.keyframe_weak_parallax_deg ||
-                      static_cast<int>(window_.size()) < options_.window_keyframes));
+                    r.parallax_deg >= options_.keyframe_parallax_deg || thin;
   if (need) {
     addKeyframe(f, r.pose);
     r.pose = window_.back().pose;

@@ -124,7 +124,6 @@ class FeatureTracker {
   std::vector<cv::Mat> prev_pyramid_;
   std::vector<cv::Mat> spare_pyramid_;  ///< buffers for the next frame's pyramid
   std::deque<ReferenceView> refs_;  ///< oldest first, at most klt_reference_views
-  std::int64_t ref_frame_ = -1;     ///< the newest reference view's frame (-1: none)
   std::vector<Track> tracks_;
   TrackerStats stats_;
   std::int64_t frame_index_ = -1;

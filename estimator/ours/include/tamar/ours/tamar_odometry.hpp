@@ -44,7 +44,7 @@ struct TamarOptions {
     t.klt_reference_frames = 20;     // bounds long tracks' drift, and checks the tracks it holds
     t.reference_replaces_fb = true;  // (docs/tamar.md: 20 + 10 runs on two routes)
     t.klt_reference_levels = 0;      // seeded within a pixel: the finest level alone (docs/estimator.md §5)
-    t.klt_reference_views = 3;       // a track keeps its first view for 60 frames (docs/peers.md, "Thin maps")
+    t.klt_reference_views = 3;       // a track keeps its first view for 60 frames (docs/peers.md, "Thin maps and held reference views")
     return t;
   }();
   peers::KeyframeVoOptions vo = [] {  ///< the peers' pipeline, with tamar's additions switched on

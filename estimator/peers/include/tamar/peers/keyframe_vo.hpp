@@ -44,7 +44,7 @@ struct KeyframeVoOptions {
   /// the parallax has reached keyframe_weak_parallax_deg (or while the window is not yet full).
   /// Without it a thin map (far banks) made a keyframe every other frame: a full window then spans
   /// a second of travel, its new points cannot be triangulated, the map stays thin, and the scale
-  /// runs (docs/peers.md, "Keyframes of a thin map"). A young map keeps every other frame: its
+  /// runs (docs/peers.md, "Thin maps and held reference views"). A young map keeps every other frame: its
   /// window loses nothing by it. 0 = every other frame, as before.
   double keyframe_weak_parallax_deg = 0.5;
   /// Local bundle adjustment window; its oldest bundle_adjustment.fixed_keyframes (4) are held.
