@@ -185,7 +185,11 @@ void kltAlonePerFrame(const synthetic::PlaneSequence& seq, const TrackerOptions&
                       std::vector<double>& per_cpu) {
   const cv::Size win(t.klt_window_px, t.klt_window_px);
   const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, t.klt_max_iterations, t.klt_epsilon);
-  std::vector<cv::Mat> prev;
+  // Two pyramids in turn, as FeatureTracker keeps them: buildOpticalFlowPyramid reuses the buffers
+  // of matching levels, so no frame pays for fresh pages. (A new pyramid each frame page-faults on
+  // its ~1.5 MB, and how much that costs varies from run to run on a virtual machine: the median
+  // swung 2.7-4.5 ms, and flattered every ratio.)
+  std::vector<cv::Mat> prev, cur;
   cv::buildOpticalFlowPyramid(seq.frames.front().image, prev, win, t.klt_pyramid_levels);
   for (std::size_t f = 1; f < seq.frames.size(); ++f) {
     std::vector<cv::Point2f> p0;
@@ -193,7 +197,6 @@ void kltAlonePerFrame(const synthetic::PlaneSequence& seq, const TrackerOptions&
                             t.block_size);  // not timed
     const double c0 = threadCpuMs();
     const auto t0 = std::chrono::steady_clock::now();
-    std::vector<cv::Mat> cur;
     cv::buildOpticalFlowPyramid(seq.frames[f].image, cur, win, t.klt_pyramid_levels);
     std::vector<cv::Point2f> p1;
     std::vector<uchar> st;
@@ -203,7 +206,7 @@ void kltAlonePerFrame(const synthetic::PlaneSequence& seq, const TrackerOptions&
     per_cpu.push_back(threadCpuMs() - c0);
     benchmark::DoNotOptimize(p1.data());
     per.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-    prev = std::move(cur);
+    std::swap(prev, cur);
   }
 }
 

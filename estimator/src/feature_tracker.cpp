@@ -235,6 +235,25 @@ void FeatureTracker::renewReference(const cv::Mat& image) {
   }
 }
 
+void goodFeaturesInMask(const cv::Mat& image, std::vector<cv::Point2f>& corners, int max_corners, double quality_level,
+                        double min_distance_px, const cv::Mat& mask, int block_size) {
+  corners.clear();
+  if (mask.empty()) {
+    cv::goodFeaturesToTrack(image, corners, max_corners, quality_level, min_distance_px, mask, block_size, false);
+    return;
+  }
+  const cv::Rect kept = cv::boundingRect(mask);
+  if (kept.area() == 0) return;  // nothing kept: Shi-Tomasi would find nothing either
+  // Sobel's 3x3 aperture reads real pixels beyond the submatrix; the box filter over block_size
+  // and the 3x3 dilation of the non-maximum test pad at its edge: a margin of both keeps every
+  // eigenvalue and maximum inside the mask as the whole image's. The outermost row and column of
+  // the submatrix are never candidates, as those of the image are not.
+  const int margin = block_size / 2 + 3;
+  const cv::Rect roi = (kept + cv::Size(2 * margin, 2 * margin) - cv::Point(margin, margin)) & cv::Rect(0, 0, image.cols, image.rows);
+  cv::goodFeaturesToTrack(image(roi), corners, max_corners, quality_level, min_distance_px, mask(roi), block_size, false);
+  for (auto& c : corners) c += cv::Point2f(static_cast<float>(roi.x), static_cast<float>(roi.y));
+}
+
 void FeatureTracker::detect(const cv::Mat& image, const cv::Mat& user_mask, const std::vector<cv::Mat>& pyramid) {
   // New features every frame: at least one cohort's share, so that tracks do not all retire in
   // the same frame (which would leave a frame with almost no correspondences every 5 frames).
@@ -269,12 +288,12 @@ void FeatureTracker::detect(const cv::Mat& image, const cv::Mat& user_mask, cons
     const cv::Mat& level1 = pyramid[2];
     cv::Mat mask_half;
     cv::resize(mask, mask_half, level1.size(), 0.0, 0.0, cv::INTER_NEAREST);
-    cv::goodFeaturesToTrack(level1, corners, std::max(4 * need, 64), options_.quality_level,
-                            0.5 * options_.min_distance_px, mask_half, std::max(3, options_.block_size / 2 + 1), false);
+    goodFeaturesInMask(level1, corners, std::max(4 * need, 64), options_.quality_level, 0.5 * options_.min_distance_px,
+                       mask_half, std::max(3, options_.block_size / 2 + 1));
     for (auto& c : corners) c *= 2.0f;  // pyrDown: half-resolution pixel i sits on full-resolution 2i
   } else {
-    cv::goodFeaturesToTrack(image, corners, std::max(4 * need, 64), options_.quality_level, options_.min_distance_px,
-                            mask, options_.block_size, false);
+    goodFeaturesInMask(image, corners, std::max(4 * need, 64), options_.quality_level, options_.min_distance_px, mask,
+                       options_.block_size);
   }
   const int cells = options_.grid_cols * options_.grid_rows;
   const int cap = std::max(1, (options_.max_features + cells - 1) / cells);

@@ -81,7 +81,9 @@ VisualOdometry::VisualOdometry(VoOptions options)
       front_(options_.frontEnd()),
       tracker_(options_.camera, options_.tracker),
       mlesac_(options_.mlesac),
-      refiner_(options_.refiner) {}
+      refiner_(options_.refiner) {
+  if (options_.water_mask_below_horizon_deg > 0.0) water_mask_.emplace(options_.camera, options_.water_mask_below_horizon_deg);
+}
 
 VoStats VisualOdometry::stats() const {
   VoStats s = stats_;
@@ -139,9 +141,9 @@ const std::vector<Track>& VisualOdometry::trackFeatures(const CameraFrame& frame
   std::optional<Eigen::Matrix3d> R_cur_prev;
   if (prev_R_world_cam_) R_cur_prev = R_wc.transpose() * *prev_R_world_cam_;
   cv::Mat mask = options_.mask;
-  if (options_.water_mask_below_horizon_deg > 0.0) {
+  if (water_mask_) {
     // Beyond the paper: keep features off the water (its texture moves with the waves).
-    const cv::Mat water = belowHorizonMask(options_.camera, R_wc, options_.water_mask_below_horizon_deg);
+    const cv::Mat water = water_mask_->mask(R_wc);
     if (mask.empty()) {
       mask = water;
     } else {

@@ -8,3 +8,4 @@ tamar_add_gtest(NAME test_estimator_tracker SOURCES test_tracker.cpp LIBS tamar:
 tamar_add_gtest(NAME test_estimator_visual_odometry SOURCES test_visual_odometry.cpp LIBS tamar::estimator tamar::synthetic opencv_imgcodecs)
 tamar_add_gtest(NAME test_estimator_euroc_orientation SOURCES test_euroc_orientation.cpp LIBS tamar::estimator)
 tamar_add_gtest(NAME test_estimator_front_end SOURCES test_front_end.cpp LIBS tamar::estimator)
+tamar_add_gtest(NAME test_estimator_water_mask SOURCES test_water_mask.cpp LIBS tamar::estimator)

@@ -3,6 +3,7 @@
 
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "tamar/estimator/epipolar.hpp"
@@ -219,6 +220,58 @@ TEST(Tracker, RealStaticFramesShowNoFalseMotion) {
   EXPECT_GT(disp.size(), 5000u);
   EXPECT_LT(p50, 1.0);
   EXPECT_LT(p95, 3.0);
+}
+
+}  // namespace
+}  // namespace tamar
+
+namespace tamar {
+namespace {
+
+// goodFeaturesInMask computes Shi-Tomasi over the mask's bounding box only; it must give exactly
+// the corners (and order) of cv::goodFeaturesToTrack over the whole image with the same mask:
+// masks like the water mask (a horizon, tilted), the tracker's circles around live tracks, a
+// small window, one at the image's edge, and one that keeps nothing.
+TEST(GoodFeaturesInMask, AreTheWholeImagesCornersInTheSameOrder) {
+  cv::Mat noise(300, 400, CV_8UC1);
+  cv::RNG rng(12345);
+  rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
+  cv::Mat image;
+  cv::GaussianBlur(noise, image, cv::Size(0, 0), 1.5);
+  std::vector<cv::Mat> masks;
+  for (int k = 0; k < 6; ++k) {  // tilted horizons with the tracker's circles
+    cv::Mat m(image.size(), CV_8UC1, cv::Scalar(0));
+    const int y0 = 100 + 20 * k, y1 = 160 - 15 * k;
+    const std::vector<cv::Point> sky{{0, 0}, {399, 0}, {399, y1}, {0, y0}};
+    cv::fillConvexPoly(m, sky, cv::Scalar(255));
+    m.rowRange(0, 4).setTo(0);
+    m.colRange(0, 4).setTo(0);
+    m.colRange(396, 400).setTo(0);
+    for (int c = 0; c < 40; ++c) cv::circle(m, {rng.uniform(0, 400), rng.uniform(0, 200)}, 6, cv::Scalar(0), -1);
+    masks.push_back(m);
+  }
+  cv::Mat window(image.size(), CV_8UC1, cv::Scalar(0));
+  window(cv::Rect(150, 90, 60, 40)).setTo(255);
+  masks.push_back(window);
+  cv::Mat edge(image.size(), CV_8UC1, cv::Scalar(0));
+  edge(cv::Rect(0, 250, 120, 50)).setTo(255);
+  masks.push_back(edge);
+  masks.push_back(cv::Mat(image.size(), CV_8UC1, cv::Scalar(0)));
+  masks.push_back(cv::Mat());
+  int compared = 0;
+  for (std::size_t i = 0; i < masks.size(); ++i)
+    for (const int max_corners : {64, 400})
+      for (const int block : {3, 5}) {
+        std::vector<cv::Point2f> whole, ours;
+        cv::goodFeaturesToTrack(image, whole, max_corners, 0.01, 6.0, masks[i], block, false);
+        goodFeaturesInMask(image, ours, max_corners, 0.01, 6.0, masks[i], block);
+        ASSERT_EQ(ours.size(), whole.size()) << "mask " << i << ", " << max_corners << " corners, block " << block;
+        for (std::size_t c = 0; c < whole.size(); ++c) {
+          EXPECT_EQ(ours[c], whole[c]) << "mask " << i << " corner " << c;
+          ++compared;
+        }
+      }
+  EXPECT_GT(compared, 2000);
 }
 
 }  // namespace

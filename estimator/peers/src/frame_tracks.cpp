@@ -9,7 +9,9 @@
 namespace tamar::peers {
 
 FrameTracks::FrameTracks(const PinholeRadtan& camera, const TrackerOptions& tracker, double water_mask_below_horizon_deg)
-    : camera_(camera), water_mask_below_horizon_deg_(water_mask_below_horizon_deg), tracker_(camera, tracker) {}
+    : camera_(camera), water_mask_below_horizon_deg_(water_mask_below_horizon_deg), tracker_(camera, tracker) {
+  if (water_mask_below_horizon_deg_ > 0.0) water_mask_.emplace(camera_, water_mask_below_horizon_deg_);
+}
 
 namespace {
 bool sameAttitude(const std::optional<Eigen::Matrix3d>& a, const std::optional<Eigen::Matrix3d>& b) {
@@ -38,8 +40,7 @@ FrameTracks::Tracked FrameTracks::track(const CameraFrame& frame, const std::opt
   std::optional<Eigen::Matrix3d> R_cur_prev;
   if (R_wc_gyro && prev_R_world_cam_gyro_) R_cur_prev = R_wc_gyro->transpose() * *prev_R_world_cam_gyro_;
   cv::Mat mask;
-  if (R_wc_gyro && water_mask_below_horizon_deg_ > 0.0)
-    mask = belowHorizonMask(camera_, *R_wc_gyro, water_mask_below_horizon_deg_);
+  if (R_wc_gyro && water_mask_) mask = water_mask_->mask(*R_wc_gyro);
   last_.tracks = &tracker_.track(grey, R_cur_prev, mask);
   if (R_wc_gyro) prev_R_world_cam_gyro_ = R_wc_gyro;
   last_.tracking_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

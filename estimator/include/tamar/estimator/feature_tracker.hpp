@@ -81,6 +81,15 @@ struct TrackerStats {
   int detected = 0;       ///< new corners this frame
 };
 
+/// cv::goodFeaturesToTrack (Shi-Tomasi, no Harris) over only the rows and columns the mask keeps,
+/// plus a margin: the same corners, in the same order, as over the whole image. Shi-Tomasi's
+/// threshold is relative to the best corner *inside* the mask, the eigenvalues within the margin
+/// are those of the whole image (the filters read real pixels beyond a submatrix's edge), and the
+/// minimum-distance rule does not depend on where the image starts. On a side-looking camera the
+/// water mask drops the lower half of the frame, which this does not compute.
+void goodFeaturesInMask(const cv::Mat& image, std::vector<cv::Point2f>& corners, int max_corners, double quality_level,
+                        double min_distance_px, const cv::Mat& mask, int block_size);
+
 class FeatureTracker {
  public:
   FeatureTracker(PinholeRadtan camera, TrackerOptions options = {});

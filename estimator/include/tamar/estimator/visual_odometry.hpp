@@ -28,6 +28,7 @@
 #include "tamar/estimator/mlesac.hpp"
 #include "tamar/estimator/odometry.hpp"
 #include "tamar/estimator/orientation_integrator.hpp"
+#include "tamar/estimator/water_mask.hpp"
 #include "tamar/estimator/window_refiner.hpp"
 
 namespace tamar {
@@ -180,6 +181,7 @@ class VisualOdometry : public Odometry {
   VoOptions options_;
   FrontEnd front_;  ///< attitude, gyro, heading alignment, anchoring, speed and crab (shared)
   FeatureTracker tracker_;
+  std::optional<WaterMask> water_mask_;  ///< with water_mask_below_horizon_deg > 0
   TranslationMlesac mlesac_;
   WindowRefiner refiner_;
 

@@ -16,6 +16,7 @@
 
 #include "tamar/estimator/camera_model.hpp"
 #include "tamar/estimator/feature_tracker.hpp"
+#include "tamar/estimator/water_mask.hpp"
 #include "tamar/estimator/front_end.hpp"
 #include "tamar/estimator/messages.hpp"
 
@@ -52,6 +53,7 @@ class FrameTracks {
  private:
   PinholeRadtan camera_;
   double water_mask_below_horizon_deg_;
+  std::optional<WaterMask> water_mask_;  ///< with water_mask_below_horizon_deg > 0
   FeatureTracker tracker_;
   std::optional<Eigen::Matrix3d> prev_R_world_cam_gyro_;
   // The last call, for reuse.
