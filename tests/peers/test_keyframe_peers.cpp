@@ -293,6 +293,50 @@ TEST(KeyframePeersOptions, RejectBadValues) {
   EXPECT_EQ(peerScaleFromString("sog"), PeerScale::kSog);
 }
 
+// tamar's gauge (position priors from the GPS track, opengv2pt's pipeline otherwise): while the
+// newest keyframe has a prior (the GPS is valid) the priors hold the gauge and no keyframe is
+// held; from the first keyframe without one the oldest fixed_keyframes are held, even while a few
+// window keyframes still have priors (those span too little to hold the scale: docs/tamar.md,
+// "The scale at the loss of the GPS").
+TEST(KeyframePeersOpengv2pt, PriorsHoldTheGaugeOnlyWhileTheNewestKeyframeHasOne) {
+  auto opt = passage(25);
+  opt.duration_s = 40.0;
+  const auto seq = synthetic::makeBankSequence(opt);
+  KeyframeVoOptions o;
+  o.setFocal(seq.camera.fx_px);
+  o.position_prior_sigma_m = 0.5;
+  KeyframeVo vo(PeerMethod::kOpengv2pt, o);
+  std::size_t keyframes = 0;
+  int during_gps = 0, transition = 0, outage = 0;
+  for (std::size_t k = 0; k < seq.frame_t_ns.size(); ++k) {
+    const bool gps = nsToSeconds(seq.frame_t_ns[k]) < opt.outage_start_s;
+    std::optional<Eigen::Vector3d> p;
+    if (gps) p = seq.T_world_cam[k].translation();
+    vo.track(seq.frame_t_ns[k], seq.tracks[k], seq.T_world_cam[k].linear(), p, p);
+    if (vo.keyframes().size() == keyframes) continue;
+    keyframes = vo.keyframes().size();
+    const auto& cams = vo.lastWindow().cameras;
+    if (cams.size() < static_cast<std::size_t>(o.window_keyframes)) continue;  // a young map
+    int priors = 0, held = 0;
+    for (const auto& c : cams) {
+      priors += c.p_prior.has_value();
+      held += c.fixed;
+    }
+    for (int i = 0; i < held; ++i) EXPECT_TRUE(cams[static_cast<std::size_t>(i)].fixed) << "the held are the oldest";
+    if (cams.back().p_prior) {
+      EXPECT_EQ(held, 0) << "keyframe " << keyframes << ": GPS valid, the priors hold the gauge";
+      ++during_gps;
+    } else {
+      EXPECT_EQ(held, o.bundle_adjustment.fixed_keyframes) << "keyframe " << keyframes << " (" << priors << " priors left)";
+      transition += priors >= 2;
+      outage += priors == 0;
+    }
+  }
+  EXPECT_GT(during_gps, 5);
+  EXPECT_GT(transition, 3);  // windows with priors left at their old end
+  EXPECT_GT(outage, 5);
+}
+
 // The map must be upright: the registration fits scale, yaw and a horizontal offset, taking the
 // map's x-y plane as level. essential5pt, which needs no attitude to track, once started its map on
 // the very first frame, before the front end had one, in that camera's frame (y down): the

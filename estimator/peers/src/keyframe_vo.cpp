@@ -396,9 +396,13 @@ void KeyframeVo::adjustWindow() {
   // is no such error to mend, and one held coordinate is a weak scale gauge (opengv2pt's map after
   // a loss on bohetherick seed 17524748903548872501 grew 93-fold with it).
   if (rotationsAdjusted() && fixed >= static_cast<int>(window_.size())) fixed = 1;
-  // tamar: keyframes with position priors (the GPS track) hold the gauge themselves; the held
-  // oldest keyframes are needed only once fewer than two priors are left in the window.
-  if (options_.position_prior_sigma_m > 0.0 &&
+  // tamar: while the GPS is valid (the newest keyframe has a position prior, and so does the
+  // window), the priors (the GPS track) hold the gauge themselves. From the first keyframe without
+  // one, the oldest keyframes are held, as in the rest of the outage: the priors left at the
+  // window's old end span only one to three keyframe baselines, the reprojection cost is flat in
+  // scale, and the GPS track's error over that span (a few cm in 1.5-4.5 m) became the scale of
+  // the whole map for the rest of the outage (docs/tamar.md, "The scale at the loss of the GPS").
+  if (options_.position_prior_sigma_m > 0.0 && window_.back().p_prior.has_value() &&
       std::count_if(window_.begin(), window_.end(), [](const Keyframe& k) { return k.p_prior.has_value(); }) >= 2)
     fixed = 0;
   for (std::size_t k = 0; k < window_.size(); ++k) {
