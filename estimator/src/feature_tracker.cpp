@@ -162,7 +162,7 @@ void FeatureTracker::refineFromReference(const std::vector<cv::Mat>& pyramid) {
   const cv::Size win(options_.klt_window_px, options_.klt_window_px);
   const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, options_.klt_max_iterations,
                               options_.klt_epsilon);
-  const int levels = options_.klt_reference_levels < 0 ? options_.klt_pyramid_levels : options_.klt_reference_levels;
+  const int levels = referenceLevels();
   const double max2 = options_.fb_max_error_px * options_.fb_max_error_px;
   std::vector<char> disagreed(tracks_.size(), 0);
   // One KLT call per held view, over the tracks it holds (oldest view first).
@@ -210,6 +210,10 @@ const FeatureTracker::ReferenceView* FeatureTracker::heldView(std::int64_t frame
   return nullptr;
 }
 
+int FeatureTracker::referenceLevels() const {
+  return options_.klt_reference_levels < 0 ? options_.klt_pyramid_levels : options_.klt_reference_levels;
+}
+
 bool FeatureTracker::referenceChecks(const Track& t) const {
   return options_.reference_replaces_fb && options_.klt_reference_frames > 0 && heldView(t.ref_frame) != nullptr;
 }
@@ -223,7 +227,7 @@ void FeatureTracker::renewReference(const cv::Mat& image) {
     view = std::move(refs_.front());
     refs_.pop_front();
   }
-  const int levels = options_.klt_reference_levels < 0 ? options_.klt_pyramid_levels : options_.klt_reference_levels;
+  const int levels = referenceLevels();
   cv::buildOpticalFlowPyramid(image, view.pyramid, cv::Size(options_.klt_window_px, options_.klt_window_px), levels);
   view.frame = frame_index_;
   refs_.push_back(std::move(view));

@@ -53,9 +53,20 @@ TEST(WaterMask, EachCellIsTheVerdictOfItsCentreRay) {
     EXPECT_LT(above, (cam.height_px / 5 + 1) * (cam.width_px / 7 + 1)) << "trial " << trial;
   }
   EXPECT_GT(checked, 10000);
-  // The one-off function is the same mask.
+  // The one-off function, with cells of another size: each 4 px cell is its centre ray's verdict.
   const Eigen::Matrix3d R = attitude(0.3, 0.05, -0.02);
-  EXPECT_EQ(cv::countNonZero(belowHorizonMask(cam, R, below_deg, cell) != water.mask(R)), 0);
+  const cv::Mat fine = belowHorizonMask(cam, R, below_deg, 4);
+  int fine_checked = 0;
+  for (int v = 0; v < cam.height_px; v += 3)
+    for (int u = 0; u < cam.width_px; u += 5) {
+      const Eigen::Vector2d centre((u / 4 + 0.5) * 4 - 0.5, (v / 4 + 0.5) * 4 - 0.5);
+      const double elevation = std::asin(std::clamp((R * cam.unproject(centre)).normalized().z(), -1.0, 1.0));
+      if (std::abs(elevation + below_deg * M_PI / 180.0) < 1e-9) continue;
+      EXPECT_EQ(fine.at<std::uint8_t>(v, u), elevation >= -below_deg * M_PI / 180.0 ? 255 : 0) << "(" << u << ", " << v << ")";
+      ++fine_checked;
+    }
+  EXPECT_GT(fine_checked, 10000);
+  EXPECT_GT(cv::countNonZero(fine != water.mask(R)), 0);  // the cell size is honoured: the edges differ
 }
 
 // Level, the horizon crosses the image at the principal point's row, and the mask's edge lies

@@ -9,8 +9,8 @@
 namespace tamar::peers {
 
 FrameTracks::FrameTracks(const PinholeRadtan& camera, const TrackerOptions& tracker, double water_mask_below_horizon_deg)
-    : camera_(camera), water_mask_below_horizon_deg_(water_mask_below_horizon_deg), tracker_(camera, tracker) {
-  if (water_mask_below_horizon_deg_ > 0.0) water_mask_.emplace(camera_, water_mask_below_horizon_deg_);
+    : camera_(camera), tracker_(camera, tracker) {
+  if (water_mask_below_horizon_deg > 0.0) water_mask_.emplace(camera_, water_mask_below_horizon_deg);
 }
 
 namespace {

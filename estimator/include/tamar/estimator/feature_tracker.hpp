@@ -126,6 +126,8 @@ class FeatureTracker {
   bool referenceChecks(const Track& t) const;
   /// The held view of that frame, or nullptr.
   const ReferenceView* heldView(std::int64_t frame) const;
+  /// The pyramid levels the reference pass climbs (klt_reference_levels; -1: klt_pyramid_levels).
+  int referenceLevels() const;
 
   PinholeRadtan camera_;
   TrackerOptions options_;

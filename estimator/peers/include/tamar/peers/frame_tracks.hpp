@@ -52,7 +52,6 @@ class FrameTracks {
 
  private:
   PinholeRadtan camera_;
-  double water_mask_below_horizon_deg_;
   std::optional<WaterMask> water_mask_;  ///< with water_mask_below_horizon_deg > 0
   FeatureTracker tracker_;
   std::optional<Eigen::Matrix3d> prev_R_world_cam_gyro_;
