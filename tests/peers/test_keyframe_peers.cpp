@@ -205,19 +205,50 @@ TEST(KeyframePeersEssential5pt, KeyframeDirectionsAndScaleOverFivePassages) {
   EXPECT_LE(failed, 1) << "passages whose keyframes point the wrong way";
 }
 
-// opengv2pt only: essential5pt lost its map on this passage (seed 22) and ended 5x too far
-// (docs/peers.md); a test that cannot pass would only be switched off.
-TEST(KeyframePeersOpengv2pt, FollowSpeedChangeInOutageWhereFrozenSogDoesNot) {
-  const PeerMethod method = PeerMethod::kOpengv2pt;
-  auto opt = passage(22);
+// A 25 % speed change 10 s into the outage (44 s passage): the map carries the scale and follows
+// it; the last SOG reading, frozen, does not. Truth: 30 m before the change + 52.5 m after =
+// 82.5 m; frozen SOG says 72 m (-13 %).
+struct SpeedChangeRatios {
+  double map = 0.0, sog = 0.0;  ///< outage distance over the truth's
+};
+SpeedChangeRatios speedChangeRatios(PeerMethod method, std::uint64_t seed) {
+  auto opt = passage(seed);
   opt.duration_s = 44.0;
   opt.speed_change_at_s = 30.0;  // 10 s into the outage: +25 %
   const auto seq = synthetic::makeBankSequence(opt);
   const auto map = outageDistance(seq, runPeer(method, seq, PeerScale::kMap), opt.outage_start_s);
   const auto sog = outageDistance(seq, runPeer(method, seq, PeerScale::kSog), opt.outage_start_s);
-  // Truth: 30 m before the change + 52.5 m after = 82.5 m; frozen SOG says 72 m (-13 %).
-  EXPECT_NEAR(map.estimated / map.truth, 1.0, 0.02) << "map: " << map.estimated << " m of " << map.truth;
-  EXPECT_LT(sog.estimated / sog.truth, 0.92) << "sog: " << sog.estimated << " m of " << sog.truth;
+  std::printf("%s seed %llu, speed change: map %.1f m, frozen SOG %.1f m, of %.1f m\n",
+              method == PeerMethod::kEssential5pt ? "essential5pt" : "opengv2pt", static_cast<unsigned long long>(seed),
+              map.estimated, sog.estimated, map.truth);
+  return {map.estimated / map.truth, sog.estimated / sog.truth};
+}
+
+TEST(KeyframePeersOpengv2pt, FollowSpeedChangeInOutageWhereFrozenSogDoesNot) {
+  const auto r = speedChangeRatios(PeerMethod::kOpengv2pt, 22);
+  EXPECT_NEAR(r.map, 1.0, 0.02) << "map";
+  EXPECT_LT(r.sog, 0.92) << "frozen sog";
+}
+
+// essential5pt on five passages, judged on the medians as its directions and scale above: on some
+// passages its map takes a wrong yaw and curls, and then neither scale gives the distance.
+// Measured 2026-12-24 (session 15), seeds 22-82 by 10, outage distance over the truth's: map
+// 0.597, 0.414, 1.045, 0.981, 0.986, 0.978, 0.996; frozen SOG 0.461, 0.411, 0.754, 0.771, 0.790,
+// 0.790, 0.803 (opengv2pt: map 0.991-1.011, SOG 0.831-0.845 on the same seven).
+TEST(KeyframePeersEssential5pt, FollowSpeedChangeInOutageOverFivePassages) {
+  std::vector<double> map, sog;
+  int missed = 0;
+  for (const std::uint64_t seed : {22, 32, 42, 52, 62}) {
+    const auto r = speedChangeRatios(PeerMethod::kEssential5pt, seed);
+    map.push_back(r.map);
+    sog.push_back(r.sog);
+    missed += std::abs(r.map - 1.0) > 0.10 ? 1 : 0;
+  }
+  std::sort(map.begin(), map.end());
+  std::sort(sog.begin(), sog.end());
+  EXPECT_NEAR(map[2], 1.0, 0.03) << "median over five passages, map";
+  EXPECT_LT(sog[2], 0.92) << "median over five passages, frozen SOG";
+  EXPECT_LE(missed, 2) << "passages whose map misses the distance by more than 10 %";
 }
 
 // A camera that sees nothing for a second in the outage: the map is lost and a new one starts,
