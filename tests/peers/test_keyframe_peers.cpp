@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include "tamar/peers/peer_odometry.hpp"
 #include "tamar/synthetic/bank_sequence.hpp"
@@ -23,8 +24,10 @@ struct PeerRun {
 };
 
 PeerRun runPeer(PeerMethod method, const synthetic::BankSequence& seq, PeerScale scale = PeerScale::kMap,
-                const KeyframeVoOptions& vo = {}, KeyframeVo::WindowProblem* last_window = nullptr) {
+                const KeyframeVoOptions& vo = {}, KeyframeVo::WindowProblem* last_window = nullptr,
+                const std::function<void(PeerOptions&)>& tweak = nullptr) {
   PeerOptions o;
+  if (tweak) tweak(o);
   o.vo = vo;
   o.camera = seq.camera;
   o.front_end.orientation.R_cam_imu = seq.R_cam_imu;
@@ -176,6 +179,9 @@ TEST(KeyframePeersOpengv2pt, CovisibleKeyframesAreHeldInTheAdjustment) {
 // fragile from one passage to the next, so it is measured over five and judged on the medians;
 // the bounds sit just above what it measures, so that it cannot get worse unnoticed.
 // docs/peers.md says why ("The sideways ambiguity"). Measured (seeds 21-61):
+// - 2026-12-24 (session 15), a reversed map discarded while the GPS is valid (seed 41 alone
+//   changes): p90 7.78, 1.68, 4.32, 3.25, 1.97 deg; drift 7.5, 0.5, 4.1, 3.1, 3.8 %; attitude drift
+//   4.1, 0.2, 2.8, 5.3, 2.6 deg; medians 3.3 deg, 3.8 % and 2.8 deg; none points backwards.
 // - 2026-12-24 (session 13), a thin full window waits for 0.5 deg of parallax: only seed 21
 //   moved (drift 3.2 -> 7.5 %; it loses its young map in the GPS segment with or without the
 //   rule); medians 3.3 deg, 3.8 % and 4.1 deg.
@@ -201,8 +207,8 @@ TEST(KeyframePeersEssential5pt, KeyframeDirectionsAndScaleOverFivePassages) {
   std::sort(rotation.begin(), rotation.end());
   EXPECT_LT(p90[2], 4.0) << "median over five passages of the keyframe direction p90";
   EXPECT_LT(drift[2], 0.04) << "median over five passages of the scale drift per 100 m";
-  EXPECT_LT(rotation[2], 5.0) << "median over five passages of the attitude drift over the outage (deg)";
-  EXPECT_LE(failed, 1) << "passages whose keyframes point the wrong way";
+  EXPECT_LT(rotation[2], 3.5) << "median over five passages of the attitude drift over the outage (deg)";
+  EXPECT_EQ(failed, 0) << "passages whose keyframes point the wrong way";
 }
 
 // A 25 % speed change 10 s into the outage (44 s passage): the map carries the scale and follows
@@ -230,11 +236,12 @@ TEST(KeyframePeersOpengv2pt, FollowSpeedChangeInOutageWhereFrozenSogDoesNot) {
   EXPECT_LT(r.sog, 0.92) << "frozen sog";
 }
 
-// essential5pt on five passages, judged on the medians as its directions and scale above: on some
-// passages its map takes a wrong yaw and curls, and then neither scale gives the distance.
-// Measured 2026-12-24 (session 15), seeds 22-82 by 10, outage distance over the truth's: map
-// 0.597, 0.414, 1.045, 0.981, 0.986, 0.978, 0.996; frozen SOG 0.461, 0.411, 0.754, 0.771, 0.790,
-// 0.790, 0.803 (opengv2pt: map 0.991-1.011, SOG 0.831-0.845 on the same seven).
+// essential5pt on five passages, judged on the medians as its directions and scale above.
+// Measured 2026-12-24 (session 15), outage distance over the truth's, seeds 22-62: map 0.985,
+// 0.977, 1.045, 0.981, 0.987, frozen SOG 0.758, 0.733, 0.754, 0.771, 0.790. Before a reversed map
+// was discarded while the GPS is valid, seeds 22 and 32 started reversed and curled (map 0.597 and
+// 0.414, SOG 0.461 and 0.411): neither scale gives the distance then. Seeds 72, 82: map 0.978,
+// 0.996 (opengv2pt: map 0.991-1.011, SOG 0.831-0.845 on seeds 22-82).
 TEST(KeyframePeersEssential5pt, FollowSpeedChangeInOutageOverFivePassages) {
   std::vector<double> map, sog;
   int missed = 0;
@@ -248,7 +255,7 @@ TEST(KeyframePeersEssential5pt, FollowSpeedChangeInOutageOverFivePassages) {
   std::sort(sog.begin(), sog.end());
   EXPECT_NEAR(map[2], 1.0, 0.03) << "median over five passages, map";
   EXPECT_LT(sog[2], 0.92) << "median over five passages, frozen SOG";
-  EXPECT_LE(missed, 2) << "passages whose map misses the distance by more than 10 %";
+  EXPECT_EQ(missed, 0) << "passages whose map misses the distance by more than 10 %";
 }
 
 // A camera that sees nothing for a second in the outage: the map is lost and a new one starts,
@@ -319,6 +326,11 @@ TEST(KeyframePeersOptions, RejectBadValues) {
   o.vo.keyframe_weak_parallax_deg = -0.1;
   EXPECT_THROW(o.validate(), std::invalid_argument);
   o.vo.keyframe_weak_parallax_deg = std::nan("");
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+  o = PeerOptions{};
+  o.registration_max_attitude_error_deg = 0.0;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+  o.registration_max_attitude_error_deg = 181.0;
   EXPECT_THROW(o.validate(), std::invalid_argument);
   EXPECT_THROW(peerScaleFromString("gps"), std::invalid_argument);
   EXPECT_EQ(peerScaleFromString("sog"), PeerScale::kSog);
@@ -394,6 +406,36 @@ TEST(KeyframePeersEssential5pt, StartsItsMapOnlyOnceTheFrontEndHasAnAttitude) {
   EXPECT_EQ(kf0.t_ns, seq.frame_t_ns[first_with_attitude]);
   // The first keyframe is never adjusted (held): the map's axes are the world's.
   EXPECT_LT((kf0.pose.R_map_cam - seq.T_world_cam[first_with_attitude].linear()).norm(), 1e-9);
+}
+
+// The depth-reversed twin: on this passage (seed 41) essential5pt's two-view start takes a
+// backward step while yawing, with near and far points swapped. That map is consistent with the
+// images, keeps yawing ~2 deg/s, and registers to the straight GPS track with a yaw of ~180 deg:
+// without the check its attitude at the loss of the GPS is 155 deg off, its keyframes point
+// backwards (direction p90 178.7 deg) and it ends 37 m short of a 108 m outage (measured
+// 2026-12-24, session 15). Checked against the front end's attitude at each registration, the
+// map is discarded while the GPS is valid and a new one started.
+TEST(KeyframePeersEssential5pt, AReversedMapIsDiscardedWhileGpsIsValid) {
+  const auto opt = passage(41);
+  const auto seq = synthetic::makeBankSequence(opt);
+  const std::size_t k = frameAt(seq, secondsToNs(opt.outage_start_s + 2.0));
+  auto attitudeErrorDeg = [&](const PeerRun& run) {
+    const Eigen::Matrix3d E = run.poses[k].T_world_cam.linear() * seq.T_world_cam[k].linear().transpose();
+    return Eigen::AngleAxisd(E).angle() * 180.0 / M_PI;
+  };
+  const PeerRun checked = runPeer(PeerMethod::kEssential5pt, seq);
+  const PeerRun unchecked = runPeer(PeerMethod::kEssential5pt, seq, PeerScale::kMap, {}, nullptr,
+                                    [](PeerOptions& o) { o.registration_max_attitude_error_deg = 180.0; });
+  std::printf("attitude error 2 s into the outage: %.1f deg checked (%d maps discarded), %.1f deg unchecked\n",
+              attitudeErrorDeg(checked), checked.stats.maps_discarded, attitudeErrorDeg(unchecked));
+  EXPECT_EQ(unchecked.stats.maps_discarded, 0);
+  EXPECT_GT(attitudeErrorDeg(unchecked), 90.0) << "the passage no longer starts reversed";
+  EXPECT_GE(checked.stats.maps_discarded, 1);
+  // A discarded map is not a lost one, though it starts a new epoch too.
+  ASSERT_FALSE(checked.keyframes.empty());
+  EXPECT_EQ(checked.stats.map_losses + checked.stats.maps_discarded, checked.keyframes.back().epoch);
+  EXPECT_LT(attitudeErrorDeg(checked), 10.0);
+  EXPECT_NEAR(outageDistance(seq, checked, opt.outage_start_s).estimated / 108.0, 1.0, 0.15);
 }
 
 // A young map's two-view start is adjusted. Until the window held more keyframes than

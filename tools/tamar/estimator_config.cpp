@@ -146,6 +146,7 @@ void applyPeers(Reader& parent, const char* key, peers::PeerOptions& o) {
   s.get("registration_min_keyframes", o.registration_min_keyframes);
   s.get("register_to_velocity", o.register_to_velocity);
   s.get("registration_min_extent_m", o.registration_min_extent_m);
+  s.get("registration_max_attitude_error_deg", o.registration_max_attitude_error_deg);
   s.getAs("scale", o.scale, [](const std::string& v) { return peers::peerScaleFromString(v); });
   applyTracker(s, "tracker", o.tracker);
   applyKeyframeVo(s, "vo", o.vo);

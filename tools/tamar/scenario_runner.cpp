@@ -425,7 +425,7 @@ nlohmann::json scoreEstimator(const hil::EstimatorFeed& feed, const eval::Trajec
     const peers::PeerStats ps = peer->stats();
     e["map"] = {{"keyframes", ps.keyframes},       {"map_points", ps.map_points},
                 {"map_points_created", ps.map_points_created}, {"far_points", ps.far_points},
-                {"map_losses", ps.map_losses},
+                {"map_losses", ps.map_losses}, {"maps_discarded", ps.maps_discarded},
                 {"registrations", ps.registrations}, {"scale", num(ps.scale)},
                 {"vo_statuses", ps.vo_statuses}};
   }

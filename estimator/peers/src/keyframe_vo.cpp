@@ -122,7 +122,7 @@ MapPose KeyframeVo::predict(TimeNs t_ns, const std::optional<Eigen::Matrix3d>& R
   return p;
 }
 
-void KeyframeVo::startMap(const Frame& f, const MapPose& pose) {
+void KeyframeVo::clearMap() {
   window_.clear();
   retired_.clear();
   points_.clear();
@@ -131,6 +131,18 @@ void KeyframeVo::startMap(const Frame& f, const MapPose& pose) {
   initialised_ = false;
   frames_since_keyframe_ = 0;
   failures_ = 0;
+}
+
+void KeyframeVo::discardMap() {
+  ++epoch_;
+  clearMap();
+  last_pose_.reset();
+  have_velocity_ = false;
+  keyframe_speeds_.clear();
+}
+
+void KeyframeVo::startMap(const Frame& f, const MapPose& pose) {
+  clearMap();
   Keyframe kf;
   kf.t_ns = f.t_ns;
   kf.pose = pose;

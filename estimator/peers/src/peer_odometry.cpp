@@ -22,6 +22,8 @@ void PeerOptions::validate() const {
   if (!(registration_window_s > 0.0)) throw std::invalid_argument("peers.registration_window_s must be > 0");
   if (registration_min_keyframes < 3) throw std::invalid_argument("peers.registration_min_keyframes must be >= 3");
   if (!(registration_min_extent_m >= 0.0)) throw std::invalid_argument("peers.registration_min_extent_m must be >= 0");
+  if (!(registration_max_attitude_error_deg > 0.0 && registration_max_attitude_error_deg <= 180.0))
+    throw std::invalid_argument("peers.registration_max_attitude_error_deg must be in (0, 180]");
 }
 
 namespace {
@@ -76,6 +78,17 @@ void PeerOdometry::refitRegistration(TimeNs t_ns) {
   }
 }
 
+void PeerOdometry::checkRegisteredAttitude(const Eigen::Matrix3d& R_map_cam, const Eigen::Matrix3d& R_world_cam_front_end) {
+  if (!registration_) return;
+  const Eigen::Matrix3d R_world_cam = registration_->R_world_map * R_map_cam;
+  const double error_deg = Eigen::AngleAxisd(R_world_cam * R_world_cam_front_end.transpose()).angle() * 180.0 / M_PI;
+  if (error_deg <= options_.registration_max_attitude_error_deg) return;
+  vo_.discardMap();
+  registration_.reset();
+  anchors_.clear();
+  ++maps_discarded_;
+}
+
 PoseEstimate PeerOdometry::addTracks(TimeNs t_ns, const std::vector<Track>& tracks) {
   if (t_ns <= prev_t_ns_) return output_.lost(t_ns);
   PoseEstimate out;
@@ -100,6 +113,8 @@ PoseEstimate PeerOdometry::addTracks(TimeNs t_ns, const std::vector<Track>& trac
     while (!anchors_.empty() && nsToSeconds(t_ns - anchors_.front().t_ns) > options_.registration_window_s)
       anchors_.erase(anchors_.begin());
     refitRegistration(t_ns);
+    // The map's own rotations only: opengv2pt's are the gyro's.
+    if (method_ == PeerMethod::kEssential5pt && R_wc_gyro) checkRegisteredAttitude(vo.pose.R_map_cam, *R_wc_gyro);
   }
   out = output_.choose(out, R_wc_gyro, p_gps, vo.pose.p_cam_in_map,
                        [&](const Eigen::Matrix3d& R) { return outagePose(t_ns, vo, R); });
@@ -146,8 +161,9 @@ PeerStats PeerOdometry::stats() const {
   s.map_points = vo_.mapPoints();
   s.map_points_created = vo_.mapPointsCreated();
   s.far_points = vo_.farPoints();
-  s.map_losses = vo_.epoch();
+  s.map_losses = vo_.epoch() - maps_discarded_;  // a discarded map starts a new epoch too
   s.registrations = registrations_;
+  s.maps_discarded = maps_discarded_;
   s.scale = registration_ ? registration_->scale : 0.0;
   s.vo_statuses = vo_statuses_;
   return s;

@@ -139,6 +139,9 @@ class KeyframeVo {
   /// Far points in the last adjustment (KeyframeVoOptions::far_points).
   std::size_t farPoints() const { return last_window_.far.points.size(); }
   int epoch() const { return epoch_; }
+  /// Drop the map (a new epoch); the next frame starts a new one as the first was started: in
+  /// the front end's attitude, its unit from the GPS anchors, nothing carried from this one.
+  void discardMap();
   bool everInitialised() const { return ever_initialised_; }
   PeerMethod method() const { return method_; }
   /// tamar (bundle_adjustment.gyro_noise_rad_per_sqrt_s > 0): the gyro bias the adjustments
@@ -182,6 +185,7 @@ class KeyframeVo {
   BaHostedPoints collectFarPoints(const std::vector<BaCamera>& cams, std::size_t w0, std::vector<std::uint64_t>& ids) const;
   void keepFarPoints(const std::vector<BaCamera>& cams, std::size_t w0, const BaHostedPoints& far,
                      const std::vector<std::uint64_t>& ids);
+  void clearMap();  ///< the window, points and counters (not the epoch, nor what a new map carries)
   void startMap(const Frame& f, const MapPose& pose);
   std::size_t pushKeyframe(const Frame& f, const MapPose& pose);
   void setLast(TimeNs t_ns, const MapPose& pose);

@@ -54,6 +54,14 @@ struct PeerOptions {
   double registration_window_s = 60.0;  ///< keyframes of the last this many seconds of GPS fit the similarity
   int registration_min_keyframes = 5;
   double registration_min_extent_m = 5.0;  ///< GPS anchors must span this much
+  /// essential5pt (whose rotations are the map's own; opengv2pt's are the gyro's): while GPS is
+  /// valid, a registered map whose newest keyframe's attitude (in the world, through
+  /// the registration) is further than this from the front end's (gravity and the course's
+  /// heading: what every estimator outputs while the fix is valid) is discarded, and a new one
+  /// started. essential5pt's two-view start can take the depth-reversed twin of the true motion (a
+  /// backward step while yawing, points near for far): a consistent map that registers to the GPS
+  /// track 150-180 deg off (docs/peers.md, "A reversed map"). An honest map disagrees by degrees.
+  double registration_max_attitude_error_deg = 30.0;
   double water_mask_below_horizon_deg = 1.5;  ///< as VoOptions: the same mask as ours
   void validate() const;               ///< throws std::invalid_argument naming the field
   /// What decides the tracks (the wiring shares a FrameTracks between equal keys).
@@ -70,6 +78,7 @@ struct PeerStats {
   std::size_t far_points = 0;          ///< in the last adjustment (KeyframeVoOptions::far_points; 0 for opengv2pt)
   int map_losses = 0;
   std::size_t registrations = 0;       ///< similarity fits while GPS was valid
+  int maps_discarded = 0;              ///< registered maps refused for their attitude (registration_max_attitude_error_deg)
   double scale = 0.0;                  ///< world metres per map unit, last fit
   std::map<std::string, int> vo_statuses;  ///< the map's own status, GPS or not
 };
@@ -95,6 +104,8 @@ class PeerOdometry : public Odometry {
 
  private:
   void refitRegistration(TimeNs t_ns);
+  /// After a refit: discard the map if its attitude disagrees with the front end's (options).
+  void checkRegisteredAttitude(const Eigen::Matrix3d& R_map_cam, const Eigen::Matrix3d& R_world_cam_front_end);
   PoseEstimate outagePose(TimeNs t_ns, const VoResult& vo, const Eigen::Matrix3d& R_wc_gyro);
 
   PeerMethod method_;
@@ -115,6 +126,7 @@ class PeerOdometry : public Odometry {
   std::optional<Eigen::Vector3d> gps_track_m_;  ///< the velocity-integrated GPS track at the last frame
   std::optional<MapToWorld> registration_;
   std::size_t registrations_ = 0;
+  int maps_discarded_ = 0;
   Eigen::Vector3d prev_p_map_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d last_step_dir_world_ = Eigen::Vector3d::Zero();
   std::map<std::string, int> vo_statuses_;
