@@ -92,6 +92,48 @@ TEST(PeerBundleAdjustment, GyroCostIsZeroAtTheTruthAndItsJacobiansMatch) {
   EXPECT_THROW(makeGyroCost(Eigen::Matrix3d::Identity(), 1.0, 0.0), std::invalid_argument);
 }
 
+// tamar's crab prior: zero where the direction of travel keeps its angle to the camera's heading
+// (whatever the heading, speed or scale), the change of that angle over sigma sqrt(dt) otherwise,
+// and its autodiff Jacobians against central differences.
+TEST(PeerBundleAdjustment, CrabRateCostMeasuresTheChangeOfCrabAndItsJacobiansMatch) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    const double heading_b = M_PI * u(rng), turn = 0.2 * u(rng), crab = 0.3 * u(rng), dcrab = 0.1 * u(rng);
+    const double heading_c = heading_b + turn;
+    const double t_a = 0.0, t_b = 0.4 + 0.2 * u(rng), t_c = t_b + 0.5 + 0.2 * u(rng), sigma = 0.01;
+    const double len_ab = 1.0 + 0.5 * u(rng), len_bc = 2.0 + 0.5 * u(rng);  // any speed, any scale
+    auto dir = [](double a) { return Eigen::Vector3d(std::cos(a), std::sin(a), 0.0); };
+    const Eigen::Vector3d pa(10.0 * u(rng), 10.0 * u(rng), u(rng));
+    const Eigen::Vector3d pb = pa + len_ab * dir(heading_b + crab) + Eigen::Vector3d(0, 0, 0.1 * u(rng));
+    auto pcWith = [&](double change) { return Eigen::Vector3d(pb + len_bc * dir(heading_c + crab + change)); };
+    const auto cost = makeCrabRateCost(t_a, t_b, t_c, heading_b, heading_c, sigma);
+    auto eval = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c, Eigen::Matrix<double, 1, 9>* J) {
+      const double* params[3] = {a.data(), b.data(), c.data()};
+      double r = 0.0;
+      Eigen::Matrix<double, 1, 3> J0, J1, J2;
+      double* jac[3] = {J0.data(), J1.data(), J2.data()};
+      EXPECT_TRUE(cost->Evaluate(params, &r, J ? jac : nullptr));
+      if (J) *J << J0, J1, J2;
+      return Eigen::Matrix<double, 1, 1>(r);
+    };
+    EXPECT_LT(std::abs(eval(pa, pb, pcWith(0.0), nullptr)(0)), 1e-9) << "trial " << trial;  // the crab kept: zero
+    const double expected = dcrab / (sigma * std::sqrt(0.5 * (t_c - t_a)));
+    EXPECT_NEAR(eval(pa, pb, pcWith(dcrab), nullptr)(0), expected, 1e-9 + 1e-9 * std::abs(expected)) << "trial " << trial;
+    Eigen::Matrix<double, 1, 9> J;
+    const Eigen::Vector3d pc = pcWith(dcrab);
+    eval(pa, pb, pc, &J);
+    const auto numeric = test::numericJacobian(
+        [&](const Eigen::VectorXd& d) -> Eigen::VectorXd {
+          return eval(pa + d.segment<3>(0), pb + d.segment<3>(3), pc + d.segment<3>(6), nullptr);
+        },
+        9, 1e-7);
+    EXPECT_TRUE(test::jacobiansMatch(J, numeric, 1e-4)) << "trial " << trial;
+  }
+  EXPECT_THROW(makeCrabRateCost(0.0, 0.0, 1.0, 0.0, 0.0, 0.01), std::invalid_argument);
+  EXPECT_THROW(makeCrabRateCost(0.0, 0.5, 1.0, 0.0, 0.0, 0.0), std::invalid_argument);
+}
+
 struct Window {
   std::vector<BaCamera> truth_cams;
   std::vector<Eigen::Vector3d> truth_points;

@@ -159,6 +159,7 @@ void applyTamar(Reader& parent, const char* key, ours::TamarOptions& o) {
   // tamar's additions to the peers' pipeline (off for the peers, so not under `vo`).
   s.get("position_prior_sigma_m", o.vo.position_prior_sigma_m);
   s.get("accel_sigma_mps2", o.vo.bundle_adjustment.accel_sigma_mps2);
+  s.get("crab_rate_sigma_rad_per_sqrt_s", o.vo.bundle_adjustment.crab_rate_sigma_rad_per_sqrt_s);
   s.get("gyro_noise_rad_per_sqrt_s", o.vo.bundle_adjustment.gyro_noise_rad_per_sqrt_s);
   s.get("gyro_bias_sigma_radps", o.vo.bundle_adjustment.gyro_bias_sigma_radps);
   s.get("registration_window_s", o.registration_window_s);

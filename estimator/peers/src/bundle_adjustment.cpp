@@ -58,6 +58,23 @@ struct AccelerationResidual {
   }
 };
 
+/// The azimuth (rad) of a camera's optical axis in the map's level plane (x-y).
+double opticalAxisAzimuth(const Eigen::Matrix3d& R_map_cam) { return std::atan2(R_map_cam(1, 2), R_map_cam(0, 2)); }
+
+struct CrabRateResidual {
+  double cb, sb, cc, sc;  // cos and sin of the headings of b and c
+  double w;               // 1/(sigma sqrt(dt))
+  template <typename T>
+  bool operator()(const T* pa, const T* pb, const T* pc, T* r) const {
+    const T dx1 = pb[0] - pa[0], dy1 = pb[1] - pa[1], dx2 = pc[0] - pb[0], dy2 = pc[1] - pb[1];
+    const T ux = T(cb) * dx1 + T(sb) * dy1, uy = -T(sb) * dx1 + T(cb) * dy1;  // turned by -heading_b
+    const T vx = T(cc) * dx2 + T(sc) * dy2, vy = -T(sc) * dx2 + T(cc) * dy2;
+    using std::atan2;
+    r[0] = T(w) * atan2(ux * vy - uy * vx, ux * vx + uy * vy);
+    return true;
+  }
+};
+
 struct GyroResidual {
   Eigen::Quaterniond q_gyro;  // dR_gyro_a_b
   double dt, w;               // 1/(sigma sqrt(dt))
@@ -122,6 +139,8 @@ void BundleAdjustmentOptions::validate() const {
   if (fixed_keyframes < 1) throw std::invalid_argument("bundle_adjustment.fixed_keyframes must be >= 1");
   if (!(accel_sigma_mps2 >= 0.0) || !std::isfinite(accel_sigma_mps2))
     throw std::invalid_argument("bundle_adjustment.accel_sigma_mps2 must be >= 0 (0: off)");
+  if (!(crab_rate_sigma_rad_per_sqrt_s >= 0.0) || !std::isfinite(crab_rate_sigma_rad_per_sqrt_s))
+    throw std::invalid_argument("bundle_adjustment.crab_rate_sigma_rad_per_sqrt_s must be >= 0 (0: off)");
   if (!(gyro_noise_rad_per_sqrt_s >= 0.0) || !std::isfinite(gyro_noise_rad_per_sqrt_s))
     throw std::invalid_argument("bundle_adjustment.gyro_noise_rad_per_sqrt_s must be >= 0 (0: off)");
   if (!(gyro_bias_sigma_radps > 0.0) || !std::isfinite(gyro_bias_sigma_radps))
@@ -133,6 +152,15 @@ std::unique_ptr<ceres::CostFunction> makeAccelerationCost(double t_a, double t_b
     throw std::invalid_argument("makeAccelerationCost: needs t_a < t_b < t_c and sigma > 0");
   return std::make_unique<ceres::AutoDiffCostFunction<AccelerationResidual, 3, 3, 3, 3>>(
       new AccelerationResidual{1.0 / (t_b - t_a), 1.0 / (t_c - t_b), 2.0 / (sigma_mps2 * (t_c - t_a))});
+}
+
+std::unique_ptr<ceres::CostFunction> makeCrabRateCost(double t_a, double t_b, double t_c, double heading_b_rad,
+                                                      double heading_c_rad, double sigma_rad_per_sqrt_s) {
+  if (!(t_a < t_b && t_b < t_c) || !(sigma_rad_per_sqrt_s > 0.0))
+    throw std::invalid_argument("makeCrabRateCost: needs t_a < t_b < t_c and sigma > 0");
+  return std::make_unique<ceres::AutoDiffCostFunction<CrabRateResidual, 1, 3, 3, 3>>(new CrabRateResidual{
+      std::cos(heading_b_rad), std::sin(heading_b_rad), std::cos(heading_c_rad), std::sin(heading_c_rad),
+      1.0 / (sigma_rad_per_sqrt_s * std::sqrt(0.5 * (t_c - t_a)))});
 }
 
 std::unique_ptr<ceres::CostFunction> makeGyroCost(const Eigen::Matrix3d& dR_gyro_a_b, double dt_s, double sigma_rad_per_sqrt_s) {
@@ -169,6 +197,39 @@ void checkIndices(std::size_t cameras, std::size_t points, const std::vector<BaO
         ob.camera == hosted->points[static_cast<std::size_t>(ob.point)].host)
       throw std::invalid_argument("bundleAdjust: hosted observation out of range or by its own host");
 }
+
+/// Beyond the peers (tamar): the position priors and the boat's dynamics (acceleration, crab
+/// rate), on cameras the images see (whose positions are in the problem).
+void addMotionPriors(ceres::Problem& problem, const std::vector<BaCamera>& cameras, std::vector<Eigen::Vector3d>& p,
+                     const BundleAdjustmentOptions& o) {
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    if (!problem.HasParameterBlock(p[i].data())) continue;
+    if (cameras[i].p_prior && cameras[i].p_prior_sigma_m > 0.0)
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<VectorPriorResidual, 3, 3>(
+                                   new VectorPriorResidual{*cameras[i].p_prior, 1.0 / cameras[i].p_prior_sigma_m}),
+                               nullptr, p[i].data());
+    if (o.accel_sigma_mps2 > 0.0 && i >= 2 && problem.HasParameterBlock(p[i - 1].data()) &&
+        problem.HasParameterBlock(p[i - 2].data()) && cameras[i - 2].t_s < cameras[i - 1].t_s &&
+        cameras[i - 1].t_s < cameras[i].t_s)
+      problem.AddResidualBlock(
+          makeAccelerationCost(cameras[i - 2].t_s, cameras[i - 1].t_s, cameras[i].t_s, o.accel_sigma_mps2).release(),
+          nullptr, p[i - 2].data(), p[i - 1].data(), p[i].data());
+    if (o.crab_rate_sigma_rad_per_sqrt_s > 0.0 && i >= 2 && problem.HasParameterBlock(p[i - 1].data()) &&
+        problem.HasParameterBlock(p[i - 2].data()) && cameras[i - 2].t_s < cameras[i - 1].t_s &&
+        cameras[i - 1].t_s < cameras[i].t_s && !(cameras[i - 2].fixed && cameras[i - 1].fixed && cameras[i].fixed)) {
+      // Steps of at least 1 cm (the angle of a null step has no gradient).
+      const double step_ab = (cameras[i - 1].pose.p_cam_in_map - cameras[i - 2].pose.p_cam_in_map).head<2>().norm();
+      const double step_bc = (cameras[i].pose.p_cam_in_map - cameras[i - 1].pose.p_cam_in_map).head<2>().norm();
+      if (step_ab > 0.01 && step_bc > 0.01)
+        problem.AddResidualBlock(makeCrabRateCost(cameras[i - 2].t_s, cameras[i - 1].t_s, cameras[i].t_s,
+                                                  opticalAxisAzimuth(cameras[i - 1].pose.R_map_cam),
+                                                  opticalAxisAzimuth(cameras[i].pose.R_map_cam), o.crab_rate_sigma_rad_per_sqrt_s)
+                                     .release(),
+                                 nullptr, p[i - 2].data(), p[i - 1].data(), p[i].data());
+    }
+  }
+}
+
 }  // namespace
 
 BaReport bundleAdjust(std::vector<BaCamera>& cameras, std::vector<Eigen::Vector3d>& points,
@@ -202,20 +263,7 @@ BaReport bundleAdjust(std::vector<BaCamera>& cameras, std::vector<Eigen::Vector3
                                &hp.inverse_depth);
       problem.SetParameterLowerBound(&hp.inverse_depth, 0, 0.0);
     }
-  // Beyond the peers (tamar): the boat's dynamics and position priors, on cameras the images see.
-  for (std::size_t i = 0; i < cameras.size(); ++i) {
-    if (!problem.HasParameterBlock(p[i].data())) continue;
-    if (cameras[i].p_prior && cameras[i].p_prior_sigma_m > 0.0)
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<VectorPriorResidual, 3, 3>(
-                                   new VectorPriorResidual{*cameras[i].p_prior, 1.0 / cameras[i].p_prior_sigma_m}),
-                               nullptr, p[i].data());
-    if (o.accel_sigma_mps2 > 0.0 && i >= 2 && problem.HasParameterBlock(p[i - 1].data()) &&
-        problem.HasParameterBlock(p[i - 2].data()) && cameras[i - 2].t_s < cameras[i - 1].t_s &&
-        cameras[i - 1].t_s < cameras[i].t_s)
-      problem.AddResidualBlock(
-          makeAccelerationCost(cameras[i - 2].t_s, cameras[i - 1].t_s, cameras[i].t_s, o.accel_sigma_mps2).release(),
-          nullptr, p[i - 2].data(), p[i - 1].data(), p[i].data());
-  }
+  addMotionPriors(problem, cameras, p, o);
   // Beyond the peers (tamar): the gyro's relative rotations as priors, with one bias for the window.
   const bool gyro = gyro_bias && o.gyro_noise_rad_per_sqrt_s > 0.0;
   Eigen::Vector3d b = gyro ? gyro_bias->b_cam_radps : Eigen::Vector3d::Zero();

@@ -36,6 +36,11 @@ struct BundleAdjustmentOptions {
   /// Beyond the peers (`tamar` only; 0 = off): the boat's dynamics as a prior, the velocity change
   /// between consecutive keyframe steps ~ N(0, (accel_sigma_mps2 * dt)^2) per axis (m/s^2).
   double accel_sigma_mps2 = 0.0;
+  /// Beyond the peers (`tamar` only; 0 = off): the crab angle (the direction of travel against the
+  /// camera's heading, in the level plane) as a random walk, its change between consecutive
+  /// keyframe steps ~ N(0, sigma^2 dt) (rad/sqrt(s)). Scale-free, unlike the acceleration prior: it
+  /// bounds only the motion towards or away from the bank, which a side-looking camera sees least.
+  double crab_rate_sigma_rad_per_sqrt_s = 0.0;
   /// Beyond the peers (`tamar` only; 0 = off, the rotations are the gyro's and held): the gyro's
   /// relative rotation between consecutive keyframes becomes a prior, with this angle random walk
   /// (rad/sqrt(s)), and the rotations and a constant gyro bias are adjusted with the points.
@@ -108,6 +113,13 @@ std::unique_ptr<ceres::CostFunction> makeReprojectionCost(const Eigen::Vector3d&
 /// The dynamics prior of three consecutive cameras a, b, c (times t_a < t_b < t_c):
 /// r = ((p_c - p_b)/(t_c - t_b) - (p_b - p_a)/(t_b - t_a)) / (sigma * (t_c - t_a) / 2), 3 residuals.
 std::unique_ptr<ceres::CostFunction> makeAccelerationCost(double t_a, double t_b, double t_c, double sigma_mps2);
+
+/// The crab prior of three consecutive cameras a, b, c (times t_a < t_b < t_c), with the azimuths
+/// (rad, in the map's level plane) of cameras b's and c's optical axes: u = the step b - a turned by
+/// -heading_b, v = the step c - b turned by -heading_c, r = angle(u, v) / (sigma sqrt((t_c - t_a)/2)),
+/// 1 residual over (p_a [3], p_b [3], p_c [3]).
+std::unique_ptr<ceres::CostFunction> makeCrabRateCost(double t_a, double t_b, double t_c, double heading_b_rad,
+                                                      double heading_c_rad, double sigma_rad_per_sqrt_s);
 
 /// The gyro prior of two consecutive cameras a, b (dt = t_b - t_a > 0): with the gyro's relative
 /// rotation dR = R_a_gyro^T R_b_gyro, r = Log((dR Exp(-b dt))^T R_a^T R_b) / (sigma sqrt(dt)),
