@@ -435,7 +435,8 @@ TEST(KeyframePeersEssential5pt, AReversedMapIsDiscardedWhileGpsIsValid) {
   ASSERT_FALSE(checked.keyframes.empty());
   EXPECT_EQ(checked.stats.map_losses + checked.stats.maps_discarded, checked.keyframes.back().epoch);
   EXPECT_LT(attitudeErrorDeg(checked), 10.0);
-  EXPECT_NEAR(outageDistance(seq, checked, opt.outage_start_s).estimated / 108.0, 1.0, 0.15);
+  const auto d = outageDistance(seq, checked, opt.outage_start_s);
+  EXPECT_NEAR(d.estimated / d.truth, 1.0, 0.15) << d.estimated << " m of " << d.truth;
 }
 
 // A young map's two-view start is adjusted. Until the window held more keyframes than

@@ -208,15 +208,15 @@ void addMotionPriors(ceres::Problem& problem, const std::vector<BaCamera>& camer
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<VectorPriorResidual, 3, 3>(
                                    new VectorPriorResidual{*cameras[i].p_prior, 1.0 / cameras[i].p_prior_sigma_m}),
                                nullptr, p[i].data());
-    if (o.accel_sigma_mps2 > 0.0 && i >= 2 && problem.HasParameterBlock(p[i - 1].data()) &&
-        problem.HasParameterBlock(p[i - 2].data()) && cameras[i - 2].t_s < cameras[i - 1].t_s &&
-        cameras[i - 1].t_s < cameras[i].t_s)
+    // The dynamics priors tie three consecutive cameras, all in the problem, in time order.
+    const bool triple = i >= 2 && problem.HasParameterBlock(p[i - 1].data()) && problem.HasParameterBlock(p[i - 2].data()) &&
+                        cameras[i - 2].t_s < cameras[i - 1].t_s && cameras[i - 1].t_s < cameras[i].t_s;
+    if (!triple) continue;
+    if (o.accel_sigma_mps2 > 0.0)
       problem.AddResidualBlock(
           makeAccelerationCost(cameras[i - 2].t_s, cameras[i - 1].t_s, cameras[i].t_s, o.accel_sigma_mps2).release(),
           nullptr, p[i - 2].data(), p[i - 1].data(), p[i].data());
-    if (o.crab_rate_sigma_rad_per_sqrt_s > 0.0 && i >= 2 && problem.HasParameterBlock(p[i - 1].data()) &&
-        problem.HasParameterBlock(p[i - 2].data()) && cameras[i - 2].t_s < cameras[i - 1].t_s &&
-        cameras[i - 1].t_s < cameras[i].t_s && !(cameras[i - 2].fixed && cameras[i - 1].fixed && cameras[i].fixed)) {
+    if (o.crab_rate_sigma_rad_per_sqrt_s > 0.0 && !(cameras[i - 2].fixed && cameras[i - 1].fixed && cameras[i].fixed)) {
       // Steps of at least 1 cm (the angle of a null step has no gradient).
       const double step_ab = (cameras[i - 1].pose.p_cam_in_map - cameras[i - 2].pose.p_cam_in_map).head<2>().norm();
       const double step_bc = (cameras[i].pose.p_cam_in_map - cameras[i - 1].pose.p_cam_in_map).head<2>().norm();
