@@ -7,6 +7,7 @@
 namespace tamar {
 namespace {
 constexpr double kDeg = M_PI / 180.0;
+constexpr double kGravityMps2 = 9.81;
 }  // namespace
 
 void FrontEndOptions::validate() const {
@@ -25,6 +26,10 @@ void FrontEndOptions::validate() const {
   if (!(static_window_s > 0.0)) bad("static_window_s", "must be > 0");
   if (!(static_gyro_std_radps > 0.0)) bad("static_gyro_std_radps", "must be > 0");
   if (!(static_accel_std_mps2 > 0.0)) bad("static_accel_std_mps2", "must be > 0");
+  if (!(gravity_time_constant_s == 0.0 || (gravity_time_constant_s >= 1.0 && gravity_time_constant_s <= 1e4)))
+    bad("gravity_time_constant_s", "must be 0 (off) or in [1, 1e4] s");
+  if (!(gravity_max_deviation_mps2 > 0.0 && gravity_max_deviation_mps2 <= kGravityMps2))
+    bad("gravity_max_deviation_mps2", "must be in (0, 9.81]");
 }
 
 FrontEnd::FrontEnd(FrontEndOptions options)
@@ -41,6 +46,7 @@ bool FrontEnd::addImu(const ImuSample& s) {
     ++stats_.imu_out_of_order;
     return false;
   }
+  const double dt_s = last_imu_t_ < 0 ? 0.0 : nsToSeconds(s.t_ns - last_imu_t_);
   last_imu_t_ = s.t_ns;
   if (!attitude_set_) {
     Eigen::Matrix3d R0;
@@ -55,7 +61,9 @@ bool FrontEnd::addImu(const ImuSample& s) {
     integrator_.setInitialOrientation(R0);
     attitude_set_ = true;
   }
-  integrator_.integrate(s);
+  const bool tilt = options_.gravity_time_constant_s > 0.0 && !integrator_.empty() && dt_s > 0.0 &&
+                    dt_s <= options_.orientation.max_gap_s;
+  integrator_.integrate(s, tilt ? tiltCorrection(s, dt_s) : Eigen::Vector3d::Zero());
   if (options_.estimate_gyro_bias) updateBias(s);
   return true;
 }
@@ -84,9 +92,31 @@ void FrontEnd::updateBias(const ImuSample& s) {
   if (gstd < options_.static_gyro_std_radps && astd < options_.static_accel_std_mps2 &&
       mean.norm() < 0.2 /* MEMS biases reach ~0.1 rad/s; more is a slow turn, not bias */) {
     integrator_.setGyroBias(mean);
+    tilt_bias_radps_.setZero();  // the bias measured while still is the whole of it
     ++stats_.bias_updates;
     static_window_.clear();  // the next estimate uses fresh samples
   }
+}
+
+// The explicit complementary filter of Mahony, Hamel and Pflimlin (IEEE TAC 2008), its rate form:
+// e = up_measured x up_predicted (imu frame), rate correction k_P e - b, db/dt = -k_I e.
+// Written here because no Debian package offers an attitude filter on top of our integrator.
+Eigen::Vector3d FrontEnd::tiltCorrection(const ImuSample& s, double dt_s) {
+  const Eigen::Matrix3d R_world_imu = integrator_.lastOrientation();
+  // The boat's own acceleration: a turn's a = w x v, v the mean speed over ground along body x.
+  // The surge is left in (the fixes' change of speed made it worse: docs/estimator.md).
+  const Eigen::Vector3d w_imu = s.gyro_radps - integrator_.gyroBias() - tilt_bias_radps_;
+  const Eigen::Vector3d v_imu = options_.R_body_imu.transpose() * Eigen::Vector3d(sog_mps_mean_, 0.0, 0.0);
+  const Eigen::Vector3d f_imu = s.accel_mps2 - w_imu.cross(v_imu);
+  if (std::abs(f_imu.norm() - kGravityMps2) > options_.gravity_max_deviation_mps2) {
+    ++stats_.tilt_samples_rejected;
+    return -tilt_bias_radps_;
+  }
+  const Eigen::Vector3d up_predicted = R_world_imu.transpose() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d e = f_imu.normalized().cross(up_predicted);
+  const double k_p = 1.0 / options_.gravity_time_constant_s, k_i = 0.25 * k_p * k_p;
+  tilt_bias_radps_ -= k_i * e * dt_s;
+  return k_p * e - tilt_bias_radps_;
 }
 
 bool FrontEnd::alignHeading(const GpsFix& fix) {

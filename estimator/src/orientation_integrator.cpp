@@ -33,7 +33,7 @@ void OrientationIntegrator::rotateWorld(const Eigen::Matrix3d& R_newworld_oldwor
   R_initial_ = R_newworld_oldworld * R_initial_;
 }
 
-void OrientationIntegrator::integrate(const ImuSample& s) {
+void OrientationIntegrator::integrate(const ImuSample& s, const Eigen::Vector3d& correction_radps) {
   if (s.frame != ImuFrame::kImuBody)
     throw std::invalid_argument("OrientationIntegrator: sample in the raw SiIMU02 frame; apply M upstream (docs/conventions.md)");
   std::string why;
@@ -48,7 +48,7 @@ void OrientationIntegrator::integrate(const ImuSample& s) {
     return;
   }
   const double dt = nsToSeconds(s.t_ns - last.t_ns);
-  Eigen::Vector3d w = 0.5 * (last.gyro_radps + s.gyro_radps) - bias_radps_;
+  Eigen::Vector3d w = 0.5 * (last.gyro_radps + s.gyro_radps) - bias_radps_ + correction_radps;
   if (dt > options_.max_gap_s) {
     // A long gap: the rate over it is unknown. Hold the last orientation (counted, not hidden).
     ++gaps_;

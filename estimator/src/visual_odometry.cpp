@@ -57,6 +57,7 @@ void VoOptions::validate() const {
   if (!(static_gyro_std_radps > 0.0)) bad("static_gyro_std_radps", "must be > 0");
   if (!(static_accel_std_mps2 > 0.0)) bad("static_accel_std_mps2", "must be > 0");
   if (!(max_map_depth_m > 0.0)) bad("max_map_depth_m", "must be > 0");
+  frontEnd().validate();  // the front end's own fields (the gravity filter's), named as there
 }
 
 FrontEndOptions VoOptions::frontEnd() const {
@@ -73,6 +74,8 @@ FrontEndOptions VoOptions::frontEnd() const {
   f.static_window_s = static_window_s;
   f.static_gyro_std_radps = static_gyro_std_radps;
   f.static_accel_std_mps2 = static_accel_std_mps2;
+  f.gravity_time_constant_s = gravity_time_constant_s;
+  f.gravity_max_deviation_mps2 = gravity_max_deviation_mps2;
   return f;
 }
 

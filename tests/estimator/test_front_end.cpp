@@ -2,7 +2,9 @@
 // speed over ground, a steady turn, a crab angle, a side-looking camera, and a GPS outage.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "tamar/estimator/dead_reckoning.hpp"
 #include "tamar/estimator/front_end.hpp"
@@ -61,7 +63,9 @@ Result sail(const Boat& b) {
       ImuSample s;
       s.t_ns = t_ns;
       s.gyro_radps = Eigen::Vector3d(0, 0, b.yaw_rate_radps);
-      s.accel_mps2 = Eigen::Vector3d(0, 0, 9.81);
+      // Gravity and the turn's centripetal acceleration w x v (body = imu; v at the crab angle).
+      const Eigen::Vector3d v_body(v * std::cos(b.crab_rad), v * std::sin(b.crab_rad), 0.0);
+      s.accel_mps2 = Eigen::Vector3d(0, 0, 9.81) + s.gyro_radps.cross(v_body);
       dr.addImu(s);
     }
     if (k % 120 == 0) {
@@ -208,6 +212,141 @@ TEST(FrontEnd, MotionPriorStepsAlongHeadingPlusCrabAtTheSpeedOverGround) {
   EXPECT_NEAR(m.p_pred_cam_in_world.x(), 10.0 + std::cos(7 * kDeg), 1e-9);
   EXPECT_NEAR(m.p_pred_cam_in_world.y(), std::sin(7 * kDeg), 1e-9);
   EXPECT_NEAR(m.p_pred_cam_in_world.z(), 0.7, 1e-12);
+}
+
+// Roll and pitch held to gravity (FrontEndOptions::gravity_time_constant_s). The IMU is fed at
+// 250 Hz from an analytic attitude: the boat rolls and pitches in waves about a fixed heading (or
+// turns steadily), the gyro reads the body rate plus a bias, the accelerometer the specific force.
+struct TiltRun {
+  double tilt_error_deg = 0.0;     ///< angle between the estimated and the true vertical, at the end
+  double heading_error_deg = 0.0;  ///< of body x, at the end
+  Eigen::Vector3d tilt_bias = Eigen::Vector3d::Zero();
+  FrontEndStats stats;
+};
+
+struct TiltCase {
+  Eigen::Vector3d gyro_bias_radps = Eigen::Vector3d::Zero();
+  double roll_amplitude_rad = 3.0 * kDeg, pitch_amplitude_rad = 1.5 * kDeg;  // waves, 3.1 s and 2.3 s
+  double yaw_rate_radps = 0.0;
+  double speed_mps = 3.0;          ///< along body x
+  bool gps = true;                 ///< fixes (5 Hz) give the speed over ground
+  double duration_s = 120.0;
+  double time_constant_s = 20.0;   ///< 0: eq. 1 alone
+  double slam_every_s = 0.0;       ///< > 0: a 2 g sample this often
+  double surge_mps2 = 0.0;         ///< > 0: leaves the quay, from rest to speed_mps at this rate
+};
+
+double speedAt(const TiltCase& c, double t) { return c.surge_mps2 > 0.0 ? std::min(c.speed_mps, c.surge_mps2 * t) : c.speed_mps; }
+
+Eigen::Matrix3d waveAttitude(const TiltCase& c, double t) {
+  return yaw(0.3 + c.yaw_rate_radps * t) *
+         Eigen::AngleAxisd(c.pitch_amplitude_rad * std::sin(2 * M_PI * t / 2.3), Eigen::Vector3d::UnitY()) *
+         Eigen::AngleAxisd(c.roll_amplitude_rad * std::sin(2 * M_PI * t / 3.1), Eigen::Vector3d::UnitX());
+}
+
+TiltRun sailTilt(const TiltCase& c) {
+  FrontEndOptions o;
+  o.R_world_imu_initial = waveAttitude(c, 0.0);
+  o.estimate_gyro_bias = false;  // the bias detector is tested on its own above
+  o.gravity_time_constant_s = c.time_constant_s;
+  FrontEnd fe(o);
+  const double dt = 1.0 / 250.0, h = 1e-5;
+  const int n = static_cast<int>(c.duration_s / dt);
+  for (int k = 0; k <= n; ++k) {
+    const double t = k * dt;
+    const Eigen::Matrix3d R = waveAttitude(c, t);
+    const Eigen::AngleAxisd d(waveAttitude(c, t - h).transpose() * waveAttitude(c, t + h));
+    ImuSample s;
+    s.t_ns = secondsToNs(t);
+    const Eigen::Vector3d w_true = d.angle() * d.axis() / (2 * h);
+    s.gyro_radps = w_true + c.gyro_bias_radps;
+    // Gravity, and the turn's a = w x v at the speed along body x (level: the waves' small tilt of v ignored).
+    const double v = speedAt(c, t), surge = c.surge_mps2 > 0.0 && v < c.speed_mps ? c.surge_mps2 : 0.0;
+    const Eigen::Vector3d x_level = Eigen::Vector3d(R(0, 0), R(1, 0), 0.0).normalized();
+    const Eigen::Vector3d a_world = Eigen::Vector3d::UnitZ().cross(x_level) * c.yaw_rate_radps * v + x_level * surge;
+    s.accel_mps2 = R.transpose() * (Eigen::Vector3d(0, 0, 9.81) + a_world);
+    if (c.slam_every_s > 0.0 && k % static_cast<int>(c.slam_every_s / dt) == 1) s.accel_mps2 *= 2.0;
+    fe.addImu(s);
+    if (c.gps && k % 50 == 0) {
+      GpsFix f;
+      f.t_ns = s.t_ns;
+      f.fix_valid = true;
+      f.quality = GpsQuality::kGps;
+      f.hdop = 1.0;
+      f.satellites = 9;
+      f.speed_over_ground_mps = speedAt(c, t);
+      const Eigen::Vector3d x = R.col(0);
+      f.course_over_ground_deg = std::fmod(90.0 - std::atan2(x.y(), x.x()) / kDeg + 720.0, 360.0);
+      fe.addGps(f, Eigen::Vector3d::Zero());
+    }
+  }
+  TiltRun r;
+  const Eigen::Matrix3d R_true = waveAttitude(c, n * dt);
+  const Eigen::Matrix3d R_est = *fe.integrator().orientationAt(secondsToNs(n * dt));
+  const Eigen::Vector3d up_true = R_true.transpose() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d up_est = R_est.transpose() * Eigen::Vector3d::UnitZ();
+  r.tilt_error_deg = std::acos(std::clamp(up_true.dot(up_est), -1.0, 1.0)) / kDeg;
+  const Eigen::Vector3d x_true = R_true.col(0), x_est = R_est.col(0);
+  r.heading_error_deg = wrapAngleRad(std::atan2(x_est.y(), x_est.x()) - std::atan2(x_true.y(), x_true.x())) / kDeg;
+  r.tilt_bias = fe.tiltBias();
+  r.stats = fe.stats();
+  return r;
+}
+
+TEST(FrontEnd, GravityHoldsRollAndPitchAgainstAGyroBias) {
+  TiltCase c;
+  c.gyro_bias_radps = Eigen::Vector3d(5e-4, -4e-4, 0.0);  // a MEMS turn-on bias (sim: 5e-4 per axis), no hold
+  c.time_constant_s = 0.0;
+  const TiltRun off = sailTilt(c);
+  c.time_constant_s = 20.0;
+  const TiltRun on = sailTilt(c);
+  std::printf("tilt after %.0f s: %.2f deg with eq. 1 alone, %.3f deg held to gravity; bias learned [%.2e %.2e %.2e]\n",
+              c.duration_s, off.tilt_error_deg, on.tilt_error_deg, on.tilt_bias.x(), on.tilt_bias.y(), on.tilt_bias.z());
+  EXPECT_GT(off.tilt_error_deg, 3.0);  // |b| t = 6.4e-4 x 120 s = 4.4 deg
+  EXPECT_LT(on.tilt_error_deg, 0.25);
+  EXPECT_LT((on.tilt_bias - c.gyro_bias_radps).head<2>().norm(), 0.3 * c.gyro_bias_radps.norm());
+  EXPECT_EQ(on.stats.tilt_samples_rejected, 0u);
+}
+
+TEST(FrontEnd, GravityLeavesTheHeadingToTheGyro) {
+  TiltCase c;
+  c.gyro_bias_radps = Eigen::Vector3d(5e-4, -4e-4, 5e-4);
+  c.duration_s = 60.0;
+  const TiltRun on = sailTilt(c);
+  // The vertical gives no heading: the yaw bias drifts the heading as it would alone, 5e-4 x 60 s.
+  EXPECT_NEAR(on.heading_error_deg, 5e-4 * 60.0 / kDeg, 0.1);
+  EXPECT_LT(on.tilt_error_deg, 0.6);  // still learning the roll and pitch bias (|b| x 20 s = 0.73 deg before it)
+}
+
+TEST(FrontEnd, GravityTakesTheTurnOutOfTheSpecificForce) {
+  TiltCase c;
+  c.yaw_rate_radps = 0.05;  // 3 m/s on a 60 m radius: 0.15 m/s^2, a 0.88 deg lean of the specific force
+  c.roll_amplitude_rad = c.pitch_amplitude_rad = 0.0;
+  c.duration_s = 100.0;
+  const TiltRun with_sog = sailTilt(c);
+  c.gps = false;  // no speed over ground: the turn is taken for a tilt
+  const TiltRun without = sailTilt(c);
+  std::printf("steady turn: tilt %.3f deg with the speed over ground, %.3f deg without\n", with_sog.tilt_error_deg,
+              without.tilt_error_deg);
+  EXPECT_LT(with_sog.tilt_error_deg, 0.05);
+  EXPECT_GT(without.tilt_error_deg, 0.6);
+}
+
+TEST(FrontEnd, GravityIgnoresSlamsAndRejectsBadTimeConstants) {
+  TiltCase c;
+  c.gyro_bias_radps = Eigen::Vector3d(5e-4, -4e-4, 0.0);
+  c.slam_every_s = 0.5;
+  const TiltRun r = sailTilt(c);
+  EXPECT_NEAR(static_cast<double>(r.stats.tilt_samples_rejected), c.duration_s / c.slam_every_s, 2.0);
+  EXPECT_LT(r.tilt_error_deg, 0.25);
+  for (double bad : {-1.0, 0.5, 1e5}) {
+    FrontEndOptions o;
+    o.gravity_time_constant_s = bad;
+    EXPECT_THROW(o.validate(), std::invalid_argument) << bad;
+  }
+  FrontEndOptions o;
+  o.gravity_max_deviation_mps2 = 0.0;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
 }
 
 double finalError(const Result& r) { return (r.poses.back().T_world_cam.translation() - r.truth.back()).head<2>().norm(); }

@@ -25,6 +25,7 @@ struct VoRun {
 VoRun runSequence(const synthetic::PlaneSequence& seq, double gps_off_s, double gps_back_s, VoOptions opt = {}) {
   opt.camera = seq.camera;
   opt.R_world_imu_initial = seq.R_world_cam.front();  // R_cam_imu = I in the generator
+  opt.gravity_time_constant_s = 0.0;  // the plane world's up is -y, not the front end's ENU +z
   // The synthetic planes stand below the horizon as well: no water to mask here.
   opt.water_mask_below_horizon_deg = 0.0;
   VisualOdometry vo(opt);
@@ -278,6 +279,7 @@ TEST(PointMap, FacadeMapPointsLieOnThePlanes) {
   // GPS anchored throughout: the map is triangulated from GPS positions and gyro orientations.
   opt.camera = seq.camera;
   opt.R_world_imu_initial = seq.R_world_cam.front();
+  opt.gravity_time_constant_s = 0.0;  // the plane world's up is -y, not the front end's ENU +z
   VisualOdometry vo(opt);
   std::size_t i_imu = 0, i_gps = 0;
   for (const auto& frame : seq.frames) {

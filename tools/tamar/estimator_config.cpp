@@ -79,6 +79,8 @@ void applyPaper(Reader& parent, const char* key, VoOptions& o) {
   s.get("static_window_s", o.static_window_s);
   s.get("static_gyro_std_radps", o.static_gyro_std_radps);
   s.get("static_accel_std_mps2", o.static_accel_std_mps2);
+  s.get("gravity_time_constant_s", o.gravity_time_constant_s);
+  s.get("gravity_max_deviation_mps2", o.gravity_max_deviation_mps2);
   applyTracker(s, "tracker", o.tracker);
   applyMlesac(s, "mlesac", o.mlesac);
   applyRefiner(s, "refiner", o.refiner);

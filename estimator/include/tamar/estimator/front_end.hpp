@@ -4,6 +4,9 @@
 //  - attitude at the first IMU sample: roll and pitch from gravity (or a given R_world_imu);
 //  - gyro orientation propagation (paper eq. 1, OrientationIntegrator) with the gyro bias
 //    measured while the boat lies still (beyond the paper);
+//  - roll and pitch held to gravity by an explicit complementary filter (Mahony et al. 2008):
+//    without it a MEMS gyro's turn-on bias tilts the attitude by degrees a minute (beyond the
+//    paper, which is silent on it; heading stays the gyro's);
 //  - heading alignment: yaw from the GPS course over ground at the first moving fix, assuming the
 //    body x axis points along the course;
 //  - GPS anchoring (gps_anchor.hpp): the mean of the last fixes carried by the GPS velocity;
@@ -53,6 +56,18 @@ struct FrontEndOptions {
   double static_gyro_std_radps = 0.004;
   double static_accel_std_mps2 = 0.05;
 
+  /// Beyond the paper: roll and pitch held to gravity. The accelerometer's specific force, less the
+  /// centripetal acceleration of a turn (gyro rate x the mean speed over ground along body x), is
+  /// taken as up; a surge (leaving the quay, slowing down) leans it uncorrected. The gyro's
+  /// attitude is turned towards up at 1 / this time constant, and an integral term learns the roll
+  /// and pitch rate bias (critically damped: k_I = k_P^2 / 4). Long against the waves' periods
+  /// (2-5 s), whose accelerations it averages out. The correction is perpendicular to the
+  /// vertical: the heading is the gyro's. 0 = off (paper eq. 1 alone).
+  double gravity_time_constant_s = 20.0;
+  /// A sample whose specific force differs from g by more than this (a slam, a hard turn) is not
+  /// used for the correction (counted in FrontEndStats::tilt_samples_rejected).
+  double gravity_max_deviation_mps2 = 1.0;
+
   void validate() const;  ///< throws std::invalid_argument naming the field ("FrontEndOptions.x")
   bool operator==(const FrontEndOptions&) const = default;
 };
@@ -64,6 +79,7 @@ struct FrontEndStats {
   std::size_t gps_out_of_order = 0;  ///< fixes older than the last one: ignored
   std::size_t gps_invalid = 0;       ///< fixes marked invalid / unusable (the outage)
   std::size_t bias_updates = 0;      ///< gyro bias measured while still
+  std::size_t tilt_samples_rejected = 0;  ///< IMU samples too far from 1 g to correct the tilt with
 };
 
 /// What one addGps did.
@@ -135,11 +151,14 @@ class FrontEnd {
 
   const FrontEndStats& stats() const { return stats_; }
   const Eigen::Vector3d& gyroBias() const { return integrator_.gyroBias(); }
+  /// The roll and pitch rate bias learned by the tilt correction (imu frame, rad/s), on top of gyroBias().
+  const Eigen::Vector3d& tiltBias() const { return tilt_bias_radps_; }
   const OrientationIntegrator& integrator() const { return integrator_; }
   const FrontEndOptions& options() const { return options_; }
 
  private:
   void updateBias(const ImuSample& s);
+  Eigen::Vector3d tiltCorrection(const ImuSample& s, double dt_s);
   bool alignHeading(const GpsFix& fix);
 
   FrontEndOptions options_;
@@ -147,6 +166,7 @@ class FrontEnd {
   bool attitude_set_ = false;
   bool heading_aligned_ = false;
   std::deque<ImuSample> static_window_;
+  Eigen::Vector3d tilt_bias_radps_ = Eigen::Vector3d::Zero();
   std::deque<AnchorFix> fixes_;      ///< the last gps_smoothing_fixes valid fixes
   bool gps_valid_ = false;
   TimeNs last_imu_t_ = -1;

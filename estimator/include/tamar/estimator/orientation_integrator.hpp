@@ -38,15 +38,19 @@ class OrientationIntegrator {
   /// Rotates the whole stored history on the left (world re-alignment, e.g. yaw from GPS).
   void rotateWorld(const Eigen::Matrix3d& R_newworld_oldworld);
 
-  /// Integrates one sample: R(t_k) = R(t_{k-1}) * Exp(0.5 (w_{k-1} + w_k - 2 bias) dt) (eq. 1 with
-  /// the midpoint rate). Throws std::invalid_argument on a raw-SiIMU02 or invalid sample;
-  /// out-of-order samples are dropped and counted.
-  void integrate(const ImuSample& sample);
+  /// Integrates one sample: R(t_k) = R(t_{k-1}) * Exp((0.5 (w_{k-1} + w_k) - bias + c) dt) (eq. 1
+  /// with the midpoint rate). `correction_radps` c (imu frame) is added to the rate over this step:
+  /// the front end's tilt correction from gravity (zero: eq. 1 alone). Throws
+  /// std::invalid_argument on a raw-SiIMU02 or invalid sample; out-of-order samples are dropped and
+  /// counted.
+  void integrate(const ImuSample& sample, const Eigen::Vector3d& correction_radps = Eigen::Vector3d::Zero());
 
   /// R_world_imu at time t, interpolated; nullopt before the first sample, or too far beyond the last.
   std::optional<Eigen::Matrix3d> orientationAt(TimeNs t_ns) const;
   /// R_world_cam at time t (R_world_imu * R_cam_imu^T).
   std::optional<Eigen::Matrix3d> cameraOrientationAt(TimeNs t_ns) const;
+  /// R_world_imu at the last sample; identity before any.
+  Eigen::Matrix3d lastOrientation() const { return history_.empty() ? R_initial_ : history_.back().R_world_imu; }
 
   bool empty() const { return history_.empty(); }
   TimeNs lastTime() const { return history_.empty() ? 0 : history_.back().t_ns; }

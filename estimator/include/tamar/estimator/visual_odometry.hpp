@@ -83,6 +83,8 @@ struct VoOptions {
   double static_window_s = 1.0;
   double static_gyro_std_radps = 0.004;
   double static_accel_std_mps2 = 0.05;
+  double gravity_time_constant_s = 20.0;    ///< roll and pitch held to gravity (FrontEndOptions; 0 = off)
+  double gravity_max_deviation_mps2 = 1.0;
 
   bool collect_map_points = false;  ///< triangulate inliers for the viewing-only map
   double max_map_depth_m = 2000.0;
