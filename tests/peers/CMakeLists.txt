@@ -3,3 +3,4 @@ tamar_add_gtest(NAME test_peers_relative_motion SOURCES test_relative_motion.cpp
 tamar_add_gtest(NAME test_peers_bundle_adjustment SOURCES test_bundle_adjustment.cpp LIBS tamar::peers Ceres::ceres)
 tamar_add_gtest(NAME test_peers_keyframe SOURCES test_keyframe_peers.cpp LIBS tamar::peers tamar::synthetic)
 tamar_add_gtest(NAME test_peers_frame_tracks SOURCES test_frame_tracks.cpp LIBS tamar::peers tamar::synthetic)
+tamar_add_gtest(NAME test_peers_registration SOURCES test_registration.cpp LIBS tamar::peers)

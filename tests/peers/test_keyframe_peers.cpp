@@ -332,6 +332,11 @@ TEST(KeyframePeersOptions, RejectBadValues) {
   EXPECT_THROW(o.validate(), std::invalid_argument);
   o.registration_max_attitude_error_deg = 181.0;
   EXPECT_THROW(o.validate(), std::invalid_argument);
+  o = PeerOptions{};
+  o.registration_time_constant_s = -1.0;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+  o.registration_time_constant_s = std::nan("");
+  EXPECT_THROW(o.validate(), std::invalid_argument);
   EXPECT_THROW(peerScaleFromString("gps"), std::invalid_argument);
   EXPECT_EQ(peerScaleFromString("sog"), PeerScale::kSog);
 }

@@ -34,7 +34,7 @@ TEST(EstimatorConfig, NestedKeysReachTheirFields) {
   const EstimatorConfig c = load(
       "paper: {motion_prior_sigma_m: 0.05, refine: false, tracker: {max_features: 120}, "
       "mlesac: {cutoff_deg: 4, seed: 9}, refiner: {rotation_prior_sigma_rad: 0.001}}\n"
-      "peers: {scale: sog, registration_window_s: 30, tracker: {klt_window_px: 15, klt_reference_levels: 2, klt_reference_views: 5}, "
+      "peers: {scale: sog, registration_window_s: 30, registration_time_constant_s: 7, tracker: {klt_window_px: 15, klt_reference_levels: 2, klt_reference_views: 5}, "
       "vo: {window_keyframes: 6, keyframe_weak_parallax_deg: 0.8, essential: {distance_thresh_baselines: 500}, bundle_adjustment: {huber_px: 2}}}");
   EXPECT_DOUBLE_EQ(c.paper.motion_prior_sigma_m, 0.05);
   EXPECT_FALSE(c.paper.refine);
@@ -44,6 +44,8 @@ TEST(EstimatorConfig, NestedKeysReachTheirFields) {
   EXPECT_DOUBLE_EQ(c.paper.refiner.rotation_prior_sigma_rad, 0.001);
   EXPECT_EQ(c.peers.scale, peers::PeerScale::kSog);
   EXPECT_DOUBLE_EQ(c.peers.registration_window_s, 30.0);
+  EXPECT_DOUBLE_EQ(c.peers.registration_time_constant_s, 7.0);
+  EXPECT_DOUBLE_EQ(load("peers: {}").peers.registration_time_constant_s, 3.0);
   EXPECT_EQ(c.peers.vo.window_keyframes, 6);
   EXPECT_DOUBLE_EQ(c.peers.vo.essential.distance_thresh_baselines, 500.0);
   EXPECT_DOUBLE_EQ(c.peers.vo.bundle_adjustment.huber_px, 2.0);

@@ -145,6 +145,7 @@ void applyKeyframeVo(Reader& parent, const char* key, peers::KeyframeVoOptions& 
 void applyPeers(Reader& parent, const char* key, peers::PeerOptions& o) {
   Reader s(parent, key);
   s.get("registration_window_s", o.registration_window_s);
+  s.get("registration_time_constant_s", o.registration_time_constant_s);
   s.get("registration_min_keyframes", o.registration_min_keyframes);
   s.get("register_to_velocity", o.register_to_velocity);
   s.get("registration_min_extent_m", o.registration_min_extent_m);

@@ -20,6 +20,8 @@ void PeerOptions::validate() const {
   tracker.validate();
   vo.validate();
   if (!(registration_window_s > 0.0)) throw std::invalid_argument("peers.registration_window_s must be > 0");
+  if (!(registration_time_constant_s >= 0.0) || !std::isfinite(registration_time_constant_s))
+    throw std::invalid_argument("peers.registration_time_constant_s must be >= 0 (0: equal weights)");
   if (registration_min_keyframes < 3) throw std::invalid_argument("peers.registration_min_keyframes must be >= 3");
   if (!(registration_min_extent_m >= 0.0)) throw std::invalid_argument("peers.registration_min_extent_m must be >= 0");
   if (!(registration_max_attitude_error_deg > 0.0 && registration_max_attitude_error_deg <= 180.0))
@@ -61,18 +63,21 @@ PoseEstimate PeerOdometry::addFrame(const CameraFrame& frame) {
 
 void PeerOdometry::refitRegistration(TimeNs t_ns) {
   std::vector<Eigen::Vector3d> map, world;
+  std::vector<double> weights;
   const auto& records = vo_.keyframes();
+  const double tau = options_.registration_time_constant_s;
   for (const auto& a : anchors_) {
     if (nsToSeconds(t_ns - a.t_ns) > options_.registration_window_s) continue;
     if (records[a.record].epoch != vo_.epoch()) continue;
     map.push_back(records[a.record].pose.p_cam_in_map);
     world.push_back(a.p_in_world_m);
+    if (tau > 0.0) weights.push_back(std::exp(-nsToSeconds(t_ns - a.t_ns) / tau));
   }
   if (static_cast<int>(map.size()) < options_.registration_min_keyframes) return;
   double extent = 0.0;
   for (const auto& w : world) extent = std::max(extent, (w - world.front()).head<2>().norm());
   if (extent < options_.registration_min_extent_m) return;
-  if (const auto fit = fitMapToWorld(map, world, options_.registration_min_keyframes)) {
+  if (const auto fit = fitMapToWorld(map, world, options_.registration_min_keyframes, 1e-6, true, weights)) {
     registration_ = fit;
     ++registrations_;
   }

@@ -52,6 +52,12 @@ struct PeerOptions {
   /// themselves (1.5 m noise at 1 Hz: over the built-in routes' 8 s of GPS, a scale error of ~20 %).
   bool register_to_velocity = true;
   double registration_window_s = 60.0;  ///< keyframes of the last this many seconds of GPS fit the similarity
+  /// > 0: each keyframe's pair weighs exp(-age / this) in the similarity fit (age from the newest
+  /// keyframe), so that the scale and yaw handed to the outage are the map's current ones, not its
+  /// mean over the window: a monocular map's scale and yaw walk while the GPS is valid (a young
+  /// map's first keyframes most). 0: equal weights. 3 s: measured on 30 rendered runs
+  /// (docs/peers.md, "The registration follows the map").
+  double registration_time_constant_s = 3.0;
   int registration_min_keyframes = 5;
   double registration_min_extent_m = 5.0;  ///< GPS anchors must span this much
   /// essential5pt (whose rotations are the map's own; opengv2pt's are the gyro's): while GPS is
