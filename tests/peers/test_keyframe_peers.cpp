@@ -275,6 +275,24 @@ TEST(KeyframePeersOpengv2pt, ANewMapAfterALossCarriesTheScale) {
   EXPECT_NEAR(d.estimated / d.truth, 1.0, 0.05) << d.estimated << " m of " << d.truth;
 }
 
+// The registration's weights (exp(-age / registration_time_constant_s)): a constant so short that
+// the oldest keyframes' weights would underflow to zero still registers the map (they count for
+// nothing, but are never refused as zero), and equal weights (0) still work.
+TEST(KeyframePeersOpengv2pt, TheRegistrationsWeightsNeitherUnderflowNorMatterForAStraightMap) {
+  const auto opt = passage(24);
+  const auto seq = synthetic::makeBankSequence(opt);
+  for (const double tau : {0.0, 1e-3, 3.0}) {
+    const PeerRun run = runPeer(PeerMethod::kOpengv2pt, seq, PeerScale::kMap, {}, nullptr,
+                                [&](PeerOptions& o) { o.registration_time_constant_s = tau; });
+    const auto d = outageDistance(seq, run, opt.outage_start_s);
+    std::printf("tau %.3f s: %zu registrations, outage distance %.1f of %.1f m\n", tau, run.stats.registrations,
+                d.estimated, d.truth);
+    EXPECT_GT(run.stats.registrations, 0U) << tau;
+    EXPECT_TRUE(std::isfinite(d.estimated)) << tau;
+    EXPECT_NEAR(d.estimated / d.truth, 1.0, 0.05) << tau << ": " << d.estimated << " m of " << d.truth;
+  }
+}
+
 // A far, thin bank (120-250 m, a third of the points per metre): fewer map points are tracked than
 // keyframe_min_map_inliers. Keyframing on that alone made one every other frame; the window then
 // spans little more than a second of travel, too short to triangulate what enters, and the map's

@@ -1,6 +1,8 @@
 #include "tamar/peers/peer_odometry.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 
@@ -71,7 +73,10 @@ void PeerOdometry::refitRegistration(TimeNs t_ns) {
     if (records[a.record].epoch != vo_.epoch()) continue;
     map.push_back(records[a.record].pose.p_cam_in_map);
     world.push_back(a.p_in_world_m);
-    if (tau > 0.0) weights.push_back(std::exp(-nsToSeconds(t_ns - a.t_ns) / tau));
+    // Floored at the smallest normal double: a pair far older than tau counts for nothing, but
+    // never for zero (which fitMapToWorld refuses).
+    if (tau > 0.0)
+      weights.push_back(std::max(std::exp(-nsToSeconds(t_ns - a.t_ns) / tau), std::numeric_limits<double>::min()));
   }
   if (static_cast<int>(map.size()) < options_.registration_min_keyframes) return;
   double extent = 0.0;

@@ -1,8 +1,8 @@
 #include "tamar/peers/registration.hpp"
 
 #include <Eigen/Geometry>
-#include <cmath>
 #include <Eigen/SVD>
+#include <cmath>
 #include <stdexcept>
 
 namespace tamar::peers {
