@@ -69,14 +69,14 @@ void PeerOdometry::refitRegistration(TimeNs t_ns) {
   const auto& records = vo_.keyframes();
   const double tau = options_.registration_time_constant_s;
   for (const auto& a : anchors_) {
-    if (nsToSeconds(t_ns - a.t_ns) > options_.registration_window_s) continue;
+    const double age_s = nsToSeconds(t_ns - a.t_ns);
+    if (age_s > options_.registration_window_s) continue;
     if (records[a.record].epoch != vo_.epoch()) continue;
     map.push_back(records[a.record].pose.p_cam_in_map);
     world.push_back(a.p_in_world_m);
     // Floored at the smallest normal double: a pair far older than tau counts for nothing, but
     // never for zero (which fitMapToWorld refuses).
-    if (tau > 0.0)
-      weights.push_back(std::max(std::exp(-nsToSeconds(t_ns - a.t_ns) / tau), std::numeric_limits<double>::min()));
+    if (tau > 0.0) weights.push_back(std::max(std::exp(-age_s / tau), std::numeric_limits<double>::min()));
   }
   if (static_cast<int>(map.size()) < options_.registration_min_keyframes) return;
   double extent = 0.0;
