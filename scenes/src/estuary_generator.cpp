@@ -439,6 +439,7 @@ struct BankSection {
 constexpr double kTileM = 120.0;
 constexpr double kNearDs = 3.0;
 constexpr double kFarDs = 50.0;
+constexpr int kFarTileBase = 100000;  ///< tiles of the far strip (buildFarStrip) are numbered from here
 constexpr double kNearDepthM = 400.0;
 constexpr int kCols = 17;  ///< columns of the near strip's grid, from the water inland
 
@@ -883,7 +884,7 @@ void buildFarStrip(World& w, const Bank& bank, const std::vector<Eigen::Vector2d
     }
   }
   for (std::size_t i = 0; i + 1 < nf; ++i) {
-    const int tile = 100000 + static_cast<int>(std::floor((far_st[i].s + far_margin) / 1000.0)) * 2 + bank.side_i;
+    const int tile = kFarTileBase + static_cast<int>(std::floor((far_st[i].s + far_margin) / 1000.0)) * 2 + bank.side_i;
     const std::size_t nc = std::min(FP[i].size(), FP[i + 1].size());
     for (std::size_t j = 0; j + 1 < nc; ++j) {
       std::array<Eigen::Vector3d, 4> p = sign > 0
@@ -934,6 +935,7 @@ Estuary EstuaryGenerator::generate(const std::vector<Eigen::Vector2d>& route, st
 
   for (auto& [key, mesh] : w.acc) {
     if (mesh.triangles.empty()) continue;
+    mesh.far_field = std::get<0>(key) >= kFarTileBase;
     for (const auto& v : mesh.vertices_m) out.extent_m.extend(Eigen::Vector2d(v.x(), v.y()));
     out.meshes.push_back(std::move(mesh));
   }

@@ -8,7 +8,9 @@
 #include <vtkCallbackCommand.h>
 #include <vtkCamera.h>
 #include <vtkCellArray.h>
+#include <vtkCuller.h>
 #include <vtkCullerCollection.h>
+#include <vtkObjectFactory.h>
 #include <vtkFloatArray.h>
 #include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkImageData.h>
@@ -43,6 +45,8 @@
 #include <map>
 #include <mutex>
 #include <thread>
+#include <tuple>
+#include <unordered_map>
 #include <numbers>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -205,7 +209,51 @@ struct SceneActor {
   Eigen::AlignedBox3f bounds;
   std::size_t triangles = 0;
   bool detail = false;
+  bool early_depth = false;  ///< per-vertex depth, so llvmpipe tests the depth before shading
+  float distance_m = 0.0f;   ///< from the (mirrored) camera to the bounds; cullActors sets it
 };
+
+/// Orders what VTK draws. VTK hands its cullers the list of visible props each frame, and they
+/// may reorder it (as vtkFrustumCoverageCuller's front-to-back sorting does, by bounding-sphere
+/// coverage). Here: first the meshes with exact per-fragment depth (terrain, quays, buildings:
+/// shaded wherever they are rasterised, whatever the order), in the scene's order; then the water;
+/// then the meshes with per-vertex depth, nearest first, so that llvmpipe's early depth test skips
+/// the shading of what is already hidden; the sky last (see Impl::make). Opaque surfaces give the
+/// same pixels in any order but where two lie at exactly the same depth.
+class DrawOrderCuller : public vtkCuller {
+ public:
+  static DrawOrderCuller* New();
+  vtkTypeMacro(DrawOrderCuller, vtkCuller);
+
+  /// `actors` must outlive the culler and not be reallocated.
+  void configure(const std::vector<SceneActor>* actors, const vtkProp* water, const vtkProp* sky) {
+    actors_ = actors;
+    water_ = water;
+    sky_ = sky;
+    rank_.clear();
+    for (std::size_t i = 0; i < actors->size(); ++i) rank_[(*actors)[i].actor.GetPointer()] = i;
+  }
+  double Cull(vtkRenderer*, vtkProp** props, int& count, int&) override {
+    // (group, distance, scene order): unknown props keep their place among the first group.
+    auto key = [&](const vtkProp* p) {
+      if (p == sky_) return std::make_tuple(3, 0.0f, std::size_t{0});
+      if (p == water_) return std::make_tuple(1, 0.0f, std::size_t{0});
+      const auto it = rank_.find(p);
+      if (it == rank_.end()) return std::make_tuple(0, 0.0f, std::size_t{0});
+      const SceneActor& a = (*actors_)[it->second];
+      return a.early_depth ? std::make_tuple(2, a.distance_m, it->second) : std::make_tuple(0, 0.0f, it->second);
+    };
+    std::stable_sort(props, props + count, [&](const vtkProp* a, const vtkProp* b) { return key(a) < key(b); });
+    return 0.0;
+  }
+
+ private:
+  const std::vector<SceneActor>* actors_ = nullptr;
+  const vtkProp* water_ = nullptr;
+  const vtkProp* sky_ = nullptr;
+  std::unordered_map<const vtkProp*, std::size_t> rank_;
+};
+vtkStandardNewMacro(DrawOrderCuller);
 
 /// Builds one actor per mesh, textures shared per material.
 std::vector<SceneActor> buildActors(const Estuary& estuary, const ShaderSetup& shaders, vtkRenderer* renderer) {
@@ -244,12 +292,16 @@ std::vector<SceneActor> buildActors(const Estuary& estuary, const ShaderSetup& s
       p->SetSpecularPower(20.0);
     }
     p->BackfaceCullingOff();
-    // Per-vertex logarithmic depth only on the detail meshes (trees, reeds, boats: small
-    // triangles, deep overlap, where the early depth test pays); terrain, hills, quays and
-    // buildings are large triangles seen at grazing angles and keep the exact depth.
-    shaders.apply(actor, !isTestMaterial(m.material), labelOf(m.material), {}, !m.detail);
+    // Per-vertex logarithmic depth on the detail meshes (trees, reeds, boats: small triangles,
+    // deep overlap, where the early depth test pays) and on the far strip (>= ~400 m away, most
+    // of it hidden behind the near bank; its triangles span at most ~1.3x in distance, so the
+    // interpolation puts its depth at most ~1 % of z behind the surface). Terrain near the
+    // water, quays and buildings are large triangles seen at grazing angles and keep the exact
+    // depth.
+    const bool early_depth = m.detail || m.far_field;
+    shaders.apply(actor, !isTestMaterial(m.material), labelOf(m.material), {}, !early_depth);
     renderer->AddActor(actor);
-    out.push_back({actor, m.bounds(), m.triangles.size(), m.detail});
+    out.push_back({actor, m.bounds(), m.triangles.size(), m.detail, early_depth});
   }
   return out;
 }
@@ -368,6 +420,7 @@ struct EstuaryRenderer::Impl {
   std::vector<double> ring_r;
   int sectors = 0;
   vtkSmartPointer<vtkSkybox> skybox;
+  vtkNew<DrawOrderCuller> order;
   std::vector<float> depth_raw;
   cv::Mat rgba_raw;  ///< the canvas read back (render(): finished in this thread, no copy)
   vtkSmartPointer<vtkLight> light;
@@ -436,6 +489,8 @@ std::unique_ptr<EstuaryRenderer::Impl> EstuaryRenderer::Impl::make(const Estuary
   // pixels at a depth edge).
   I.renderer->RemoveActor(I.skybox);
   I.renderer->AddActor(I.skybox);
+  I.order->configure(&I.actors, I.water_actor, I.skybox);
+  I.renderer->GetCullers()->AddItem(I.order);
   I.setProjection(o);
   return impl;
 }
@@ -700,13 +755,10 @@ std::size_t cullActors(std::vector<SceneActor>& actors, const Eigen::Isometry3d&
                                      {0, 0, 1}};
   const Eigen::Vector3d mirror(1.0, 1.0, mirrored ? -1.0 : 1.0);
   std::size_t tris = 0;
+  const Eigen::Vector3f pf = p.cast<float>().cwiseProduct(mirror.cast<float>());
   for (auto& a : actors) {
-    bool visible = true;
-    if (a.detail) {
-      const Eigen::Vector3f pf = p.cast<float>().cwiseProduct(mirror.cast<float>());
-      const float dist = (pf - pf.cwiseMax(a.bounds.min()).cwiseMin(a.bounds.max())).norm();
-      visible = dist <= o.detail_range_m;
-    }
+    a.distance_m = (pf - pf.cwiseMax(a.bounds.min()).cwiseMin(a.bounds.max())).norm();
+    bool visible = !a.detail || a.distance_m <= o.detail_range_m;
     if (visible && mirrored && a.bounds.max().z() < 0.0f) visible = false;  // all under the water
     if (visible) {
       Eigen::Vector3d corners[8];

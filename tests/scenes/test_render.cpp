@@ -153,7 +153,7 @@ TEST(Render, PerVertexLogDepthStaysCloseToTheExactDepth) {
   const Estuary b = EstuaryGenerator(o).generate(route, 11);
   EstuaryRenderer ra(a, flea3Default()), rb(b, flea3Default());
   const auto fa = ra.render(portCamera(route, 6), 0.0), fb = rb.render(portCamera(route, 6), 0.0);
-  std::vector<double> rel;
+  std::vector<double> rel, rel_near;  // rel_near: within 300 m, where only detail meshes are per vertex
   int sky_differs = 0, exact = 0;
   for (int v = 0; v < fa.depth_m.rows; ++v)
     for (int u = 0; u < fa.depth_m.cols; ++u) {
@@ -161,22 +161,27 @@ TEST(Render, PerVertexLogDepthStaysCloseToTheExactDepth) {
       if (std::isinf(za) != std::isinf(zb)) ++sky_differs;
       else if (std::isfinite(za)) {
         rel.push_back(std::abs(za - zb) / zb);
+        if (zb < 300.0f) rel_near.push_back(rel.back());
         exact += za == zb;
       }
     }
   ASSERT_GT(rel.size(), 100000u);
+  ASSERT_GT(rel_near.size(), 50000u);
   std::sort(rel.begin(), rel.end());
   const double p99 = rel[rel.size() * 99 / 100];
+  const double near_max = *std::max_element(rel_near.begin(), rel_near.end());
   cv::Mat diff;
   cv::absdiff(fa.grey, fb.grey, diff);
   const int grey_differs = cv::countNonZero(diff > 8);
-  std::printf("per-vertex (detail meshes) vs per-fragment log depth: %.1f %% of pixels identical, p99 %.1e, max %.1e "
-              "relative; %d sky pixels and %d grey pixels (> 8 levels) differ of %d\n",
-              100.0 * exact / static_cast<double>(rel.size()), p99, rel.back(), sky_differs, grey_differs,
+  std::printf("per-vertex (detail meshes, far strip) vs per-fragment log depth: %.1f %% of pixels identical, p99 %.1e, "
+              "max %.1e relative (within 300 m: max %.1e); %d sky pixels and %d grey pixels (> 8 levels) differ of %d\n",
+              100.0 * exact / static_cast<double>(rel.size()), p99, rel.back(), near_max, sky_differs, grey_differs,
               fa.grey.rows * fa.grey.cols);
   EXPECT_GT(exact, static_cast<int>(rel.size() / 2)) << "terrain and water keep the exact depth";
-  EXPECT_LT(p99, 1e-3);
-  EXPECT_LT(rel.back(), 3e-3);
+  // The far strip's triangles span at most ~1.35x in distance: ln(1.35)^2 / 8 = 1.1 % of z.
+  EXPECT_LT(p99, 5e-3);
+  EXPECT_LT(rel.back(), 1.5e-2);
+  EXPECT_LT(near_max, 3e-3) << "the detail meshes' small triangles";
   EXPECT_LT(sky_differs, 200);
   EXPECT_LT(grey_differs, fa.grey.rows * fa.grey.cols / 1000);
 }

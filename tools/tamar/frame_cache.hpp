@@ -27,7 +27,7 @@ namespace tamar::tools {
 /// shading, water, the Flea3 sensor), the defaults of the scenario's `scene:`, `camera:` and
 /// `waves:` sections, the wave field, and renderCameraFrame. (Camera poses are checked per frame,
 /// so physics changes need no bump.)
-constexpr int kFrameRendererVersion = 5;  // 2: per-vertex log depth on detail meshes; 3: the uplands; 4: sky seam; 5: viaduct
+constexpr int kFrameRendererVersion = 6;  // 2: per-vertex log depth on detail meshes; 3: the uplands; 4: sky seam; 5: viaduct; 6: far strip per vertex, draw order
 
 /// What a cache entry belongs to: the hash of a canonical text (see frameCacheKeyFor).
 struct FrameCacheKey {

@@ -33,6 +33,7 @@ struct Mesh {
   std::vector<Eigen::Vector2f> uv;          ///< texture coordinates (textures repeat), one per vertex
   std::vector<std::array<std::uint32_t, 3>> triangles;  ///< counter-clockwise seen from outside
   bool detail = false;  ///< level of detail: hidden when farther than SceneOptions::detail_range_m
+  bool far_field = false;  ///< the far strip out to the ridges (>= ~100 m beyond the near bank)
 
   /// Appends another mesh of any material (its indices shifted).
   void append(const Mesh& other);
