@@ -24,6 +24,7 @@
 
 #include "tamar/scenes/estuary.hpp"
 #include "tamar/scenes/renderer.hpp"
+#include "tamar/sim/scenario.hpp"
 
 namespace {
 
@@ -52,21 +53,13 @@ Eigen::Isometry3d portCameraAt(const std::vector<Eigen::Vector2d>& route, double
   return T;
 }
 
-/// A simple surface for the benchmark: a few travelling sinusoids (the real wave field, when
-/// linked, costs about the same per sample at 64 components: see the water_ms counter).
-tamar::sim::WaveSample benchSurface(double x, double y, double t) {
-  tamar::sim::WaveSample s{};
-  s.height_m = 0.0;
-  s.slope = Eigen::Vector2d::Zero();
-  s.displacement_m = Eigen::Vector2d::Zero();
-  s.velocity_mps = Eigen::Vector3d::Zero();
-  for (int k = 0; k < 64; ++k) {
-    const double dir = 0.3 + 0.05 * k, kw = 0.3 + 0.02 * k, w = std::sqrt(9.81 * kw), a = 0.1 / (1 + k);
-    const double ph = kw * (std::cos(dir) * x + std::sin(dir) * y) - w * t + k;
-    s.height_m += a * std::cos(ph);
-    s.slope += -a * kw * std::sin(ph) * Eigen::Vector2d(std::cos(dir), std::sin(dir));
-  }
-  return s;
+/// The surface `tamar run` draws on the default route: the default scenario's wave field
+/// (halton_quay: JONSWAP, 48 components). Until 2026-12-25 the benchmark drew its own 64
+/// sinusoids, three sin/cos pairs each, which cost about 2.5x the real field per sample.
+const tamar::sim::WaveField& defaultWaves() {
+  static const tamar::sim::WaveField waves(
+      tamar::sim::loadScenario(tamar::sim::builtinScenarioPath("halton_quay")).waves, 1);
+  return waves;
 }
 
 void BM_RenderDefaultEstuary(benchmark::State& state) {
@@ -80,7 +73,7 @@ void BM_RenderDefaultEstuary(benchmark::State& state) {
   const Estuary e = EstuaryGenerator(o).generate(route, 1);
   // Pipelined: 0 serial render(); 1 submit/take, drawn in this thread; N >= 2: N - 1 draw threads.
   const int pipe = static_cast<int>(state.range(3));
-  EstuaryRenderer r(e, tamar::flea3Default(), state.range(0) ? SurfaceSampler(benchSurface) : SurfaceSampler{},
+  EstuaryRenderer r(e, tamar::flea3Default(), state.range(0) ? tamar::scenes::surfaceOf(defaultWaves()) : SurfaceSampler{},
                     pipe >= 2 ? pipe - 1 : 0);
   if (realism) r.setSensor(tamar::sim::CameraSensorOptions{}, 0.005, 1);
   const bool pipelined = state.range(3) != 0;

@@ -120,6 +120,13 @@ WaveField::WaveField(const WaveOptions& options, std::uint64_t seed) : options_(
   }
   // Gerstner crests loop when sum Q a k exceeds 1; keep a margin.
   q_ = std::min(options_.steepness, sum_ak > 0 ? 0.9 / sum_ak : options_.steepness);
+  for (std::size_t i = 0; i < components_.size(); ++i) {
+    const WaveComponent& c = components_[i];
+    const double ux = kx_[i] / c.wavenumber_radpm, uy = ky_[i] / c.wavenumber_radpm;
+    const double aw = c.amplitude_m * c.omega_radps;
+    terms_.push_back({c.amplitude_m, c.amplitude_m * kx_[i], c.amplitude_m * ky_[i], q_ * c.amplitude_m,
+                      q_ * c.amplitude_m * ux, q_ * c.amplitude_m * uy, aw, q_ * aw * ux, q_ * aw * uy});
+  }
 }
 
 double WaveField::heightVariance() const {
@@ -137,18 +144,17 @@ WaveSample WaveField::sample(double x, double y, double t) const {
   WaveSample s{0.0, Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero(), Eigen::Vector3d::Zero()};
   for (std::size_t i = 0; i < components_.size(); ++i) {
     const WaveComponent& c = components_[i];
+    const Terms& k = terms_[i];
     const double th = kx_[i] * x + ky_[i] * y - c.omega_radps * t + c.phase_rad;
     const double ct = std::cos(th), st = std::sin(th);
-    const double ux = kx_[i] / c.wavenumber_radpm, uy = ky_[i] / c.wavenumber_radpm;
-    s.height_m += c.amplitude_m * ct;
-    s.slope.x() -= c.amplitude_m * kx_[i] * st;
-    s.slope.y() -= c.amplitude_m * ky_[i] * st;
-    s.displacement_m.x() -= q_ * c.amplitude_m * ux * st;
-    s.displacement_m.y() -= q_ * c.amplitude_m * uy * st;
-    const double aw = c.amplitude_m * c.omega_radps;
-    s.velocity_mps.x() += q_ * aw * ux * ct;
-    s.velocity_mps.y() += q_ * aw * uy * ct;
-    s.velocity_mps.z() += aw * st;
+    s.height_m += k.a * ct;
+    s.slope.x() -= k.a_kx * st;
+    s.slope.y() -= k.a_ky * st;
+    s.displacement_m.x() -= k.qa_ux * st;
+    s.displacement_m.y() -= k.qa_uy * st;
+    s.velocity_mps.x() += k.qaw_ux * ct;
+    s.velocity_mps.y() += k.qaw_uy * ct;
+    s.velocity_mps.z() += k.aw * st;
   }
   return s;
 }
@@ -169,7 +175,7 @@ Eigen::Vector2d WaveField::displacement(double x, double y, double t) const {
   for (std::size_t i = 0; i < components_.size(); ++i) {
     const WaveComponent& c = components_[i];
     const double st = std::sin(kx_[i] * x + ky_[i] * y - c.omega_radps * t + c.phase_rad);
-    const double f = q_ * c.amplitude_m * st / c.wavenumber_radpm;
+    const double f = terms_[i].qa * st / c.wavenumber_radpm;
     d.x() -= f * kx_[i];
     d.y() -= f * ky_[i];
   }
