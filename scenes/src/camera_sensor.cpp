@@ -7,6 +7,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <vector>
 #include <cstring>
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -60,6 +61,7 @@ namespace {
 
 constexpr int kStep = 4;                   ///< the streak field's grid step (px)
 constexpr int kBlock = 32, kHalfMax = 21;  ///< streaks are clamped at +-40 px: +-20 each side
+constexpr int kChunk = 4;                  ///< blocks that share one table of row integrals
 
 /// Each pixel's streak over the exposure on a coarse grid (blur varies smoothly but for depth
 /// edges), enlarged to the image: fx, fy in px, clamped at +-40. `max_px` is the longest.
@@ -105,58 +107,80 @@ void blockMotion(const cv::Mat& flow_x, const cv::Mat& flow_y, const cv::Rect& r
   *longest = std::sqrt(static_cast<double>(mx2));
 }
 
-/// Streaks within 1 px of a row: the exact average of the (linearly interpolated) row over the
-/// streak, from the row's running integral (O(1) per pixel whatever the streak's length); the
-/// vertical part (<= 1 px) as two taps at +-dy/2, interpolated between rows.
-void streakAlongRows(const cv::Mat& bgr, const cv::Mat& flow_x, const cv::Mat& flow_y, const cv::Rect& r, cv::Mat& out,
-                     std::vector<float>& integral) {
-  const int W = bgr.cols, H = bgr.rows;
-  // Per row of the block (and one above and below): the pixels S and their running
-  // integral C (trapezoids: the row linearly interpolated), columns x0 - kHalfMax ..
-  // x1 + kHalfMax, replicated beyond the image.
-  const int cx0 = r.x - kHalfMax, ncol = r.width + 2 * kHalfMax + 2, ry0 = r.y - 1, nrow = r.height + 2;
-  integral.resize(static_cast<std::size_t>(nrow) * ncol * 6);
-  for (int j = 0; j < nrow; ++j) {
-    const std::uint8_t* row = bgr.ptr<std::uint8_t>(std::clamp(ry0 + j, 0, H - 1));
-    float* t = integral.data() + static_cast<std::size_t>(j) * ncol * 6;  // per column: C[3], S[3]
-    for (int i = 0; i < ncol; ++i) {
-      const std::uint8_t* p = row + 3 * std::clamp(cx0 + i, 0, W - 1);
-      for (int ch = 0; ch < 3; ++ch) {
-        t[6 * i + 3 + ch] = p[ch];
-        t[6 * i + ch] = i == 0 ? 0.0f : t[6 * (i - 1) + ch] + 0.5f * (t[6 * (i - 1) + 3 + ch] + p[ch]);
+/// Running integrals of a chunk of rows for streakAlongRows: per row (the chunk's, and one above
+/// and below) and column (the chunk's, kHalfMax + 1 beyond each side, replicated beyond the
+/// image), the pixel S and the integral C of the row linearly interpolated (trapezoids), per
+/// channel. Built once per kChunk blocks side by side (it was built per block, 2.4x the pixels,
+/// before 2026-12-25; a whole row's table no longer stays in the cache). C is a double: over a
+/// chunk it grows to ~5e4, where a float's difference of nearby values would lose ~0.01, a
+/// fraction of a grey level over the shortest streaks.
+struct RowIntegrals {
+  int x0 = 0, y0 = 0, ncol = 0;
+  std::vector<double> C;   ///< [row][col][ch]
+  std::vector<float> S;    ///< [row][col][ch]
+
+  void build(const cv::Mat& bgr, int band_y, int band_h, int chunk_x, int chunk_w) {
+    const int W = bgr.cols, H = bgr.rows, nrow = band_h + 2;
+    x0 = chunk_x - kHalfMax - 1;
+    y0 = band_y - 1;
+    ncol = chunk_w + 2 * kHalfMax + 2;
+    C.resize(static_cast<std::size_t>(nrow) * ncol * 3);
+    S.resize(C.size());
+    for (int j = 0; j < nrow; ++j) {
+      const std::uint8_t* row = bgr.ptr<std::uint8_t>(std::clamp(y0 + j, 0, H - 1));
+      double* c = C.data() + static_cast<std::size_t>(j) * ncol * 3;
+      float* sv = S.data() + static_cast<std::size_t>(j) * ncol * 3;
+      double acc[3] = {0.0, 0.0, 0.0};
+      float prev[3] = {0.0f, 0.0f, 0.0f};
+      for (int i = 0; i < ncol; ++i) {
+        const std::uint8_t* px = row + 3 * std::clamp(x0 + i, 0, W - 1);
+        for (int ch = 0; ch < 3; ++ch) {
+          const float v = px[ch];
+          if (i > 0) acc[ch] += 0.5 * (prev[ch] + v);
+          c[3 * i + ch] = acc[ch];
+          sv[3 * i + ch] = v;
+          prev[ch] = v;
+        }
       }
     }
   }
-  const float x_lim = static_cast<float>(ncol - 1) - 1e-3f;
+};
+
+/// Streaks within 1 px of a row: the exact average of the (linearly interpolated) row over the
+/// streak, from the row's running integral (O(1) per pixel whatever the streak's length); the
+/// vertical part (<= 1 px) as two taps at +-dy/2, interpolated between rows.
+void streakAlongRows(const RowIntegrals& ri, const cv::Mat& flow_x, const cv::Mat& flow_y, const cv::Rect& r,
+                     cv::Mat& out) {
+  const int ncol = ri.ncol;
+  const double x_lim = static_cast<double>(ncol - 1) - 1e-3;
   for (int v = r.y; v < r.y + r.height; ++v) {
     const float* px = flow_x.ptr<float>(v);
     const float* py = flow_y.ptr<float>(v);
     std::uint8_t* o = out.ptr<std::uint8_t>(v);
-    const std::size_t j0 = static_cast<std::size_t>(v - ry0);
+    const std::size_t j0 = static_cast<std::size_t>(v - ri.y0);
     for (int u = r.x; u < r.x + r.width; ++u) {
       // The streak's ends (table columns) and the rows its +-dy/2 taps fall on.
-      const float hx = std::max(0.5f * std::abs(px[u]), 0.01f), ady = std::abs(py[u]);
-      const float xa = std::clamp(u - hx - cx0, 0.0f, x_lim), xb = std::clamp(u + hx - cx0, 0.0f, x_lim);
+      const double hx = std::max(0.5 * std::abs(px[u]), 0.01), ady = std::abs(py[u]);
+      const double xa = std::clamp(u - hx - ri.x0, 0.0, x_lim), xb = std::clamp(u + hx - ri.x0, 0.0, x_lim);
       const int ia = static_cast<int>(xa), ib = static_cast<int>(xb);
-      const float fa = xa - ia, fb = xb - ib;
-      float sum[3] = {0.0f, 0.0f, 0.0f};
-      auto addRow = [&](std::size_t j, float w) {
-        const float* ta = integral.data() + (j * ncol + ia) * 6;
-        const float* tb = integral.data() + (j * ncol + ib) * 6;
+      const double fa = xa - ia, fb = xb - ib;
+      double sum[3] = {0.0, 0.0, 0.0};
+      auto addRow = [&](std::size_t j, double w) {
+        const std::size_t ka = (j * ncol + ia) * 3, kb = (j * ncol + ib) * 3;
         for (int ch = 0; ch < 3; ++ch) {
-          const float ea = ta[ch] + fa * ta[3 + ch] + 0.5f * fa * fa * (ta[9 + ch] - ta[3 + ch]);
-          const float eb = tb[ch] + fb * tb[3 + ch] + 0.5f * fb * fb * (tb[9 + ch] - tb[3 + ch]);
+          const double ea = ri.C[ka + ch] + fa * ri.S[ka + ch] + 0.5 * fa * fa * (ri.S[ka + 3 + ch] - ri.S[ka + ch]);
+          const double eb = ri.C[kb + ch] + fb * ri.S[kb + ch] + 0.5 * fb * fb * (ri.S[kb + 3 + ch] - ri.S[kb + ch]);
           sum[ch] += w * (eb - ea);
         }
       };
-      addRow(j0, 1.0f - 0.5f * ady);
-      if (ady > 0.01f) {
-        addRow(j0 - 1, 0.25f * ady);
-        addRow(j0 + 1, 0.25f * ady);
+      addRow(j0, 1.0 - 0.5 * ady);
+      if (ady > 0.01) {
+        addRow(j0 - 1, 0.25 * ady);
+        addRow(j0 + 1, 0.25 * ady);
       }
-      const float scale = 1.0f / std::max(xb - xa, 1e-3f);
+      const double scale = 1.0 / std::max(xb - xa, 1e-3);
       for (int ch = 0; ch < 3; ++ch)
-        o[3 * u + ch] = static_cast<std::uint8_t>(std::clamp(sum[ch] * scale + 0.5f, 0.0f, 255.0f));
+        o[3 * u + ch] = static_cast<std::uint8_t>(std::clamp(sum[ch] * scale + 0.5, 0.0, 255.0));
     }
   }
 }
@@ -207,18 +231,26 @@ cv::Mat CameraSensor::motionBlur(const cv::Mat& bgr, const cv::Mat& depth_m, con
   // second on the default route.
   cv::Mat out = bgr.clone();
   const int bw = (W + kBlock - 1) / kBlock, bh = (H + kBlock - 1) / kBlock;
-  cv::parallel_for_(cv::Range(0, bw * bh), [&](const cv::Range& range) {
+  cv::parallel_for_(cv::Range(0, bh), [&](const cv::Range& range) {
     cv::Mat mx, my, sample, acc;
-    std::vector<float> integral;
-    for (int b = range.start; b < range.end; ++b) {
-      const cv::Rect roi((b % bw) * kBlock, (b / bw) * kBlock, 0, 0);
-      const cv::Rect r(roi.x, roi.y, std::min(kBlock, W - roi.x), std::min(kBlock, H - roi.y));
-      double longest = 0.0;
-      float max_dy = 0.0f;
-      blockMotion(flow_x, flow_y, r, &longest, &max_dy);
-      if (longest < 0.3) continue;
-      if (max_dy <= 1.0f) streakAlongRows(bgr, flow_x, flow_y, r, out, integral);
-      else streakBySamples(bgr, flow_x, flow_y, r, longest, out, mx, my, sample, acc);
+    RowIntegrals integrals;
+    for (int band = range.start; band < range.end; ++band) {
+      int built = -1;  // the chunk whose integrals are in the table
+      for (int bx = 0; bx < bw; ++bx) {
+        const cv::Rect r(bx * kBlock, band * kBlock, std::min(kBlock, W - bx * kBlock), std::min(kBlock, H - band * kBlock));
+        double longest = 0.0;
+        float max_dy = 0.0f;
+        blockMotion(flow_x, flow_y, r, &longest, &max_dy);
+        if (longest < 0.3) continue;
+        if (max_dy <= 1.0f) {
+          const int chunk = bx / kChunk, cx = chunk * kChunk * kBlock;
+          if (built != chunk) integrals.build(bgr, r.y, r.height, cx, std::min(kChunk * kBlock, W - cx));
+          built = chunk;
+          streakAlongRows(integrals, flow_x, flow_y, r, out);
+        } else {
+          streakBySamples(bgr, flow_x, flow_y, r, longest, out, mx, my, sample, acc);
+        }
+      }
     }
   });
   return out;
