@@ -68,6 +68,32 @@ TEST_F(EvalPlots, RunTripletAndTruthPlotsOverABackgroundMap) {
   EXPECT_TRUE(fs::exists(dir_ / "run" / "paper_samples.csv"));
 }
 
+TEST_F(EvalPlots, SeveralRunsInOneInterpreterAndABadOneCostsTheOthersNothing) {
+  std::vector<Eigen::Vector2d> ref, est;
+  for (int k = 0; k < 100; ++k) {
+    ref.emplace_back(0.5 * k, 3.0 * std::sin(0.05 * k));
+    est.emplace_back(0.5 * k, 3.0 * std::sin(0.05 * k) + 0.01 * k);
+  }
+  const auto paper = evaluatePaperMetric(ref, est, PaperMetricOptions{});
+  const PaperMetricResult empty;  // no samples: plot_run.py refuses it
+  RunPlotInput good, bad;
+  good.paper = &paper;
+  good.title = "good";
+  bad.paper = &empty;
+  bad.title = "bad";
+  const auto plots = plotRuns({good, bad, good}, {dir_ / "a", dir_ / "b", dir_ / "c"});
+  ASSERT_EQ(plots.size(), 3u);
+  for (std::size_t i : {0u, 2u}) {
+    EXPECT_TRUE(plots[i].error.empty()) << plots[i].error;
+    ASSERT_EQ(plots[i].pngs.size(), 3u);
+    for (const auto& p : plots[i].pngs) EXPECT_TRUE(isNonEmptyPng(p)) << p;
+  }
+  EXPECT_TRUE(plots[1].pngs.empty());
+  EXPECT_NE(plots[1].error.find("no samples"), std::string::npos) << plots[1].error;
+  EXPECT_THROW(plotRuns({bad}, {dir_ / "d"}), std::runtime_error) << "nothing plotted: an error";
+  EXPECT_THROW(plotRuns({good}, {dir_ / "a", dir_ / "b"}), std::invalid_argument);
+}
+
 TEST_F(EvalPlots, MonteCarloDistributionAndEstimatorComparison) {
   std::vector<std::vector<double>> runs(3);
   for (std::size_t r = 0; r < runs.size(); ++r)

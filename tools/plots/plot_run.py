@@ -7,19 +7,42 @@ Input folder (written by tamar::eval::writeRunPlotInput): meta.csv (key,value), 
 paper_samples.csv, ate_samples.csv, truth_samples.csv. A top-down map image is drawn under the
 trajectories when meta.csv gives background and its world extents (ENU metres).
 
-usage: /usr/bin/python3 plot_run.py --input DIR --output DIR
+usage: /usr/bin/python3 plot_run.py --input DIR --output DIR [--input DIR --output DIR ...]
+Several pairs are plotted by one interpreter (matplotlib's import costs about half a second); a
+pair that fails is reported on stderr ("error: INPUT: ...") and the others are still drawn; the
+exit status is then 2.
 """
 import argparse
 import os
+import sys
 
 import tamar_plot_common as c
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--input", required=True)
-    ap.add_argument("--output", required=True)
+    ap.add_argument("--input", required=True, action="append")
+    ap.add_argument("--output", required=True, action="append")
     args = ap.parse_args()
+    if len(args.input) != len(args.output):
+        c.fail("--input and --output must come in pairs")
+    failed = 0
+    for input_dir, output_dir in zip(args.input, args.output):
+        try:
+            plot_one(argparse.Namespace(input=input_dir, output=output_dir))
+        except SystemExit:  # c.fail() has written the reason
+            failed += 1
+            sys.stderr.write(f"error: {input_dir}: not plotted\n")
+        except Exception as err:  # noqa: BLE001 - one bad input must not cost the others their plots
+            failed += 1
+            sys.stderr.write(f"error: {input_dir}: {type(err).__name__}: {err}\n")
+        finally:
+            c.plt.close("all")
+    if failed:
+        sys.exit(2)
+
+
+def plot_one(args):
     meta_path = os.path.join(args.input, "meta.csv")
     meta_cols = c.read_csv(meta_path, ["key", "value"])
     meta = dict(zip(meta_cols["key"], meta_cols["value"]))

@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
+#include <future>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -80,7 +81,16 @@ std::string drawTrackedFeatures(const SampleFrames& sample, const FeatureDrawOpt
 
 namespace {
 
-void drawTriplets(const RunFigureInput& in, RunReport& report, std::string& note) {
+/// The per-estimator plots' inputs of a run, written into plots/<estimator>/ (and the paper
+/// metric's floor into plots/paper_floor/, for the overview).
+struct TripletInputs {
+  std::vector<eval::RunPlotInput> inputs;
+  std::vector<fs::path> dirs;
+  std::vector<std::string> names;
+};
+
+TripletInputs writeTripletInputs(const RunFigureInput& in, std::string& note) {
+  TripletInputs t;
   for (const auto& name : in.estimators) {
     eval::RunPlotInput p;
     p.title = in.title + " - " + name;
@@ -91,20 +101,58 @@ void drawTriplets(const RunFigureInput& in, RunReport& report, std::string& note
       note += name + ": nothing to plot (no evaluation). ";
       continue;
     }
-    try {
-      for (const auto& png : eval::plotRun(p, in.out_dir / "plots" / name)) {
-        if (png.stem() == "truth_error") continue;  // the overlay shows it beside the others
-        report.triplets[name].push_back({name + ": " + png.stem().string(), fs::relative(png, in.out_dir).string()});
-      }
-    } catch (const std::exception& e) {
-      spdlog::warn("plots for {} failed: {}", name, e.what());
-      note += "plots for " + name + " failed: " + e.what() + ". ";
-    }
+    t.dirs.push_back(in.out_dir / "plots" / name);
+    eval::writeRunPlotInput(p, t.dirs.back());
+    t.inputs.push_back(p);
+    t.names.push_back(name);
   }
   if (in.paper_floor) {  // the floor's samples, drawn in the paper-metric overlay
     eval::RunPlotInput p;
     p.paper = in.paper_floor;
     eval::writeRunPlotInput(p, in.out_dir / "plots" / "paper_floor");
+  }
+  return t;
+}
+
+void drawTriplets(const RunFigureInput& in, const TripletInputs& t, RunReport& report, std::string& note) {
+  if (t.inputs.empty()) return;
+  try {
+    const auto plots = eval::plotRuns(t.inputs, t.dirs, {}, true);  // one interpreter for every estimator
+    for (std::size_t i = 0; i < plots.size(); ++i) {
+      const std::string& name = t.names[i];
+      if (!plots[i].error.empty()) {
+        spdlog::warn("plots for {} failed: {}", name, plots[i].error);
+        note += "plots for " + name + " failed: " + plots[i].error + ". ";
+        continue;
+      }
+      for (const auto& png : plots[i].pngs) {
+        if (png.stem() == "truth_error") continue;  // the overlay shows it beside the others
+        report.triplets[name].push_back({name + ": " + png.stem().string(), fs::relative(png, in.out_dir).string()});
+      }
+    }
+  } catch (const std::exception& e) {
+    spdlog::warn("plots failed: {}", e.what());
+    note += std::string("plots failed: ") + e.what() + ". ";
+  }
+}
+
+/// plot_report.py's three figures (its own interpreter: it runs beside drawTriplets' one).
+void drawOverview(const RunFigureInput& in, RunReport& report, std::string& note) {
+  try {
+    const auto order = orderedEstimators(in.estimators);
+    const char* captions[] = {
+        "Truth (black), the GPS fixes given to the estimators (white dots), the fixes withheld from them in the "
+        "outage or a dropout (grey crosses, \"withheld\"), the planned route (yellow dashes) and every estimator "
+        "unaligned; left the whole run, right the outage. Yellow triangle: GPS lost; green triangle: end of the "
+        "outage.",
+        "Unaligned error against truth over the outage, every estimator (log scale).",
+        "The paper's metric over the outage, every estimator, and its floor (the true track scored against GPS)."};
+    int k = 0;
+    for (const auto& png : eval::plotRunOverview(in.out_dir, order, baselineEstimator()))
+      report.overview.push_back({captions[k++], fs::relative(png, in.out_dir).string()});
+  } catch (const std::exception& e) {
+    spdlog::warn("overview plots failed: {}", e.what());
+    note += std::string("overview plots failed: ") + e.what() + ". ";
   }
 }
 
@@ -118,23 +166,22 @@ RunReport drawRunFigures(const RunFigureInput& in, const nlohmann::json& metrics
   if (!cap.available) {
     note = "plots skipped: " + cap.detail + ". ";
   } else {
-    drawTriplets(in, report, note);
+    // Two interpreters at once (the overview reads the triplets' inputs, written first): on
+    // two cores the report's figures take the time of the slower.
+    TripletInputs inputs;
     try {
-      const auto order = orderedEstimators(in.estimators);
-      const char* captions[] = {
-          "Truth (black), the GPS fixes given to the estimators (white dots), the fixes withheld from them in the "
-          "outage or a dropout (grey crosses, \"withheld\"), the planned route (yellow dashes) and every estimator "
-          "unaligned; left the whole run, right the outage. Yellow triangle: GPS lost; green triangle: end of the "
-          "outage.",
-          "Unaligned error against truth over the outage, every estimator (log scale).",
-          "The paper's metric over the outage, every estimator, and its floor (the true track scored against GPS)."};
-      int k = 0;
-      for (const auto& png : eval::plotRunOverview(in.out_dir, order, baselineEstimator()))
-        report.overview.push_back({captions[k++], fs::relative(png, in.out_dir).string()});
+      inputs = writeTripletInputs(in, note);
     } catch (const std::exception& e) {
-      spdlog::warn("overview plots failed: {}", e.what());
-      note += std::string("overview plots failed: ") + e.what() + ". ";
+      spdlog::warn("plot inputs failed: {}", e.what());
+      note += std::string("plot inputs failed: ") + e.what() + ". ";
     }
+    RunReport overview;
+    std::string overview_note;
+    auto pending = std::async(std::launch::async, [&] { drawOverview(in, overview, overview_note); });
+    drawTriplets(in, inputs, report, note);
+    pending.get();
+    report.overview = std::move(overview.overview);
+    note += overview_note;
   }
   fs::create_directories(in.out_dir / "frames");
   for (const auto& s : in.samples) {

@@ -198,18 +198,65 @@ void writeRunPlotInput(const RunPlotInput& input, const std::filesystem::path& d
   closeCsv(meta, meta_path);
 }
 
+namespace {
+
+/// The PNGs plot_run.py writes for `input` into `dir`.
+std::vector<std::filesystem::path> runPngs(const RunPlotInput& input, const std::filesystem::path& dir) {
+  std::vector<std::filesystem::path> pngs;
+  if (input.paper != nullptr || input.ate != nullptr)
+    for (const char* name : {"trajectories.png", "error_vs_distance.png", "error_histogram.png"}) pngs.push_back(dir / name);
+  if (input.truth != nullptr) pngs.push_back(dir / "truth_error.png");
+  return pngs;
+}
+
+}  // namespace
+
 std::vector<std::filesystem::path> plotRun(const RunPlotInput& input, const std::filesystem::path& dir,
                                            const PlotOptions& options) {
   if (input.paper == nullptr && input.truth == nullptr && input.ate == nullptr)
     throw std::invalid_argument("plotRun: nothing to plot (no paper, truth or ATE result)");
   writeRunPlotInput(input, dir);
   runScript(options, "plot_run.py", {"--input", dir.string(), "--output", dir.string()}, dir / "plot_run.log");
-  std::vector<std::filesystem::path> pngs;
-  if (input.paper != nullptr || input.ate != nullptr)
-    for (const char* name : {"trajectories.png", "error_vs_distance.png", "error_histogram.png"}) pngs.push_back(dir / name);
-  if (input.truth != nullptr) pngs.push_back(dir / "truth_error.png");
+  const auto pngs = runPngs(input, dir);
   for (const auto& p : pngs) requirePng(p);
   return pngs;
+}
+
+std::vector<RunPlots> plotRuns(const std::vector<RunPlotInput>& inputs, const std::vector<std::filesystem::path>& dirs,
+                               const PlotOptions& options, bool inputs_written) {
+  if (inputs.size() != dirs.size()) throw std::invalid_argument("plotRuns: one directory per input");
+  std::vector<RunPlots> out(inputs.size());
+  std::vector<std::string> args;
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    if (inputs[i].paper == nullptr && inputs[i].truth == nullptr && inputs[i].ate == nullptr) {
+      out[i].error = "nothing to plot (no paper, truth or ATE result)";
+      continue;
+    }
+    if (!inputs_written) writeRunPlotInput(inputs[i], dirs[i]);
+    for (const auto& png : runPngs(inputs[i], dirs[i])) std::filesystem::remove(png);  // none left from before
+    args.insert(args.end(), {"--input", dirs[i].string(), "--output", dirs[i].string()});
+  }
+  if (args.empty()) throw std::invalid_argument("plotRuns: nothing to plot");
+  std::string script_error;
+  try {
+    runScript(options, "plot_run.py", args, dirs.front().parent_path() / "plot_run.log");
+  } catch (const std::runtime_error& e) {
+    script_error = e.what();  // some inputs failed: told apart by their PNGs below
+  }
+  std::size_t plotted = 0;
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    if (!out[i].error.empty()) continue;
+    try {
+      const auto pngs = runPngs(inputs[i], dirs[i]);
+      for (const auto& p : pngs) requirePng(p);
+      out[i].pngs = pngs;
+      ++plotted;
+    } catch (const std::runtime_error& e) {
+      out[i].error = script_error.empty() ? e.what() : script_error;
+    }
+  }
+  if (plotted == 0 && !script_error.empty()) throw std::runtime_error(script_error);
+  return out;
 }
 
 void plotErrorDistribution(const std::filesystem::path& csv, const std::filesystem::path& png, const std::string& title,

@@ -58,6 +58,19 @@ void writeRunPlotInput(const RunPlotInput& input, const std::filesystem::path& d
 std::vector<std::filesystem::path> plotRun(const RunPlotInput& input, const std::filesystem::path& dir,
                                            const PlotOptions& options = {});
 
+/// One run's plots per estimator of a run, as plotRun, by one Python interpreter.
+struct RunPlots {
+  std::vector<std::filesystem::path> pngs;  ///< empty when `error` is set
+  std::string error;                        ///< why this one was not plotted
+};
+/// plotRun over inputs[i] -> dirs[i] (the same size), drawn by a single plot_run.py (each
+/// interpreter's matplotlib import costs about half a second). A failure of one input is
+/// reported in its own RunPlots; throws std::runtime_error only when none can be plotted.
+/// `inputs_written`: writeRunPlotInput has already written each input into its directory (so
+/// that other readers of those files can start first), else plotRuns writes them.
+std::vector<RunPlots> plotRuns(const std::vector<RunPlotInput>& inputs, const std::vector<std::filesystem::path>& dirs,
+                               const PlotOptions& options = {}, bool inputs_written = false);
+
 /// Monte-Carlo error distribution over many runs: `csv` has a header and the columns
 /// `run,error_m` (one row per sample). Histogram with a scaled chi-square fit: `fit` when given
 /// and valid (fitChiSquare over all samples, maximum likelihood), else the script's moment fit.
