@@ -1049,7 +1049,7 @@ RenderedFrame EstuaryRenderer::take() {
 RenderedFrame EstuaryRenderer::finish(Drawn& d) {
   RenderedFrame out = std::move(d.frame);
   Stopwatch t0;
-  postProcess(d.rgba, d.zraw, out);
+  postProcess(d.rgba, d.zraw, out, !(sensor_ && sensor_->options().enabled));
   out.timing.post_ms = t0.wall();
   out.cpu.post_ms = t0.cpu();
   out.timing.total_ms += out.timing.post_ms;
@@ -1298,7 +1298,7 @@ void EstuaryRenderer::updateWater(Impl& I, const Eigen::Isometry3d& T_world_cam,
   I.water->Modified();
 }
 
-void EstuaryRenderer::postProcess(const cv::Mat& rgba, const cv::Mat& zraw, RenderedFrame& out) const {
+void EstuaryRenderer::postProcess(const cv::Mat& rgba, const cv::Mat& zraw, RenderedFrame& out, bool grey) const {
   const Impl& I = *base_;  // the warp maps and options, the same in every copy of the scene
   const SceneOptions& o = I.options;
   cv::Mat warped, zwarp, alpha, awarp;
@@ -1307,7 +1307,7 @@ void EstuaryRenderer::postProcess(const cv::Mat& rgba, const cv::Mat& zraw, Rend
   cv::extractChannel(rgba, alpha, 3);
   cv::remap(alpha, awarp, I.nn_xy, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_REPLICATE);
   cv::cvtColor(warped, out.bgr, cv::COLOR_RGBA2BGR);
-  cv::cvtColor(out.bgr, out.grey, cv::COLOR_BGR2GRAY);
+  if (grey) cv::cvtColor(out.bgr, out.grey, cv::COLOR_BGR2GRAY);
   const double n = o.near_clip_m, f = o.far_clip_m;
   cv::Mat sky;
   cv::compare(zwarp, 0.99999994, sky, cv::CMP_GE);

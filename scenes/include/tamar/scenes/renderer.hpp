@@ -116,7 +116,8 @@ class EstuaryRenderer {
   void drawLoop(Pipeline& P, Impl& scene);
   void finishLoop(Pipeline& P);
   static void updateWater(Impl& I, const Eigen::Isometry3d& T_world_cam, double t_s);
-  void postProcess(const cv::Mat& rgba, const cv::Mat& zraw, RenderedFrame& out) const;
+  /// `grey`: also the grey image (not when the sensor makes its own from the exposed colours).
+  void postProcess(const cv::Mat& rgba, const cv::Mat& zraw, RenderedFrame& out, bool grey = true) const;
   std::unique_ptr<Impl> impl_;  ///< the scene, draw_threads 0; else each draw thread owns one
   const Impl* base_ = nullptr;  ///< a scene to read the canvas and warp maps from (any thread)
   PinholeRadtan camera_;
