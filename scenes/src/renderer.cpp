@@ -294,8 +294,8 @@ std::vector<SceneActor> buildActors(const Estuary& estuary, const ShaderSetup& s
     p->BackfaceCullingOff();
     // Per-vertex logarithmic depth on the detail meshes (trees, reeds, boats: small triangles,
     // deep overlap, where the early depth test pays) and on the far strip (>= ~400 m away, most
-    // of it hidden behind the near bank; its triangles span at most ~1.3x in distance, so the
-    // interpolation puts its depth at most ~1 % of z behind the surface). Terrain near the
+    // of it hidden behind the near bank; its triangles span at most ~1.35x in distance, so the
+    // interpolation puts its depth at most ~1.2 % of z behind the surface). Terrain near the
     // water, quays and buildings are large triangles seen at grazing angles and keep the exact
     // depth.
     const bool early_depth = m.detail || m.far_field;
