@@ -23,6 +23,7 @@
 #endif
 
 #include "tamar/scenes/estuary.hpp"
+#include "tamar/scenes/offscreen_context.hpp"
 #include "tamar/scenes/renderer.hpp"
 #include "tamar/sim/scenario.hpp"
 
@@ -160,4 +161,13 @@ BENCHMARK(BM_GenerateEstuary)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  // As `tamar` does (docs/rendering.md): llvmpipe's rasteriser threads, before any context.
+  const std::string lp = tamar::scenes::configureRasteriserThreads();
+  benchmark::AddCustomContext("LP_NUM_THREADS", lp);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -10,9 +10,27 @@
 #include <vtkSphereSource.h>
 #include <vtkVersion.h>
 
+#include <algorithm>
+#include <cstdlib>
 #include <stdexcept>
+#include <thread>
 
 namespace tamar::scenes {
+
+namespace {
+bool rasteriser_threads_ours = false;  ///< LP_NUM_THREADS was set by configureRasteriserThreads
+}  // namespace
+
+std::string configureRasteriserThreads(int threads) {
+  const char* set = std::getenv("LP_NUM_THREADS");
+  if (set != nullptr && *set != '\0' && !rasteriser_threads_ours) return set;  // the user's
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  const unsigned n = threads > 0 ? static_cast<unsigned>(threads) : cores + 1;
+  const std::string value = std::to_string(std::min(n, 32u));  // llvmpipe takes at most 32
+  ::setenv("LP_NUM_THREADS", value.c_str(), 1);
+  rasteriser_threads_ours = true;
+  return value;
+}
 
 struct OffscreenContext::Impl {
   OSMesaContext ctx = nullptr;

@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
+#include <string>
+#include <thread>
 
 #include "tamar/scenes/offscreen_context.hpp"
 
@@ -22,3 +25,22 @@ TEST(Offscreen, RejectsAbsurdSizes) {
 
 }  // namespace
 }  // namespace tamar::scenes
+
+TEST(Offscreen, RasteriserThreadsAreOneMoreThanTheCoresUnlessTheUserSetThem) {
+  // The only caller in this process: the first calls see the environment as a user left it.
+  const char* before = std::getenv("LP_NUM_THREADS");
+  const std::string saved = before ? before : "";
+  ::setenv("LP_NUM_THREADS", "5", 1);
+  EXPECT_EQ(tamar::scenes::configureRasteriserThreads(), "5") << "the user's setting is kept";
+  EXPECT_EQ(tamar::scenes::configureRasteriserThreads(1), "5") << "even against a count asked for";
+  EXPECT_EQ(std::string(std::getenv("LP_NUM_THREADS")), "5");
+  ::unsetenv("LP_NUM_THREADS");
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  EXPECT_EQ(tamar::scenes::configureRasteriserThreads(), std::to_string(std::min(cores + 1, 32u)));
+  ASSERT_NE(std::getenv("LP_NUM_THREADS"), nullptr);
+  EXPECT_EQ(std::string(std::getenv("LP_NUM_THREADS")), std::to_string(std::min(cores + 1, 32u)));
+  EXPECT_EQ(tamar::scenes::configureRasteriserThreads(1), "1") << "its own earlier value is replaced";
+  EXPECT_EQ(std::string(std::getenv("LP_NUM_THREADS")), "1");
+  if (before) ::setenv("LP_NUM_THREADS", saved.c_str(), 1);
+  else ::unsetenv("LP_NUM_THREADS");
+}

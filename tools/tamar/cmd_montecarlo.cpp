@@ -19,6 +19,7 @@
 #include "report.hpp"
 #include "scenario_runner.hpp"
 #include "tamar/eval/plots.hpp"
+#include "tamar/scenes/offscreen_context.hpp"
 
 namespace tamar::tools {
 namespace {
@@ -358,10 +359,10 @@ int runStudy(const StudyArgs& args) {
   int argc = 0;
   char** argv = nullptr;
   MpiWorld world(&argc, &argv);
-  // Mesa's llvmpipe renders with one thread per core, so one run already keeps about 1.45 of
-  // 2 cores busy; K ranks would then fight over the cores. With several ranks each renders on
+  // Mesa's llvmpipe renders with a thread per core (and one more, main()), so one run already
+  // keeps about 1.45 of 2 cores busy; K ranks would then fight over the cores. With several ranks each renders on
   // one thread (same pixels: the output is identical), unless the user set it.
-  if (world.size() > 1) ::setenv("LP_NUM_THREADS", "1", /*overwrite=*/0);
+  if (world.size() > 1) scenes::configureRasteriserThreads(1);  // unless the user set LP_NUM_THREADS
   // Likewise one run's pipelined renderer (docs/user-guide.md "Speed") fills 2 cores by itself:
   // with several ranks each draws in its render thread, one scene a rank (measured on 2 cores:
   // 135.6 s against 138.3 s with two draw threads, and a scene's memory less per rank).

@@ -8,8 +8,10 @@
 
 #include "commands.hpp"
 #include "tamar/estimator/version.hpp"
+#include "tamar/scenes/offscreen_context.hpp"
 
 int main(int argc, char** argv) {
+  tamar::scenes::configureRasteriserThreads();  // before any thread or OpenGL context exists
   // Logs (errors, warnings, progress) go to stderr: stdout carries data only (`tamar dump ... >
   // out.csv` must not get an error message in its CSV). spdlog's default sink is stdout.
   spdlog::set_default_logger(spdlog::stderr_color_mt("tamar"));

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <deque>
 #include <fstream>
 #include <map>
@@ -395,6 +396,7 @@ nlohmann::json runFigures(const sim::Scenario& scenario, const RunRecord& rec, c
   m["pipeline"] = {{"threaded", producer_options.threaded},
                    {"render_ahead_frames", producer_options.max_ahead},
                    {"draw_threads", draw_threads},
+                   {"rasteriser_threads", std::getenv("LP_NUM_THREADS") ? std::getenv("LP_NUM_THREADS") : "Mesa's default"},
                    {"frames_rendered", produced.rendered},
                    {"frames_from_cache", produced.cached},
                    {"catch_up_renders", produced.catch_up},

@@ -8,6 +8,15 @@
 
 namespace tamar::scenes {
 
+/// llvmpipe's rasteriser threads (LP_NUM_THREADS): `threads`, or one more than the cores for 0,
+/// unless the user's environment already sets LP_NUM_THREADS (kept; an earlier value of this
+/// function's own is replaced). Mesa reads it when the first context is made: call this before,
+/// while no other thread reads the environment (it calls setenv). With the renderer pipelined,
+/// the main thread's phases (vertices, binning) leave the rasterisers idle, and an extra thread
+/// fills part of it: bench_render's pipelined frames/s +1.2 to +2.8 on 2 cores, a 40 s run no
+/// slower (docs/rendering.md, "Where the frame's time goes"). Returns the value in effect.
+std::string configureRasteriserThreads(int threads = 0);
+
 /// Owns one OSMesa core-profile context and its RGBA colour buffer. Not copyable.
 /// Construction throws std::runtime_error with the reason when no context can be made.
 class OffscreenContext {
