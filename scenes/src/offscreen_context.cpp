@@ -26,7 +26,7 @@ std::string configureRasteriserThreads(int threads) {
   if (set != nullptr && *set != '\0' && !rasteriser_threads_ours) return set;  // the user's
   const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
   const unsigned n = threads > 0 ? static_cast<unsigned>(threads) : cores + 1;
-  const std::string value = std::to_string(std::min(n, 32u));  // llvmpipe takes at most 32
+  const std::string value = std::to_string(n);  // Mesa clamps it to llvmpipe's own maximum
   ::setenv("LP_NUM_THREADS", value.c_str(), 1);
   rasteriser_threads_ours = true;
   return value;

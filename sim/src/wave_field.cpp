@@ -124,7 +124,7 @@ WaveField::WaveField(const WaveOptions& options, std::uint64_t seed) : options_(
     const WaveComponent& c = components_[i];
     const double ux = kx_[i] / c.wavenumber_radpm, uy = ky_[i] / c.wavenumber_radpm;
     const double aw = c.amplitude_m * c.omega_radps;
-    terms_.push_back({c.amplitude_m, c.amplitude_m * kx_[i], c.amplitude_m * ky_[i], q_ * c.amplitude_m,
+    terms_.push_back({c.amplitude_m * kx_[i], c.amplitude_m * ky_[i], q_ * c.amplitude_m,
                       q_ * c.amplitude_m * ux, q_ * c.amplitude_m * uy, aw, q_ * aw * ux, q_ * aw * uy});
   }
 }
@@ -147,7 +147,7 @@ WaveSample WaveField::sample(double x, double y, double t) const {
     const Terms& k = terms_[i];
     const double th = kx_[i] * x + ky_[i] * y - c.omega_radps * t + c.phase_rad;
     const double ct = std::cos(th), st = std::sin(th);
-    s.height_m += k.a * ct;
+    s.height_m += c.amplitude_m * ct;
     s.slope.x() -= k.a_kx * st;
     s.slope.y() -= k.a_ky * st;
     s.displacement_m.x() -= k.qa_ux * st;

@@ -36,9 +36,9 @@ TEST(Offscreen, RasteriserThreadsAreOneMoreThanTheCoresUnlessTheUserSetThem) {
   EXPECT_EQ(std::string(std::getenv("LP_NUM_THREADS")), "5");
   ::unsetenv("LP_NUM_THREADS");
   const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
-  EXPECT_EQ(tamar::scenes::configureRasteriserThreads(), std::to_string(std::min(cores + 1, 32u)));
+  EXPECT_EQ(tamar::scenes::configureRasteriserThreads(), std::to_string(cores + 1));
   ASSERT_NE(std::getenv("LP_NUM_THREADS"), nullptr);
-  EXPECT_EQ(std::string(std::getenv("LP_NUM_THREADS")), std::to_string(std::min(cores + 1, 32u)));
+  EXPECT_EQ(std::string(std::getenv("LP_NUM_THREADS")), std::to_string(cores + 1));
   EXPECT_EQ(tamar::scenes::configureRasteriserThreads(1), "1") << "its own earlier value is replaced";
   EXPECT_EQ(std::string(std::getenv("LP_NUM_THREADS")), "1");
   if (before) ::setenv("LP_NUM_THREADS", saved.c_str(), 1);

@@ -359,9 +359,10 @@ int runStudy(const StudyArgs& args) {
   int argc = 0;
   char** argv = nullptr;
   MpiWorld world(&argc, &argv);
-  // Mesa's llvmpipe renders with a thread per core (and one more, main()), so one run already
-  // keeps about 1.45 of 2 cores busy; K ranks would then fight over the cores. With several ranks each renders on
-  // one thread (same pixels: the output is identical), unless the user set it.
+  // Mesa's llvmpipe renders with a thread per core (and one more: main()), so one run already
+  // keeps about 1.45 of 2 cores busy; K ranks would then fight over the cores. With several
+  // ranks each renders on one thread (same pixels: the output is identical), unless the user
+  // set it.
   if (world.size() > 1) scenes::configureRasteriserThreads(1);  // unless the user set LP_NUM_THREADS
   // Likewise one run's pipelined renderer (docs/user-guide.md "Speed") fills 2 cores by itself:
   // with several ranks each draws in its render thread, one scene a rank (measured on 2 cores:

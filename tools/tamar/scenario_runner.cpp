@@ -393,10 +393,11 @@ nlohmann::json runFigures(const sim::Scenario& scenario, const RunRecord& rec, c
   m["realtime_factor"] = duration_s / wall_s;
   m["render_ms_mean"] = rec.render_ms_total / static_cast<double>(rec.frames);
   // How the frames were made (not results: they are the same either way).
+  const char* lp_threads = std::getenv("LP_NUM_THREADS");  // configureRasteriserThreads, main()
   m["pipeline"] = {{"threaded", producer_options.threaded},
                    {"render_ahead_frames", producer_options.max_ahead},
                    {"draw_threads", draw_threads},
-                   {"rasteriser_threads", std::getenv("LP_NUM_THREADS") ? std::getenv("LP_NUM_THREADS") : "Mesa's default"},
+                   {"rasteriser_threads", lp_threads ? lp_threads : "Mesa's default"},
                    {"frames_rendered", produced.rendered},
                    {"frames_from_cache", produced.cached},
                    {"catch_up_renders", produced.catch_up},

@@ -211,17 +211,6 @@ std::vector<std::filesystem::path> runPngs(const RunPlotInput& input, const std:
 
 }  // namespace
 
-std::vector<std::filesystem::path> plotRun(const RunPlotInput& input, const std::filesystem::path& dir,
-                                           const PlotOptions& options) {
-  if (input.paper == nullptr && input.truth == nullptr && input.ate == nullptr)
-    throw std::invalid_argument("plotRun: nothing to plot (no paper, truth or ATE result)");
-  writeRunPlotInput(input, dir);
-  runScript(options, "plot_run.py", {"--input", dir.string(), "--output", dir.string()}, dir / "plot_run.log");
-  const auto pngs = runPngs(input, dir);
-  for (const auto& p : pngs) requirePng(p);
-  return pngs;
-}
-
 std::vector<RunPlots> plotRuns(const std::vector<RunPlotInput>& inputs, const std::vector<std::filesystem::path>& dirs,
                                const PlotOptions& options, bool inputs_written) {
   if (inputs.size() != dirs.size()) throw std::invalid_argument("plotRuns: one directory per input");
@@ -239,7 +228,8 @@ std::vector<RunPlots> plotRuns(const std::vector<RunPlotInput>& inputs, const st
   if (args.empty()) throw std::invalid_argument("plotRuns: nothing to plot");
   std::string script_error;
   try {
-    runScript(options, "plot_run.py", args, dirs.front().parent_path() / "plot_run.log");
+    // One input: its log beside its plots; several: one log in their common parent.
+    runScript(options, "plot_run.py", args, (dirs.size() == 1 ? dirs.front() : dirs.front().parent_path()) / "plot_run.log");
   } catch (const std::runtime_error& e) {
     script_error = e.what();  // some inputs failed: told apart by their PNGs below
   }
@@ -257,6 +247,15 @@ std::vector<RunPlots> plotRuns(const std::vector<RunPlotInput>& inputs, const st
   }
   if (plotted == 0 && !script_error.empty()) throw std::runtime_error(script_error);
   return out;
+}
+
+std::vector<std::filesystem::path> plotRun(const RunPlotInput& input, const std::filesystem::path& dir,
+                                           const PlotOptions& options) {
+  if (input.paper == nullptr && input.truth == nullptr && input.ate == nullptr)
+    throw std::invalid_argument("plotRun: nothing to plot (no paper, truth or ATE result)");
+  auto plots = plotRuns({input}, {dir}, options);
+  if (!plots.front().error.empty()) throw std::runtime_error(plots.front().error);
+  return std::move(plots.front().pngs);
 }
 
 void plotErrorDistribution(const std::filesystem::path& csv, const std::filesystem::path& png, const std::string& title,

@@ -79,7 +79,7 @@ class WaveField {
   /// Per component, the products sample() needs, formed once in the order sample() used to form
   /// them each call (so the results are bit for bit those of the plain formulas).
   struct Terms {
-    double a, a_kx, a_ky;      ///< a; a kx; a ky
+    double a_kx, a_ky;         ///< a kx; a ky
     double qa, qa_ux, qa_uy;   ///< Q a; Q a kx/k; Q a ky/k
     double aw, qaw_ux, qaw_uy; ///< a w; Q a w kx/k; Q a w ky/k
   };
