@@ -21,6 +21,8 @@ add_library(tamar_cli STATIC
   tamar/cmd_render.cpp
   tamar/scenario_setup.cpp
   tamar/frame_cache.cpp
+  tamar/atomic_file.cpp
+  tamar/study_checkpoints.cpp
   tamar/frame_pipeline.cpp)
 target_include_directories(tamar_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tamar)
 target_link_libraries(tamar_cli PUBLIC

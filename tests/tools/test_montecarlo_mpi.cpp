@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
@@ -100,6 +101,74 @@ TEST(MonteCarloStudy, FrameCacheGivesTheSameRunsCsv) {
   const auto s3 = nlohmann::json::parse(tamar::test::readFile((base / "other/summary.json").string()));
   EXPECT_EQ(s3["frame_cache"]["hits"].get<std::uint64_t>(), frames);
   EXPECT_EQ(s3["frame_cache"]["misses"].get<std::uint64_t>(), 0u);
+  fs::remove_all(base);
+}
+
+// A study that stopped part-way goes on with --resume: the runs its checkpoints hold are taken
+// (not computed again: their timing rows are the first pass's), the others computed, and
+// runs.csv is the uninterrupted study's. A checkpoint that is corrupt, or of another run, is
+// computed again; one of another study stops the study before any run, naming what differs.
+TEST(MonteCarloStudy, ResumeTakesTheCheckpointedRunsAndGivesTheSameRunsCsv) {
+  const std::string study =
+      "montecarlo halton_quay --seed-base 9 --set duration_s=3 --set outage.start_s=1.5 "
+      "--set route.start_hold_s=0 --estimators paper,deadreckoning";
+  const auto base = fs::temp_directory_path() / ("tamar_mcresume_" + std::to_string(getpid()));
+  fs::remove_all(base);
+  const auto out = base / "study";
+  const auto first = tamar::test::runTamar(study + " --runs 3 --out " + out.string());
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  const auto csv = tamar::test::readFile((out / "runs.csv").string());
+  const auto timing = tamar::test::readFile((out / "timing.csv").string());
+  ASSERT_FALSE(csv.empty());
+  for (const char* f : {"run_00000.json", "run_00001.json", "run_00002.json"})
+    ASSERT_TRUE(fs::exists(out / "checkpoints" / f)) << f;
+  auto timingRow = [](const std::string& table, int run) {
+    std::istringstream in(table);
+    std::string line;
+    while (std::getline(in, line))
+      if (line.rfind(std::to_string(run) + ",", 0) == 0) return line;
+    return std::string();
+  };
+  auto summary = [&] { return nlohmann::json::parse(tamar::test::readFile((out / "summary.json").string())); };
+
+  // The study stopped after run 0: runs 1 and 2 have no checkpoint.
+  fs::remove(out / "checkpoints" / "run_00001.json");
+  fs::remove(out / "checkpoints" / "run_00002.json");
+  fs::remove(out / "runs.csv");
+  const auto resumed = tamar::test::runTamar(study + " --runs 3 --resume --out " + out.string());
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(tamar::test::readFile((out / "runs.csv").string()), csv);
+  EXPECT_EQ(timingRow(tamar::test::readFile((out / "timing.csv").string()), 0), timingRow(timing, 0));
+  EXPECT_EQ(summary()["checkpoints"]["runs_resumed"].get<int>(), 1);
+  EXPECT_EQ(summary()["checkpoints"]["corrupt_recomputed"].get<int>(), 0);
+
+  // A truncated checkpoint, and one that holds another run: both computed again.
+  const auto c0 = out / "checkpoints" / "run_00000.json";
+  const auto text0 = tamar::test::readFile(c0.string());
+  { std::ofstream(c0, std::ios::trunc) << text0.substr(0, text0.size() / 2); }
+  fs::copy_file(out / "checkpoints" / "run_00002.json", out / "checkpoints" / "run_00001.json",
+                fs::copy_options::overwrite_existing);
+  const auto repaired = tamar::test::runTamar(study + " --runs 3 --resume --out " + out.string());
+  ASSERT_EQ(repaired.exit_code, 0) << repaired.output;
+  EXPECT_EQ(tamar::test::readFile((out / "runs.csv").string()), csv);
+  EXPECT_NE(repaired.output.find("corrupt"), std::string::npos) << repaired.output;
+  EXPECT_EQ(summary()["checkpoints"]["runs_resumed"].get<int>(), 1);
+  EXPECT_EQ(summary()["checkpoints"]["corrupt_recomputed"].get<int>(), 2);
+
+  // Extended by a run: the three saved ones are taken.
+  const auto extended = tamar::test::runTamar(study + " --runs 4 --resume --out " + out.string());
+  ASSERT_EQ(extended.exit_code, 0) << extended.output;
+  const auto csv4 = tamar::test::readFile((out / "runs.csv").string());
+  EXPECT_EQ(csv4.substr(0, csv.size()), csv);
+  EXPECT_EQ(summary()["checkpoints"]["runs_resumed"].get<int>(), 3);
+
+  // Another study's checkpoints are refused before any run, naming what differs.
+  const auto other = tamar::test::runTamar(study + " --runs 4 --set estimator.paper.tracker.max_features=250 --resume --out " +
+                                           out.string());
+  EXPECT_NE(other.exit_code, 0);
+  EXPECT_NE(other.output.find("another study"), std::string::npos) << other.output;
+  EXPECT_NE(other.output.find("set"), std::string::npos) << other.output;
+  EXPECT_EQ(tamar::test::readFile((out / "runs.csv").string()), csv4);  // untouched
   fs::remove_all(base);
 }
 

@@ -1,16 +1,20 @@
-// `tamar montecarlo SCENARIO --runs N --out DIR [--seed-base S] [--vary key=lo:hi ...] [--frame-cache DIR]`
+// `tamar montecarlo SCENARIO --runs N --out DIR [--seed-base S] [--vary key=lo:hi ...] [--frame-cache DIR] [--resume]`
 // N runs seeded from the run index; under `mpirun -np K` the runs are shared across ranks and
 // rank 0 merges. runs.csv holds only what is deterministic (no wall-clock timing), so it is
-// identical for any K; timing goes to timing.csv.
+// identical for any K; timing goes to timing.csv. Each finished run is checkpointed at once
+// (study_checkpoints.hpp), so a study that stops goes on with --resume.
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <random>
 #include <sstream>
 
+#include "atomic_file.hpp"
 #include "cli_checks.hpp"
 #include "commands.hpp"
 #include "estimator_registry.hpp"
@@ -18,6 +22,7 @@
 #include "montecarlo.hpp"
 #include "report.hpp"
 #include "scenario_runner.hpp"
+#include "study_checkpoints.hpp"
 #include "tamar/eval/plots.hpp"
 #include "tamar/scenes/offscreen_context.hpp"
 
@@ -100,6 +105,7 @@ struct StudyArgs {
   std::filesystem::path frame_cache;
   bool no_pipeline = false;
   int draw_threads = -1;  ///< -1: RunRequest's default in one process, 0 with several ranks
+  bool resume = false;    ///< take the runs OUT/checkpoints holds for this same study
 };
 
 void addStudyOptions(CLI::App& sub, StudyArgs& a) {
@@ -121,7 +127,49 @@ void addStudyOptions(CLI::App& sub, StudyArgs& a) {
                  "Threads drawing frames at once per run, each a copy of the scene (default: 2 in one process, 0 with "
                  "several MPI ranks)")
       ->check(CLI::Range(0, 16));
+  sub.add_flag("--resume", a.resume,
+               "Take the runs that OUT/checkpoints holds for this same study (binary, scenario, --set, --vary, "
+               "estimators, seed base) and compute only the others; runs.csv is that of an uninterrupted study");
 }
+
+/// Everything that decides a run's result besides its index (study_checkpoints.hpp). Not the
+/// options that leave the results bit-identical: --frame-cache, --no-pipeline, --draw-threads,
+/// --keep-runs, the number of runs (--runs 40 --resume extends a study of 20).
+nlohmann::json studyIdentity(const StudyArgs& a) {
+  nlohmann::json id = {{"binary", executableFingerprint()},
+                       {"scenario", a.scenario},
+                       {"set", a.sets},
+                       {"vary", a.varies},
+                       {"estimators", splitEstimatorList(a.estimators)},
+                       {"seed_base", a.seed_base}};
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(a.scenario, ec)) {
+    const std::string text = readWholeFile(a.scenario);
+    id["scenario_fnv1a64"] = fnv1a64(text.data(), text.size());
+  }
+  return id;
+}
+
+/// --resume: every rank reads every checkpoint of the study (so that all of them stop alike on a
+/// checkpoint of another study, before any run) and keeps those of its own runs.
+std::map<int, Checkpoint> readCheckpoints(const StudyArgs& a, const nlohmann::json& identity, const std::vector<int>& mine) {
+  std::map<int, Checkpoint> kept;
+  int loaded = 0, corrupt = 0;
+  for (int i = 0; i < a.runs; ++i) {
+    Checkpoint c = readCheckpoint(a.out, identity, i, runSeed(a.seed_base, i));
+    if (c.state == Checkpoint::State::kOtherStudy)
+      throw std::runtime_error("--resume: " + checkpointPath(a.out, i).string() + " was written by another study (it differs in: " +
+                               c.detail + "); remove " + (a.out / "checkpoints").string() +
+                               " to start again, or use another --out");
+    loaded += c.state == Checkpoint::State::kLoaded ? 1 : 0;
+    corrupt += c.state == Checkpoint::State::kCorrupt ? 1 : 0;
+    if (std::find(mine.begin(), mine.end(), i) != mine.end()) kept.emplace(i, std::move(c));
+  }
+  spdlog::info("--resume: {} of {} runs taken from {}, {} corrupt checkpoints to compute again", loaded, a.runs,
+               (a.out / "checkpoints").string(), corrupt);
+  return kept;
+}
+
 
 /// Run i's request: the study's overrides, then its --vary draws (from its seed; kept in `drawn`
 /// as applied, runs.csv "vary.<key>").
@@ -273,6 +321,14 @@ nlohmann::json studySummary(const StudyArgs& a, const std::vector<StudyRun>& all
   summary["load_balance"] = run_wall_sum / (wall * ranks);
   const nlohmann::json failed_runs = failedRuns(all);
   if (!a.frame_cache.empty()) summary["frame_cache"] = studyFrameCache(a.frame_cache, all);
+  int resumed = 0, corrupt = 0, unsaved = 0;
+  for (const auto& run : all) {
+    resumed += run.checkpoint == "resumed" ? 1 : 0;
+    corrupt += run.checkpoint == "corrupt" ? 1 : 0;
+    unsaved += run.checkpoint == "write_failed" ? 1 : 0;
+  }
+  summary["checkpoints"] = {{"dir", (a.out / "checkpoints").string()}, {"resume", a.resume}, {"runs_resumed", resumed},
+                            {"corrupt_recomputed", corrupt}, {"write_failures", unsaved}};
   summary["runs_ok"] = a.runs - static_cast<int>(failed_runs.size());
   summary["runs_failed"] = failed_runs.size();
   summary["failed_runs"] = failed_runs;
@@ -345,6 +401,32 @@ int writeStudy(const StudyArgs& a, const std::vector<Vary>& varies, const std::v
   return 0;
 }
 
+/// This rank's runs: each taken from its checkpoint (--resume) or computed and checkpointed.
+std::vector<StudyRun> runRanksRuns(const StudyArgs& a, const std::vector<Vary>& varies, const MpiWorld& world) {
+  const nlohmann::json identity = studyIdentity(a);
+  const std::vector<int> indices = runsForRank(a.runs, world.rank(), world.size());
+  std::map<int, Checkpoint> saved;
+  if (a.resume) saved = readCheckpoints(a, identity, indices);
+  std::vector<StudyRun> mine;
+  for (int i : indices) {
+    const auto it = saved.find(i);
+    if (it != saved.end() && it->second.state == Checkpoint::State::kLoaded) {
+      mine.push_back(std::move(it->second.run));
+      mine.back().checkpoint = "resumed";
+      continue;
+    }
+    if (it != saved.end() && it->second.state == Checkpoint::State::kCorrupt)
+      spdlog::warn("--resume: the checkpoint of run {} is corrupt ({}): computing it again", i, it->second.detail);
+    StudyRun run = runStudyRun(a, varies, i, world.rank());
+    std::string why;
+    const bool saved_ok = writeCheckpoint(a.out, identity, run, &why);
+    if (!saved_ok) spdlog::warn("run {}: its checkpoint was not saved ({}); a --resume would compute it again", i, why);
+    run.checkpoint = !saved_ok ? "write_failed" : (it != saved.end() && it->second.state == Checkpoint::State::kCorrupt ? "corrupt" : "");
+    mine.push_back(std::move(run));
+  }
+  return mine;
+}
+
 int runStudy(const StudyArgs& args) {
   StudyArgs a = args;
   std::vector<Vary> varies;
@@ -369,8 +451,7 @@ int runStudy(const StudyArgs& args) {
   // 135.6 s against 138.3 s with two draw threads, and a scene's memory less per rank).
   if (a.draw_threads < 0) a.draw_threads = world.size() > 1 ? 0 : RunRequest{}.draw_threads;
   const auto wall0 = std::chrono::steady_clock::now();
-  std::vector<StudyRun> mine;
-  for (int i : runsForRank(a.runs, world.rank(), world.size())) mine.push_back(runStudyRun(a, varies, i, world.rank()));
+  const std::vector<StudyRun> mine = runRanksRuns(a, varies, world);
   const std::vector<StudyRun> all = world.gather(mine);  // sorted by run index on rank 0
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (world.rank() != 0) return 0;

@@ -1,17 +1,15 @@
 #include "frame_cache.hpp"
 
+#include "atomic_file.hpp"
+
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include <array>
-#include <atomic>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <functional>
 #include <stdexcept>
 #include <system_error>
-#include <thread>
 #include <vector>
 
 namespace tamar::tools {
@@ -75,45 +73,6 @@ Eigen::Isometry3d poseFromArray(const double a[16]) {
   return T;
 }
 
-/// A name no other writer (process or thread) uses at the same time, in the entry's folder.
-std::filesystem::path tempPathFor(const std::filesystem::path& final_path) {
-  static std::atomic<std::uint64_t> counter{0};
-  const auto tid = std::hash<std::thread::id>{}(std::this_thread::get_id());
-  char suffix[96];
-  std::snprintf(suffix, sizeof suffix, ".tmp.%ld.%zx.%llu", static_cast<long>(::getpid()), tid,
-                static_cast<unsigned long long>(counter++));
-  return final_path.parent_path() / ("." + final_path.filename().string() + suffix);
-}
-
-/// Writes `bytes` to `path` atomically (temporary file, then rename). False with `why` on failure.
-bool writeAtomically(const std::filesystem::path& path, const std::function<bool(std::ofstream&)>& write,
-                     std::string* why) {
-  const auto tmp = tempPathFor(path);
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f || !write(f) || !f.flush()) {
-      *why = "cannot write " + tmp.string();
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      return false;
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    *why = "cannot rename " + tmp.string() + " to " + path.string() + ": " + ec.message();
-    std::filesystem::remove(tmp, ec);
-    return false;
-  }
-  return true;
-}
-
-std::string readWhole(const std::filesystem::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  if (!f) return {};
-  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-}
-
 }  // namespace
 
 std::uint64_t fnv1a64(const void* data, std::size_t n) {
@@ -151,7 +110,7 @@ FrameCache::FrameCache(std::filesystem::path root, FrameCacheKey key)
                              (ec ? ": " + ec.message() : std::string()));
   const auto key_file = dir_ / "key.txt";
   if (std::filesystem::exists(key_file)) {
-    const std::string have = readWhole(key_file);
+    const std::string have = readWholeFile(key_file);
     if (have != key_.text) {
       spdlog::warn("frame cache: {} belongs to another key (a hash collision or an edited cache); "
                    "the cache is not used for this run",
@@ -161,7 +120,7 @@ FrameCache::FrameCache(std::filesystem::path root, FrameCacheKey key)
     return;
   }
   std::string why;
-  if (!writeAtomically(key_file, [&](std::ofstream& f) { return static_cast<bool>(f << key_.text); }, &why))
+  if (!writeFileAtomically(key_file, [&](std::ofstream& f) { return static_cast<bool>(f << key_.text); }, &why))
     throw std::runtime_error("frame cache: " + why);
 }
 
@@ -261,7 +220,7 @@ void FrameCache::put(std::size_t index, const CachedFrame& frame) {
   if (labels) sum.add(lab.data, pixels);
   const std::uint64_t check = sum.value();
   std::string why;
-  const bool ok = writeAtomically(
+  const bool ok = writeFileAtomically(
       entryPath(index),
       [&](std::ofstream& f) {
         f.write(reinterpret_cast<const char*>(&h), sizeof h);

@@ -229,8 +229,10 @@ nlohmann::json toJson(const StudyRun& run) {
   }
   nlohmann::json ms = nlohmann::json::object();
   for (const auto& [est, v] : run.median_ms) ms[est] = num(v);
-  return {{"run", run.run},   {"seed", run.seed},     {"rank", run.rank},    {"wall_s", run.wall_s},
-          {"rows", rows},     {"errors", errors},     {"median_ms", ms},     {"frame_cache", run.frame_cache}};
+  nlohmann::json j = {{"run", run.run},   {"seed", run.seed},     {"rank", run.rank},    {"wall_s", run.wall_s},
+                      {"rows", rows},     {"errors", errors},     {"median_ms", ms},     {"frame_cache", run.frame_cache}};
+  if (!run.checkpoint.empty()) j["checkpoint"] = run.checkpoint;
+  return j;
 }
 
 StudyRun studyRunFromJson(const nlohmann::json& j) {
@@ -248,6 +250,7 @@ StudyRun studyRunFromJson(const nlohmann::json& j) {
   for (const auto& [est, v] : j.at("median_ms").items()) r.median_ms[est] = num(v);
   if (j.contains("frame_cache"))
     for (const auto& [k, v] : j.at("frame_cache").items()) r.frame_cache[k] = v.get<std::uint64_t>();
+  if (j.contains("checkpoint")) r.checkpoint = j.at("checkpoint").get<std::string>();
   return r;
 }
 

@@ -33,6 +33,10 @@ struct StudyRun {
   std::map<std::string, std::vector<double>> paper_errors_m;  ///< per estimator: the paper metric's samples
   std::map<std::string, double> median_ms;                    ///< per estimator, per frame (timing.csv only)
   std::map<std::string, std::uint64_t> frame_cache;           ///< the run's frame cache counters (empty: no cache)
+  /// --resume (study_checkpoints.hpp): "resumed" (taken from its checkpoint), "corrupt" (its
+  /// checkpoint was unreadable: computed again); "write_failed" when its checkpoint could not be
+  /// saved; empty otherwise.
+  std::string checkpoint;
 };
 
 /// The seed of run `run_index`: SplitMix64 of (seed_base, index), so neighbouring runs are
