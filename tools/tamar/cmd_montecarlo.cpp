@@ -406,7 +406,17 @@ std::vector<StudyRun> runRanksRuns(const StudyArgs& a, const std::vector<Vary>& 
   const nlohmann::json identity = studyIdentity(a);
   const std::vector<int> indices = runsForRank(a.runs, world.rank(), world.size());
   std::map<int, Checkpoint> saved;
-  if (a.resume) saved = readCheckpoints(a, identity, indices);
+  if (a.resume) {
+    saved = readCheckpoints(a, identity, indices);
+  } else if (world.rank() == 0) {
+    std::error_code ec;
+    int found = 0;
+    for (std::filesystem::directory_iterator it(a.out / "checkpoints", ec), end; !ec && it != end; it.increment(ec))
+      found += it->path().extension() == ".json" ? 1 : 0;
+    if (found > 0)
+      spdlog::warn("{} holds {} checkpoint(s) of an earlier study; without --resume they are replaced as the runs finish",
+                   (a.out / "checkpoints").string(), found);
+  }
   std::vector<StudyRun> mine;
   for (int i : indices) {
     const auto it = saved.find(i);
