@@ -170,7 +170,6 @@ std::map<int, Checkpoint> readCheckpoints(const StudyArgs& a, const nlohmann::js
   return kept;
 }
 
-
 /// Run i's request: the study's overrides, then its --vary draws (from its seed; kept in `drawn`
 /// as applied, runs.csv "vary.<key>").
 RunRequest studyRunRequest(const StudyArgs& a, const std::vector<Vary>& varies, const StudyRun& run,
@@ -425,13 +424,13 @@ std::vector<StudyRun> runRanksRuns(const StudyArgs& a, const std::vector<Vary>& 
       mine.back().checkpoint = "resumed";
       continue;
     }
-    if (it != saved.end() && it->second.state == Checkpoint::State::kCorrupt)
-      spdlog::warn("--resume: the checkpoint of run {} is corrupt ({}): computing it again", i, it->second.detail);
+    const bool corrupt = it != saved.end() && it->second.state == Checkpoint::State::kCorrupt;
+    if (corrupt) spdlog::warn("--resume: the checkpoint of run {} is corrupt ({}): computing it again", i, it->second.detail);
     StudyRun run = runStudyRun(a, varies, i, world.rank());
     std::string why;
     const bool saved_ok = writeCheckpoint(a.out, identity, run, &why);
     if (!saved_ok) spdlog::warn("run {}: its checkpoint was not saved ({}); a --resume would compute it again", i, why);
-    run.checkpoint = !saved_ok ? "write_failed" : (it != saved.end() && it->second.state == Checkpoint::State::kCorrupt ? "corrupt" : "");
+    run.checkpoint = !saved_ok ? "write_failed" : (corrupt ? "corrupt" : "");
     mine.push_back(std::move(run));
   }
   return mine;
