@@ -167,7 +167,7 @@ TEST(MonteCarloStudy, ResumeTakesTheCheckpointedRunsAndGivesTheSameRunsCsv) {
                                            out.string());
   EXPECT_NE(other.exit_code, 0);
   EXPECT_NE(other.output.find("another study"), std::string::npos) << other.output;
-  EXPECT_NE(other.output.find("set"), std::string::npos) << other.output;
+  EXPECT_NE(other.output.find("it differs in: set)"), std::string::npos) << other.output;
   EXPECT_EQ(tamar::test::readFile((out / "runs.csv").string()), csv4);  // untouched
   fs::remove_all(base);
 }

@@ -9,7 +9,9 @@
 #include <thread>
 
 namespace tamar::tools {
+namespace {
 
+/// A name no other writer (process or thread) uses at the same time, beside `final_path`.
 std::filesystem::path temporaryPathFor(const std::filesystem::path& final_path) {
   static std::atomic<std::uint64_t> counter{0};
   const auto tid = std::hash<std::thread::id>{}(std::this_thread::get_id());
@@ -21,6 +23,8 @@ std::filesystem::path temporaryPathFor(const std::filesystem::path& final_path) 
   name.append(suffix);
   return final_path.parent_path() / name;
 }
+
+}  // namespace
 
 bool writeFileAtomically(const std::filesystem::path& path, const std::function<bool(std::ofstream&)>& write,
                          std::string* why) {

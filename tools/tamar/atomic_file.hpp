@@ -11,9 +11,6 @@
 
 namespace tamar::tools {
 
-/// A name no other writer (process or thread) uses at the same time, beside `final_path`.
-std::filesystem::path temporaryPathFor(const std::filesystem::path& final_path);
-
 /// Writes `path` atomically: `write` fills the temporary file, which is then renamed to `path`.
 /// False with `why` set (and no temporary left behind) when anything fails.
 bool writeFileAtomically(const std::filesystem::path& path, const std::function<bool(std::ofstream&)>& write,
